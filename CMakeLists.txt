@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.16)
+project(ur5_block_sorter LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+find_package(catkin REQUIRED COMPONENTS
+  message_generation std_msgs geometry_msgs sensor_msgs trajectory_msgs)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+catkin_python_setup()
+
+add_message_files(FILES Path.msg)
+add_service_files(FILES GetBlocks.srv MovementHandler.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES ur5_motion_core
+  CATKIN_DEPENDS message_runtime std_msgs geometry_msgs sensor_msgs trajectory_msgs)
+
+# --- The motion core: Eigen only, no ROS, no Python. ---
+add_library(ur5_motion_core STATIC
+  src/cpp/ur5_model.cpp
+  src/cpp/kinematics.cpp
+  src/cpp/world_frames.cpp)
+target_include_directories(ur5_motion_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ur5_motion_core PUBLIC Eigen3::Eigen)
+target_compile_options(ur5_motion_core PRIVATE -Wall -Wextra)
+
+# --- The Python module ur5_block_sorter.ur5_motion (pybind11), in the devel space. ---
+execute_process(
+  COMMAND ${PYTHON_EXECUTABLE} -m pybind11 --cmakedir
+  OUTPUT_VARIABLE PYBIND11_CMAKE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE
+  RESULT_VARIABLE PYBIND11_FOUND_RC)
+if(NOT PYBIND11_FOUND_RC EQUAL 0)
+  message(FATAL_ERROR "pybind11 not importable by ${PYTHON_EXECUTABLE}: run scripts/setup")
+endif()
+find_package(pybind11 CONFIG REQUIRED PATHS ${PYBIND11_CMAKE_DIR} NO_DEFAULT_PATH)
+pybind11_add_module(ur5_motion src/cpp/bindings.cpp)
+target_link_libraries(ur5_motion PRIVATE ur5_motion_core)
+set_target_properties(ur5_motion PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})

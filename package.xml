@@ -1,0 +1,32 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>ur5_block_sorter</name>
+  <version>0.1.0</version>
+  <description>
+    A UR5 arm sorts building blocks: YOLO detection fused with a ZED point cloud,
+    a singularity-robust differential-kinematics planner in C++/Eigen, a client
+    cascade vision -> movement -> robot, and a PyBullet simulation over ROS 1.
+  </description>
+  <maintainer email="maintainers@users.noreply.github.com">ur5_block_sorter maintainers</maintainer>
+  <license>MIT</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <build_depend>message_generation</build_depend>
+  <build_depend>eigen</build_depend>
+  <build_depend>pybind11-dev</build_depend>
+  <build_depend>python3-dev</build_depend>
+
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>trajectory_msgs</depend>
+
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rosservice</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>rostest</test_depend>
+</package>
