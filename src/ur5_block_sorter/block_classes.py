@@ -1,0 +1,106 @@
+"""The 11 block classes of SPEC.md: names, sizes, symmetry and final slots.
+
+A class name reads X<n>-Y<n>-Z<n>[-TOP]: the footprint is Xn x Yn units of 0.031 m, the body
+height Zn units of 0.019 m (studs stand on top of the body, see STUD_HEIGHT_M); TOP is the
+shape of the top face (CHAMFER, FILLET, TWINFILLET) or absent for a plain studded top.
+
+Block frame: origin at the centre of the body, local x along the long side (Yn units),
+local y along the short side (Xn units), z up. A block's yaw is the angle of its local x
+about world z, so yaw = 0 means the longest side is parallel to world x (as in the report).
+
+Final slots: class k (0-based, in CLASS_NAMES order) goes to world (x = (k + 0.5)/11,
+y = 0.075) on top of the elevated strip. SPEC.md asks for the long side along world x, but the
+slots are only 1/11 = 0.091 m apart and a Y3 or Y4 block is 0.093 or 0.124 m long: neighbours
+would overlap. So the slot yaw is pi/2 (long side across the strip, along world y), where every
+class fits its slot (the strip is 0.15 m wide).
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+from ur5_block_sorter import world
+
+UNIT_XY_M: float = 0.031     # footprint unit (m)
+UNIT_Z_M: float = 0.019      # height unit (m)
+STUD_HEIGHT_M: float = 0.004  # studs on top of the body (m); not part of height_m
+SLOT_Y_M: float = 0.075       # world y of every slot centre (m)
+SLOT_YAW_RAD: float = math.pi / 2
+
+CLASS_NAMES: tuple[str, ...] = (
+    "X1-Y1-Z2", "X1-Y2-Z1", "X1-Y2-Z2", "X1-Y2-Z2-CHAMFER", "X1-Y2-Z2-TWINFILLET",
+    "X1-Y3-Z2", "X1-Y3-Z2-FILLET", "X1-Y4-Z1", "X1-Y4-Z2", "X2-Y2-Z2", "X2-Y2-Z2-FILLET",
+)
+
+_NAME_RE = re.compile(r"^X(\d)-Y(\d)-Z(\d)(?:-(CHAMFER|FILLET|TWINFILLET))?$")
+
+
+@dataclass(frozen=True)
+class BlockClass:
+    """One class of block. Lengths in metres."""
+
+    index: int          # 0-based position in CLASS_NAMES (the slot number)
+    name: str
+    nx: int             # footprint units along the short side
+    ny: int             # footprint units along the long side
+    nz: int             # height units
+    top: str            # "STUDS", "CHAMFER", "FILLET" or "TWINFILLET"
+
+    @property
+    def length_m(self) -> float:
+        """Long side (block-local x), metres."""
+        return self.ny * UNIT_XY_M
+
+    @property
+    def width_m(self) -> float:
+        """Short side (block-local y), metres."""
+        return self.nx * UNIT_XY_M
+
+    @property
+    def height_m(self) -> float:
+        """Body height without studs, metres."""
+        return self.nz * UNIT_Z_M
+
+    @property
+    def yaw_symmetry_rad(self) -> float:
+        """The footprint looks the same after this turn: pi/2 for squares, pi otherwise."""
+        return math.pi / 2 if self.nx == self.ny else math.pi
+
+    @property
+    def rest_centre_z_m(self) -> float:
+        """World z of the body centre of a block resting upright on the table top."""
+        return world.TABLE_TOP_Z_M + self.height_m / 2
+
+    def slot_position_m(self) -> tuple[float, float, float]:
+        """World (x, y, z) of the body centre of this class standing in its slot on the strip."""
+        return ((self.index + 0.5) / len(CLASS_NAMES), SLOT_Y_M,
+                world.STRIP_TOP_Z_M + self.height_m / 2)
+
+
+def parse_class_name(name: str) -> tuple[int, int, int, str]:
+    """(nx, ny, nz, top) of a name such as 'X1-Y2-Z2-CHAMFER'; ValueError if malformed."""
+    match = _NAME_RE.match(name)
+    if not match:
+        raise ValueError(f"malformed block class name {name!r} (expected e.g. 'X1-Y2-Z2-FILLET')")
+    nx, ny, nz = (int(g) for g in match.groups()[:3])
+    return nx, ny, nz, match.group(4) or "STUDS"
+
+
+BLOCK_CLASSES: tuple[BlockClass, ...] = tuple(
+    BlockClass(i, n, *parse_class_name(n)) for i, n in enumerate(CLASS_NAMES))
+_BY_NAME = {c.name: c for c in BLOCK_CLASSES}
+
+
+def block_class(name: str) -> BlockClass:
+    """The class called `name`; ValueError naming the known classes if there is none."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise ValueError(f"unknown block class {name!r}; known classes: {', '.join(CLASS_NAMES)}") from None
+
+
+def yaw_error_rad(yaw_a: float, yaw_b: float, symmetry_rad: float) -> float:
+    """Smallest |yaw_a - yaw_b| modulo the block's symmetry (radians, in [0, symmetry/2])."""
+    d = (yaw_a - yaw_b) % symmetry_rad
+    return min(d, symmetry_rad - d)

@@ -1,0 +1,23 @@
+"""The numbers of the world (SPEC.md), world frame = table frame, z up, metres."""
+from __future__ import annotations
+
+TABLE_TOP_Z_M: float = 0.87
+TABLE_X_RANGE_M: tuple[float, float] = (0.0, 1.0)
+TABLE_Y_RANGE_M: tuple[float, float] = (0.0, 0.8)
+
+# The elevated strip along the back edge: 1 x 0.15 x 0.15 box centred at (0.5, 0.08, 0.95).
+STRIP_CENTRE_M: tuple[float, float, float] = (0.5, 0.08, 0.95)
+STRIP_SIZE_M: tuple[float, float, float] = (1.0, 0.15, 0.15)
+STRIP_TOP_Z_M: float = 1.025
+
+# The back wall: the plane y = -0.02.
+BACK_WALL_Y_M: float = -0.02
+
+# Home configuration of the arm (radians) and the joint speed limit (rad/s).
+HOME_Q_RAD: tuple[float, ...] = (-0.32, -0.78, -2.56, -1.63, -1.57, 3.49)
+MAX_JOINT_SPEED_RAD_S: float = 3.14
+
+# Where the arm reaches with the tool pointing down: the whole table except a disc of about
+# 0.1 m under the base axis (SPEC.md).
+BASE_AXIS_XY_M: tuple[float, float] = (0.5, 0.35)
+UNREACHABLE_RADIUS_M: float = 0.1
