@@ -1,0 +1,197 @@
+"""The client's cascade (report, abstract and section 3), as plain Python.
+
+A round: move the arm out of the camera's view, ask vision for the well-detected blocks; if the
+table is empty, the episode is done; otherwise plan and execute each block, one at a time, then
+ask vision again. A failed vision call is retried; a block whose plan or execution fails is
+skipped for that round and reported; `max_rounds_without_progress` rounds in a row that place
+no block end the episode, naming the blocks left. Vision, planning and the robot are passed in
+as callables so that the same loop runs over ROS (scripts/client_node) or in a unit test.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, Sequence
+
+from ur5_block_sorter.block_classes import block_class
+
+
+class VisionFailed(Exception):
+    """The vision service could not answer (no frame, node down, ...)."""
+
+
+class PlanFailed(Exception):
+    """The movement service could not plan this block (unreachable, unknown class, ...)."""
+
+
+class ExecutionFailed(Exception):
+    """The robot did not follow the path (did not arrive in time, ...)."""
+
+
+@dataclass(frozen=True)
+class DetectedBlock:
+    """A block as vision returns it: class name, centre (m, world frame), yaw (rad, about z)."""
+
+    class_name: str
+    position_m: tuple[float, float, float]
+    yaw_rad: float
+
+
+@dataclass(frozen=True)
+class VisionAnswer:
+    blocks: tuple[DetectedBlock, ...]
+    finished: bool
+
+
+@dataclass
+class BlockRecord:
+    """One attempt at one block."""
+
+    round_index: int
+    block: DetectedBlock
+    slot_position_m: tuple[float, float, float]
+    placed: bool
+    message: str = ""
+    plan_wall_s: float = 0.0      # wall time of the movement service call
+    motion_s: float = 0.0         # time the robot took (the robot's clock: simulation time)
+
+
+@dataclass
+class EpisodeResult:
+    finished: bool                # True when vision reported the table empty
+    rounds: int                   # vision rounds made
+    records: list[BlockRecord] = field(default_factory=list)
+    blocks_left: list[str] = field(default_factory=list)
+    reason: str = ""
+
+    @property
+    def placed(self) -> list[BlockRecord]:
+        return [r for r in self.records if r.placed]
+
+
+class Robot(Protocol):
+    def clear_view(self) -> None:
+        """Move the arm where it leaves the camera's view of the table clear."""
+
+    def execute(self, path: Any) -> float:
+        """Follow `path` until the arm has arrived; return the time it took (s). Raises
+        ExecutionFailed."""
+
+
+@dataclass(frozen=True)
+class CascadeConfig:
+    max_rounds_without_progress: int = 3
+    max_rounds: int = 60
+    vision_attempts: int = 5          # calls per round before the round counts as failed
+    vision_retry_wait_s: float = 1.0  # wall seconds between vision attempts
+
+
+class Cascade:
+    """The round-after-round loop. `vision()` -> VisionAnswer (raises VisionFailed);
+    `plan(block)` -> a path for `robot.execute` (raises PlanFailed); `log(line)` for progress."""
+
+    def __init__(self, vision: Callable[[], VisionAnswer], plan: Callable[[DetectedBlock], Any],
+                 robot: Robot, config: CascadeConfig = CascadeConfig(),
+                 log: Callable[[str], None] = print,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        self._vision = vision
+        self._plan = plan
+        self._robot = robot
+        self._config = config
+        self._log = log
+        self._sleep = sleep
+
+    def run(self) -> EpisodeResult:
+        result = EpisodeResult(finished=False, rounds=0)
+        idle_rounds = 0
+        last_seen: list[str] = []
+        while result.rounds < self._config.max_rounds:
+            result.rounds += 1
+            self._robot.clear_view()
+            answer = self._ask_vision(result.rounds)
+            if answer is not None and answer.finished:
+                result.finished = True
+                result.reason = "the table is empty"
+                self._log(f"[round {result.rounds}] vision: the table is empty")
+                return result
+            placed_now = 0
+            if answer is not None:
+                last_seen = [b.class_name for b in answer.blocks]
+                self._log(f"[round {result.rounds}] vision: {len(answer.blocks)} block(s) "
+                          f"well detected: {', '.join(last_seen) or 'none (held back)'}")
+                for block in answer.blocks:
+                    record = self._move_one(result.rounds, block)
+                    result.records.append(record)
+                    placed_now += record.placed
+            idle_rounds = 0 if placed_now else idle_rounds + 1
+            if idle_rounds >= self._config.max_rounds_without_progress:
+                result.blocks_left = last_seen or ["blocks on the table that vision did not return"]
+                result.reason = (f"{idle_rounds} rounds in a row without progress; blocks left: "
+                                 f"{', '.join(result.blocks_left)}")
+                self._log(f"[round {result.rounds}] giving up: {result.reason}")
+                return result
+        result.blocks_left = last_seen
+        result.reason = f"stopped after {result.rounds} rounds (max_rounds)"
+        return result
+
+    def _ask_vision(self, round_index: int) -> VisionAnswer | None:
+        for attempt in range(1, self._config.vision_attempts + 1):
+            try:
+                return self._vision()
+            except VisionFailed as err:
+                self._log(f"[round {round_index}] vision failed (attempt {attempt}/"
+                          f"{self._config.vision_attempts}): {err}")
+                if attempt < self._config.vision_attempts:
+                    self._sleep(self._config.vision_retry_wait_s)
+        return None
+
+    def _move_one(self, round_index: int, block: DetectedBlock) -> BlockRecord:
+        slot = _slot_of(block.class_name)
+        record = BlockRecord(round_index, block, slot, placed=False)
+        started = time.monotonic()
+        try:
+            path = self._plan(block)
+        except PlanFailed as err:
+            record.message = f"plan failed: {err}"
+            self._log(f"[round {round_index}] {format_move(block, slot)}  SKIPPED ({record.message})")
+            return record
+        record.plan_wall_s = time.monotonic() - started
+        try:
+            record.motion_s = self._robot.execute(path)
+        except ExecutionFailed as err:
+            record.message = f"execution failed: {err}"
+            self._log(f"[round {round_index}] {format_move(block, slot)}  FAILED ({record.message})")
+            return record
+        record.placed = True
+        self._log(f"[round {round_index}] {format_move(block, slot)}  {record.motion_s:5.2f} s")
+        return record
+
+
+def _slot_of(class_name: str) -> tuple[float, float, float]:
+    try:
+        return block_class(class_name).slot_position_m()
+    except ValueError:
+        return (math.nan, math.nan, math.nan)
+
+
+def format_move(block: DetectedBlock, slot: Sequence[float]) -> str:
+    """'X1-Y2-Z1  (0.312, 0.541) yaw  23.1 deg -> slot (0.136, 0.075)' (metres, world)."""
+    x, y, _ = block.position_m
+    return (f"{block.class_name:<20} ({x:.3f}, {y:.3f}) yaw {math.degrees(block.yaw_rad):6.1f} deg"
+            f" -> slot ({slot[0]:.3f}, {slot[1]:.3f})")
+
+
+def summary_lines(result: EpisodeResult) -> list[str]:
+    """The end-of-episode summary, one line each."""
+    placed = result.placed
+    lines = [f"episode {'finished: the table is empty' if result.finished else 'ended: ' + result.reason}",
+             f"  vision rounds: {result.rounds}",
+             f"  blocks moved:  {len(placed)}  (attempts {len(result.records)})",
+             f"  motion time:   {sum(r.motion_s for r in placed):.1f} s"]
+    failed = [r for r in result.records if not r.placed]
+    for r in failed:
+        lines.append(f"  skipped in round {r.round_index}: {r.block.class_name}: {r.message}")
+    if result.blocks_left:
+        lines.append(f"  blocks left: {', '.join(result.blocks_left)}")
+    return lines

@@ -1,0 +1,43 @@
+"""Joint-space moves the client makes itself (to the pose that clears the camera's view) and the
+arrival test. Positions: 6 arm joints (rad) then the 2 finger joints (m)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ur5_block_sorter.gripper import FINGER_SPEED_M_S
+from ur5_block_sorter.world import MAX_JOINT_SPEED_RAD_S
+
+
+def joint_move(start: np.ndarray, goal: np.ndarray, speed_fraction: float = 0.5,
+               dt_s: float = 0.02) -> tuple[np.ndarray, np.ndarray]:
+    """A straight joint-space move from `start` to `goal` (both (8,)), with a smooth
+    (cubic) time law whose peak speed is `speed_fraction` of the joint and finger limits.
+    Returns (N x 8 positions, N times in seconds from the start, strictly increasing, > 0)."""
+    start = np.asarray(start, dtype=float)
+    goal = np.asarray(goal, dtype=float)
+    if start.shape != (8,) or goal.shape != (8,):
+        raise ValueError(f"joint_move needs two 8-vectors, got {start.shape} and {goal.shape}")
+    if not (np.isfinite(start).all() and np.isfinite(goal).all()):
+        raise ValueError("joint_move needs finite positions")
+    if not 0.0 < speed_fraction <= 1.0:
+        raise ValueError(f"speed_fraction must be in (0, 1], got {speed_fraction}")
+    limits = np.r_[np.full(6, MAX_JOINT_SPEED_RAD_S), np.full(2, FINGER_SPEED_M_S)] * speed_fraction
+    # A cubic s(t) = 3 tau^2 - 2 tau^3 peaks at 1.5 x the mean speed.
+    duration = max(1.5 * float(np.max(np.abs(goal - start) / limits)), dt_s)
+    n = max(int(np.ceil(duration / dt_s)), 1)
+    times = np.linspace(duration / n, duration, n)
+    tau = times / duration
+    s = 3 * tau**2 - 2 * tau**3
+    return start + np.outer(s, goal - start), times
+
+
+def arrived(measured: np.ndarray, target: np.ndarray, arm_tol_rad: float = 0.01,
+            finger_tol_m: float = 0.004) -> bool:
+    """True when the 6 arm joints are within `arm_tol_rad` and the fingers within `finger_tol_m`
+    of `target`. Fingers that close on a block stop at its faces, gripper.SQUEEZE_M short of
+    their target: `finger_tol_m` is larger than the squeeze so that a grasp counts as arrived."""
+    measured = np.asarray(measured, dtype=float)
+    target = np.asarray(target, dtype=float)
+    arm_ok = bool(np.all(np.abs(measured[:6] - target[:6]) <= arm_tol_rad))
+    fingers_ok = bool(np.all(np.abs(measured[6:8] - target[6:8]) <= finger_tol_m))
+    return arm_ok and fingers_ok

@@ -1,0 +1,127 @@
+"""The client's cascade as a plain loop, driven by a small table model in the test."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, ExecutionFailed,
+                                     PlanFailed, VisionAnswer, VisionFailed)
+from ur5_block_sorter.client.cascade import summary_lines
+from ur5_block_sorter.client.joint_moves import arrived, joint_move
+
+
+class TableModel:
+    """Blocks on a table; vision returns those not held back; execute removes a block."""
+
+    def __init__(self, names, held_back=(), unplannable=(), vision_failures=0, drop_once=()):
+        self.on_table = list(names)
+        self.held_back = set(held_back)
+        self.unplannable = set(unplannable)
+        self.vision_failures = vision_failures
+        self.drop_once = set(drop_once)
+        self.calls: list[str] = []
+
+    def vision(self) -> VisionAnswer:
+        self.calls.append("vision")
+        if self.vision_failures:
+            self.vision_failures -= 1
+            raise VisionFailed("no camera frame within 5 s")
+        blocks = tuple(DetectedBlock(n, (0.3 + 0.05 * i, 0.5, 0.9), 0.1)
+                       for i, n in enumerate(self.on_table) if n not in self.held_back)
+        return VisionAnswer(blocks, finished=not self.on_table)
+
+    def plan(self, block):
+        self.calls.append(f"plan {block.class_name}")
+        if block.class_name in self.unplannable:
+            raise PlanFailed("pose out of reach")
+        return block.class_name
+
+    def clear_view(self):
+        self.calls.append("clear")
+
+    def execute(self, path):
+        self.calls.append(f"execute {path}")
+        if path in self.drop_once:  # the block falls back on the table once
+            self.drop_once.discard(path)
+            return 4.0
+        self.on_table.remove(path)
+        return 5.0
+
+
+def run(model, **config):
+    lines: list[str] = []
+    cascade = Cascade(model.vision, model.plan, model, CascadeConfig(vision_retry_wait_s=0, **config),
+                      log=lines.append, sleep=lambda s: None)
+    return cascade.run(), lines
+
+
+def test_clears_the_table_one_block_at_a_time_then_stops_when_vision_says_finished():
+    model = TableModel(["X1-Y1-Z2", "X2-Y2-Z2"])
+    result, lines = run(model)
+    assert result.finished and result.rounds == 2
+    assert [r.block.class_name for r in result.placed] == ["X1-Y1-Z2", "X2-Y2-Z2"]
+    assert model.calls == ["clear", "vision", "plan X1-Y1-Z2", "execute X1-Y1-Z2",
+                           "plan X2-Y2-Z2", "execute X2-Y2-Z2", "clear", "vision"]
+    assert any("X1-Y1-Z2" in line and "slot (0.045, 0.075)" in line for line in lines)
+
+
+def test_failed_vision_calls_are_retried():
+    model = TableModel(["X1-Y2-Z1"], vision_failures=2)
+    result, lines = run(model)
+    assert result.finished
+    assert sum("vision failed" in line for line in lines) == 2
+
+
+def test_a_block_whose_plan_fails_is_skipped_and_reported_and_the_rest_go_on():
+    model = TableModel(["X1-Y2-Z1", "X1-Y4-Z2"], unplannable={"X1-Y2-Z1"})
+    result, lines = run(model, max_rounds_without_progress=2)
+    assert not result.finished
+    assert [r.block.class_name for r in result.placed] == ["X1-Y4-Z2"]
+    skipped = [r for r in result.records if not r.placed]
+    assert skipped and all("pose out of reach" in r.message for r in skipped)
+    assert result.blocks_left == ["X1-Y2-Z1"]
+    assert "blocks left: X1-Y2-Z1" in "\n".join(summary_lines(result))
+
+
+def test_rounds_without_progress_end_the_episode_naming_what_is_left():
+    model = TableModel(["X1-Y3-Z2"], held_back={"X1-Y3-Z2"})
+    result, _ = run(model, max_rounds_without_progress=3)
+    assert not result.finished and result.rounds == 3
+    assert "3 rounds in a row without progress" in result.reason
+    assert result.blocks_left == ["blocks on the table that vision did not return"]
+
+
+def test_a_block_that_falls_back_is_found_again_in_a_later_round():
+    model = TableModel(["X1-Y2-Z2"], drop_once={"X1-Y2-Z2"})
+    result, _ = run(model)
+    assert result.finished and result.rounds == 3
+    assert [r.round_index for r in result.records] == [1, 2]
+
+
+def test_execution_failure_is_reported_and_not_counted_as_placed():
+    class Stuck(TableModel):
+        def execute(self, path):
+            raise ExecutionFailed("arm did not arrive within 5 s")
+
+    result, _ = run(Stuck(["X1-Y1-Z2"]), max_rounds_without_progress=1)
+    assert not result.finished and not result.placed
+    assert "arm did not arrive" in result.records[0].message
+
+
+def test_joint_move_respects_speed_limits_and_ends_at_the_goal():
+    start = np.r_[np.zeros(6), 0.01, 0.01]
+    goal = np.r_[[1.0, -0.5, 2.0, 0, 0, -1.0], 0.05, 0.05]
+    pos, times = joint_move(start, goal, speed_fraction=0.5, dt_s=0.01)
+    assert np.all(np.diff(times) > 0) and times[0] > 0
+    assert pos[-1] == pytest.approx(goal)
+    speeds = np.abs(np.diff(np.vstack([start, pos]), axis=0)) / np.diff(np.r_[0.0, times])[:, None]
+    assert speeds[:, :6].max() <= 0.5 * 3.14 * 1.01
+    with pytest.raises(ValueError, match="8-vectors"):
+        joint_move(np.zeros(6), goal)
+
+
+def test_arrived_checks_arm_and_fingers():
+    target = np.r_[np.zeros(6), 0.02, 0.02]
+    assert arrived(target + 0.003, target)
+    assert not arrived(np.r_[0.05, np.zeros(5), 0.02, 0.02], target)
+    assert not arrived(np.r_[np.zeros(6), 0.03, 0.02], target)
