@@ -1,0 +1,57 @@
+"""Judging an episode from the simulation's ground truth (tests, benchmarks and the demo report
+only; vision, movement and the client never see ground truth).
+
+A block succeeds when it rests on the strip within 1 cm of its class slot's centre (xy) and
+5 degrees of the slot's yaw, modulo the block's symmetry.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from ur5_block_sorter.block_classes import SLOT_YAW_RAD, block_class
+
+SLOT_TOLERANCE_M: float = 0.01
+YAW_TOLERANCE_RAD: float = math.radians(5.0)
+REST_TOLERANCE_M: float = 0.01   # |z - resting height on the strip|
+
+
+@dataclass(frozen=True)
+class TruePose:
+    """A block's ground truth: class, body-centre position (m, world), yaw (rad)."""
+
+    class_name: str
+    position_m: tuple[float, float, float]
+    yaw_rad: float
+
+
+@dataclass(frozen=True)
+class SlotVerdict:
+    class_name: str
+    slot_position_m: tuple[float, float, float]
+    final_position_m: tuple[float, float, float]
+    slot_error_m: float          # xy distance from the slot centre
+    yaw_error_rad: float         # modulo the class's symmetry
+    on_strip: bool
+    success: bool
+
+
+def judge_block(final: TruePose) -> SlotVerdict:
+    """The verdict on one block's final pose."""
+    cls = block_class(final.class_name)
+    slot = cls.slot_position_m()
+    x, y, z = final.position_m
+    slot_error = math.hypot(x - slot[0], y - slot[1])
+    d = (final.yaw_rad - SLOT_YAW_RAD) % cls.yaw_symmetry_rad
+    yaw_error = min(d, cls.yaw_symmetry_rad - d)
+    on_strip = abs(z - slot[2]) <= REST_TOLERANCE_M
+    success = on_strip and slot_error <= SLOT_TOLERANCE_M and yaw_error <= YAW_TOLERANCE_RAD
+    return SlotVerdict(cls.name, slot, (x, y, z), slot_error, yaw_error, on_strip, success)
+
+
+def success_rate(finals: Sequence[TruePose]) -> float:
+    """Share of blocks that succeed (1.0 for an empty scene)."""
+    if not finals:
+        return 1.0
+    return sum(judge_block(f).success for f in finals) / len(finals)

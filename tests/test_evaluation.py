@@ -1,0 +1,33 @@
+"""The success rule of the end-to-end benchmark."""
+from __future__ import annotations
+
+import math
+
+from ur5_block_sorter.block_classes import block_class
+from ur5_block_sorter.evaluation import TruePose, judge_block, success_rate
+
+
+def _at_slot(name, dx=0.0, dz=0.0, yaw=math.pi / 2):
+    x, y, z = block_class(name).slot_position_m()
+    return TruePose(name, (x + dx, y, z + dz), yaw)
+
+
+def test_a_block_in_its_slot_succeeds_modulo_symmetry():
+    assert judge_block(_at_slot("X1-Y2-Z1")).success
+    assert judge_block(_at_slot("X1-Y2-Z1", yaw=-math.pi / 2)).success   # pi-symmetric
+    assert judge_block(_at_slot("X2-Y2-Z2", yaw=0.0)).success            # square: pi/2
+
+
+def test_off_by_more_than_a_centimetre_or_five_degrees_fails():
+    assert not judge_block(_at_slot("X1-Y2-Z1", dx=0.011)).success
+    assert judge_block(_at_slot("X1-Y2-Z1", dx=0.009)).success
+    assert not judge_block(_at_slot("X1-Y2-Z1", yaw=math.pi / 2 + math.radians(6))).success
+    assert not judge_block(_at_slot("X1-Y3-Z2", yaw=0.0)).success
+
+
+def test_a_block_not_resting_on_the_strip_fails():
+    verdict = judge_block(_at_slot("X1-Y4-Z2", dz=0.03))   # stacked or held in the air
+    assert not verdict.on_strip and not verdict.success
+    table = TruePose("X1-Y1-Z2", (0.3, 0.5, 0.889), 0.0)
+    assert not judge_block(table).success
+    assert success_rate([_at_slot("X1-Y1-Z2"), table]) == 0.5
