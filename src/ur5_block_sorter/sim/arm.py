@@ -1,0 +1,213 @@
+"""The simulated UR5 and its gripper: position control within speed limits, and the grasp.
+
+Commands are position targets: 6 arm joints (rad) and 2 finger joints (m, pad face to tool
+axis, ur5_block_sorter.gripper). Each physics step the commanded set-point moves towards the
+target along a straight line in joint space, as fast as the slowest joint allows within
+MAX_JOINT_SPEED_RAD_S (all arm joints arrive together); the fingers likewise within
+FINGER_SPEED_M_S. PyBullet's joint motors track the set-point (stiff position servo).
+
+The grasp: contact and friction, plus a fixed constraint between the flange and a block that
+is created only while both finger pads touch that same block and the fingers are not being
+opened, and removed as soon as the fingers are commanded open (as the course's Gazebo grasp
+plugin did). The block is held where it was when the pads closed on it.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pybullet as pb
+
+from ur5_block_sorter import gripper, ur5_motion, world
+from ur5_block_sorter.sim import paths
+
+ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits (stiff tracking)
+FINGER_FORCE_N = 25.0
+GRASP_MAX_FORCE_N = 300.0
+OPEN_RELEASE_M = 0.001          # a finger target this much beyond its grasp position releases
+
+
+class CommandError(ValueError):
+    """A malformed arm/gripper command (wrong length, NaN, beyond limits)."""
+
+
+class SimArm:
+    """The UR5 + gripper body of one physics client."""
+
+    def __init__(self, client: int, model_name: str = "course", dt: float = 1 / 240) -> None:
+        self.client = client
+        self.model = ur5_motion.Ur5Model.by_name(model_name)
+        self.dt = dt
+        urdf = paths.ur5_urdf_path()
+        if model_name != "course":
+            urdf = urdf.with_name(f"ur5_gripper_{model_name}.urdf")
+        if not urdf.is_file():
+            raise FileNotFoundError(f"robot model {urdf} missing: run python -m ur5_block_sorter.sim.ur5_urdf")
+        wtb = np.array(ur5_motion.world_T_base())
+        quat = _matrix_to_quaternion(wtb[:3, :3])
+        self.body = pb.loadURDF(str(urdf), basePosition=wtb[:3, 3].tolist(), baseOrientation=quat,
+                                useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                                physicsClientId=client)
+        by_name = {}
+        for j in range(pb.getNumJoints(self.body, physicsClientId=client)):
+            info = pb.getJointInfo(self.body, j, physicsClientId=client)
+            by_name[info[1].decode()] = j
+            by_name["link:" + info[12].decode()] = j
+        self.arm_joints = [by_name[n] for n in ur5_motion.ARM_JOINT_NAMES]
+        self.finger_joints = [by_name[n] for n in gripper.FINGER_JOINT_NAMES]
+        self.joints = self.arm_joints + self.finger_joints
+        self.flange_link = by_name["link:flange"]
+        self.tool_link = by_name["link:tool0"]
+        self.q_min = np.concatenate([np.asarray(self.model.q_min), [0.0, 0.0]])
+        self.q_max = np.concatenate([np.asarray(self.model.q_max), [gripper.FINGER_MAX_M] * 2])
+        self._forces = list(ARM_FORCE_NM) + [FINGER_FORCE_N] * 2
+        for j in self.joints:   # no default velocity motors fighting ours
+            pb.changeDynamics(self.body, j, linearDamping=0.0, angularDamping=0.0,
+                              jointDamping=0.0, physicsClientId=client)
+        self.grasp_constraint: int | None = None
+        self.grasped_body: int | None = None
+        self._grasp_fingers = np.zeros(2)
+        self.reset(np.asarray(world.HOME_Q_RAD), np.full(2, gripper.FINGER_MAX_M))
+
+    # --- commands -------------------------------------------------------------------------
+    def validate(self, q_arm: Sequence[float], fingers: Sequence[float]) -> np.ndarray:
+        """The 8-vector of a command, or CommandError saying what is wrong with it."""
+        q = np.asarray(q_arm, dtype=float).reshape(-1)
+        f = np.asarray(fingers, dtype=float).reshape(-1)
+        if q.size != 6:
+            raise CommandError(f"expected 6 arm joint positions, got {q.size}")
+        if f.size != 2:
+            raise CommandError(f"expected 2 finger positions, got {f.size}")
+        target = np.concatenate([q, f])
+        if not np.all(np.isfinite(target)):
+            raise CommandError(f"command has non-finite values: {target.tolist()}")
+        bad = np.nonzero((target < self.q_min - 1e-9) | (target > self.q_max + 1e-9))[0]
+        if bad.size:
+            names = list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+            what = ", ".join(f"{names[i]}={target[i]:.4g} not in [{self.q_min[i]:.4g}, {self.q_max[i]:.4g}]"
+                             for i in bad)
+            raise CommandError(f"command beyond joint limits: {what}")
+        return target
+
+    def command(self, q_arm: Sequence[float], fingers: Sequence[float]) -> None:
+        """Set position targets (validated first; a bad command changes nothing)."""
+        self.target = self.validate(q_arm, fingers)
+
+    def reset(self, q_arm: np.ndarray, fingers: np.ndarray) -> None:
+        """Teleport the arm and fingers (no motion), targets = that configuration."""
+        self.release()
+        q = self.validate(q_arm, fingers)
+        for j, v in zip(self.joints, q):
+            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.client)
+        self.target = q.copy()
+        self.setpoint = q.copy()
+        self.setpoint_vel = np.zeros(8)
+
+    # --- per step ---------------------------------------------------------------------------
+    def before_step(self) -> None:
+        """Advance the set-point within the speed limits and send it to the joint motors."""
+        err = self.target - self.setpoint
+        vel = np.zeros(8)
+        arm_err = err[:6]
+        worst = float(np.max(np.abs(arm_err)))
+        max_step = self.model.max_joint_speed * self.dt
+        if worst > 0.0:
+            scale = min(1.0, max_step / worst)
+            vel[:6] = arm_err * scale / self.dt
+        f_step = gripper.FINGER_SPEED_M_S * self.dt
+        vel[6:] = np.clip(err[6:], -f_step, f_step) / self.dt
+        self.setpoint = self.setpoint + vel * self.dt
+        self.setpoint_vel = vel
+        pb.setJointMotorControlArray(
+            self.body, self.joints, pb.POSITION_CONTROL, targetPositions=self.setpoint.tolist(),
+            targetVelocities=vel.tolist(), forces=self._forces,
+            positionGains=[0.5] * 6 + [0.2] * 2, velocityGains=[1.0] * 8, physicsClientId=self.client)
+
+    def after_step(self, block_bodies: set[int], use_constraint: bool) -> None:
+        """Create or remove the grasp constraint."""
+        if self.grasp_constraint is not None:
+            opening = self.target[6:] > self._grasp_fingers + OPEN_RELEASE_M
+            if np.any(opening):
+                self.release()
+            return
+        if not use_constraint:
+            return
+        closing = np.all(self.target[6:] <= self.positions()[6:] + 1e-4)
+        if not closing:
+            return
+        touching = []
+        for link in self.finger_joints:
+            pts = pb.getContactPoints(bodyA=self.body, linkIndexA=link, physicsClientId=self.client)
+            touching.append({p[2] for p in pts if p[2] in block_bodies})
+        both = touching[0] & touching[1]
+        if both:
+            self._attach(min(both))
+
+    def _attach(self, body: int) -> None:
+        c = self.client
+        ls = pb.getLinkState(self.body, self.flange_link, computeForwardKinematics=True, physicsClientId=c)
+        parent_pos, parent_orn = ls[0], ls[1]          # flange inertial frame in the world
+        child_pos, child_orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
+        inv_pos, inv_orn = pb.invertTransform(parent_pos, parent_orn)
+        rel_pos, rel_orn = pb.multiplyTransforms(inv_pos, inv_orn, child_pos, child_orn)
+        cid = pb.createConstraint(self.body, self.flange_link, body, -1, pb.JOINT_FIXED, [0, 0, 0],
+                                  parentFramePosition=rel_pos, childFramePosition=[0, 0, 0],
+                                  parentFrameOrientation=rel_orn, childFrameOrientation=[0, 0, 0, 1],
+                                  physicsClientId=c)
+        pb.changeConstraint(cid, maxForce=GRASP_MAX_FORCE_N, physicsClientId=c)
+        self.grasp_constraint = cid
+        self.grasped_body = body
+        self._grasp_fingers = self.positions()[6:].copy()
+
+    def release(self) -> None:
+        """Remove the grasp constraint, if any (the block keeps only contact and friction)."""
+        if self.grasp_constraint is not None:
+            pb.removeConstraint(self.grasp_constraint, physicsClientId=self.client)
+        self.grasp_constraint = None
+        self.grasped_body = None
+
+    # --- state ------------------------------------------------------------------------------
+    def positions(self) -> np.ndarray:
+        """(8,) joint positions: 6 arm (rad), 2 fingers (m)."""
+        states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        return np.array([s[0] for s in states])
+
+    def velocities(self) -> np.ndarray:
+        states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        return np.array([s[1] for s in states])
+
+    def efforts(self) -> np.ndarray:
+        states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        return np.array([s[3] for s in states])
+
+    def moving(self) -> bool:
+        """True while a set-point still travels towards its target."""
+        return bool(np.any(np.abs(self.target - self.setpoint) > 1e-9))
+
+    def link_pose(self, link: int) -> np.ndarray:
+        """4x4 world pose of a URDF link frame."""
+        ls = pb.getLinkState(self.body, link, computeForwardKinematics=True, physicsClientId=self.client)
+        t = np.eye(4)
+        t[:3, :3] = np.array(pb.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
+        t[:3, 3] = ls[4]
+        return t
+
+
+def _matrix_to_quaternion(r: np.ndarray) -> list[float]:
+    """(x, y, z, w) of a rotation matrix."""
+    r = np.asarray(r, float)
+    tr = np.trace(r)
+    if tr > 0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        q = np.zeros(3)
+        q[i] = 0.25 * s
+        q[j] = (r[j, i] + r[i, j]) / s
+        q[k] = (r[k, i] + r[i, k]) / s
+        w = (r[k, j] - r[j, k]) / s
+        x, y, z = q
+    return [float(x), float(y), float(z), float(w)]

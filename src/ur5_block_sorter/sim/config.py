@@ -1,0 +1,86 @@
+"""Configuration and result types of the simulated world."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class SimConfig:
+    """Settings of a SimWorld. Lengths in metres, rates in Hz.
+
+    renderer: "auto" (the EGL plugin when it loads and renders, else the tiny renderer),
+    "egl" (EGL or fail) or "tiny" (ER_TINY_RENDERER, CPU only).
+    """
+
+    image_width: int = 1280
+    image_height: int = 720
+    depth_noise_sigma_m: float = 0.002     # Gaussian sigma on depth (camera z); 0.007 = course value
+    renderer: str = "auto"
+    shadows: bool = True
+    near_m: float = 0.05                   # clipping planes of the render (camera z, metres)
+    far_m: float = 6.0
+    physics_hz: float = 240.0              # physics steps per second of simulation time
+    solver_iterations: int = 50
+    with_arm: bool = True                  # load the UR5 + gripper
+    ur5_model: str = "course"              # DH set of the arm: "course" or "cb3"
+    grasp_constraint: bool = True          # hold a block by a fixed constraint while both pads touch it
+    # Spawner: block centres inside these world ranges, footprints clear of the table edges.
+    spawn_x_range_m: tuple[float, float] = (0.05, 0.95)
+    spawn_y_range_m: tuple[float, float] = (0.2, 0.75)
+    edge_margin_m: float = 0.02            # footprint corners at least this far inside the slab
+    base_clearance_m: float = 0.13         # block centres at least this far from the base axis
+    min_gap_m: float = 0.03                # preferred gap between footprints ...
+    hard_min_gap_m: float = 0.01           # ... never less than this when a scene is crowded
+    settle_steps: int = 24                 # physics steps after spawning
+
+    def __post_init__(self) -> None:
+        if self.image_width < 16 or self.image_height < 16:
+            raise ValueError(f"image size {self.image_width}x{self.image_height} too small (>= 16)")
+        if self.renderer not in ("auto", "egl", "tiny"):
+            raise ValueError(f"renderer must be 'auto', 'egl' or 'tiny', got {self.renderer!r}")
+        if not self.depth_noise_sigma_m >= 0.0:
+            raise ValueError(f"depth_noise_sigma_m must be >= 0, got {self.depth_noise_sigma_m}")
+        if not self.physics_hz > 0:
+            raise ValueError(f"physics_hz must be > 0, got {self.physics_hz}")
+        if not 0 < self.near_m < self.far_m:
+            raise ValueError("need 0 < near_m < far_m")
+
+
+@dataclass
+class BlockState:
+    """One block as the simulator knows it (ground truth).
+
+    position_m: world frame (3,), centre of the body (not of the studs), metres.
+    yaw_rad: angle about world z of the block-local x axis (the long side), radians.
+    """
+
+    class_name: str
+    position_m: np.ndarray
+    yaw_rad: float
+    body_id: int
+    orientation_xyzw: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    tilt_rad: float = 0.0                  # angle between block z and world z (0 = upright)
+    colour_rgba: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+
+
+@dataclass
+class CameraFrame:
+    """One capture of the ZED left camera.
+
+    rgb: uint8 (H, W, 3). points_cam: float32 (H, W, 3) in the camera optical frame (x right,
+    y down, z forward, metres), NaN where nothing is seen; points_cam[v, u] belongs to pixel
+    (u, v). segmentation: int32 (H, W), index into SimWorld.ground_truth() of the block seen at
+    each pixel, -1 elsewhere. Pinhole: u = fx x / z + cx, v = fy y / z + cy with pixel (u, v)
+    an integer index at the pixel's centre. stamp_s: simulation time (s).
+    """
+
+    rgb: np.ndarray
+    points_cam: np.ndarray
+    segmentation: np.ndarray
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    stamp_s: float

@@ -1,0 +1,30 @@
+"""Where the simulation's model files live (models/ at the repository root)."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+
+def repo_root() -> Path:
+    """The repository root: $UR5BS_ROOT when set, else four levels above this file."""
+    env = os.environ.get("UR5BS_ROOT")
+    if env and (Path(env) / "models").is_dir():
+        return Path(env)
+    return Path(__file__).resolve().parents[3]
+
+
+def models_dir() -> Path:
+    return repo_root() / "models"
+
+
+def block_urdf_path(class_name: str) -> Path:
+    """URDF of one block class (models/blocks/<class>.urdf)."""
+    return models_dir() / "blocks" / f"{class_name}.urdf"
+
+
+def ur5_urdf_path() -> Path:
+    return models_dir() / "ur5" / "ur5_gripper.urdf"
+
+
+def table_urdf_path() -> Path:
+    return models_dir() / "table" / "table.urdf"

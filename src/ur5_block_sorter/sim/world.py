@@ -1,0 +1,294 @@
+"""SimWorld: the PyBullet scene that replaces Gazebo (table, UR5 + gripper, blocks, ZED camera).
+
+Each SimWorld owns its own DIRECT physics client (no global client), so several can live in
+one process. World frame = table frame, z up, metres; simulation time in seconds advances
+by 1 / physics_hz per step and never goes back (reset keeps the clock running, as a ROS
+/clock must).
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+import pybullet as pb
+
+from ur5_block_sorter import block_classes, frames, gripper, world
+from ur5_block_sorter.sim import camera as cam
+from ur5_block_sorter.sim import paths, spawner
+from ur5_block_sorter.sim.arm import CommandError, SimArm
+from ur5_block_sorter.sim.config import BlockState, CameraFrame, SimConfig
+
+__all__ = ["SimWorld", "CommandError"]
+
+JITTER_TRANSLATION_M = 0.003      # camera pose jitter of capture(rng): per-axis sigma, clipped x1.5
+JITTER_ROTATION_RAD = math.radians(0.4)
+
+
+class SimWorld:
+    """The simulated world. See the package docstring for the interface."""
+
+    def __init__(self, cfg: SimConfig | None = None) -> None:
+        self.cfg = cfg or SimConfig()
+        self.client = pb.connect(pb.DIRECT)
+        self._closed = False
+        c = self.client
+        self.dt = 1.0 / self.cfg.physics_hz
+        pb.setGravity(0, 0, -9.81, physicsClientId=c)
+        pb.setTimeStep(self.dt, physicsClientId=c)
+        pb.setPhysicsEngineParameter(numSolverIterations=self.cfg.solver_iterations,
+                                     deterministicOverlappingPairs=1, physicsClientId=c)
+        if not paths.table_urdf_path().is_file():
+            raise FileNotFoundError("table model missing: run python -m ur5_block_sorter.sim.table_model")
+        # The renderer first: the EGL plugin only draws bodies loaded after it.
+        self.renderer = cam.Renderer(c, self.cfg.renderer)
+        self.table = pb.loadURDF(str(paths.table_urdf_path()), useFixedBase=True, physicsClientId=c)
+        self.arm: SimArm | None = SimArm(c, self.cfg.ur5_model, self.dt) if self.cfg.with_arm else None
+        self.pinhole = cam.Pinhole.zed_left(self.cfg.image_width, self.cfg.image_height)
+        self._rays = cam.PixelRays(self.pinhole)
+        self._proj = cam.projection_matrix(self.pinhole, self.cfg.near_m, self.cfg.far_m)
+        self._blocks: list[tuple[int, str, tuple]] = []      # (body id, class, colour)
+        self._block_bodies: set[int] = set()
+        self._seg_lut = np.full(1, -1, np.int32)
+        self._steps = 0
+        self._noise_rng = np.random.default_rng(0)
+        self.seed: int | None = None
+
+    # --- scene --------------------------------------------------------------------------
+    def reset(self, seed: int | None = 0, n_blocks: int = 8,
+              classes: Sequence[str] | None = None) -> list[BlockState]:
+        """A new random scene; returns ground_truth().
+
+        Classes: `classes` (names, may repeat) or, when None, n_blocks random classes drawn
+        WITHOUT replacement while n_blocks <= 11 (each class has a single slot on the strip)
+        and with replacement beyond. Colours random from spawner.PALETTE per block. Blocks
+        upright, footprints >= cfg.min_gap_m apart (>= cfg.hard_min_gap_m when crowded), at
+        random yaw, in the reachable part of the table (see spawner). The arm goes home with the
+        gripper open. The same seed gives the same scene. ValueError on bad input (nothing is
+        changed then)."""
+        self._check_open()
+        if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0):
+            raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+        rng = np.random.default_rng(seed)
+        placements = spawner.layout(rng, int(n_blocks), classes, self.cfg)
+        c = self.client
+        if self.arm is not None:
+            self.arm.release()
+        for body, _, _ in self._blocks:
+            pb.removeBody(body, physicsClientId=c)
+        self._blocks = []
+        for p in placements:
+            cls = block_classes.block_class(p.class_name)
+            body = pb.loadURDF(str(paths.block_urdf_path(cls.name)),
+                               basePosition=[p.x_m, p.y_m, cls.rest_centre_z_m + 1e-4],
+                               baseOrientation=frames.yaw_to_quaternion(p.yaw_rad), physicsClientId=c)
+            pb.changeVisualShape(body, -1, rgbaColor=list(p.colour_rgba), physicsClientId=c)
+            self._blocks.append((body, cls.name, p.colour_rgba))
+        self._block_bodies = {b for b, _, _ in self._blocks}
+        lut = np.full(max([self.table] + list(self._block_bodies)) + 2, -1, np.int32)
+        for i, (body, _, _) in enumerate(self._blocks):
+            lut[body] = i
+        self._seg_lut = lut
+        if self.arm is not None:
+            self.arm.reset(np.asarray(world.HOME_Q_RAD), np.full(2, gripper.FINGER_MAX_M))
+        self.seed = seed
+        self._noise_rng = np.random.default_rng(None if seed is None else seed + 7919)
+        self.step(self.cfg.settle_steps)
+        return self.ground_truth()
+
+    def ground_truth(self) -> list[BlockState]:
+        """Every block of the scene in spawn order (the index used by segmentation)."""
+        self._check_open()
+        out = []
+        for body, name, colour in self._blocks:
+            pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            r = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            yaw = math.atan2(r[1, 0], r[0, 0])
+            tilt = math.acos(max(-1.0, min(1.0, r[2, 2])))
+            out.append(BlockState(name, np.array(pos), yaw, body, np.array(orn), tilt, colour))
+        return out
+
+    @property
+    def n_blocks(self) -> int:
+        return len(self._blocks)
+
+    def push_block(self, index: int, velocity_m_s: Sequence[float]) -> None:
+        """Knock block `index` (ground_truth order): let go of it if it is in the grasp and
+        give it this world-frame linear velocity (m/s)."""
+        body = self._block_body(index)
+        v = np.asarray(velocity_m_s, float).reshape(-1)
+        if v.size != 3 or not np.all(np.isfinite(v)):
+            raise ValueError(f"velocity must be 3 finite numbers (m/s), got {velocity_m_s!r}")
+        if self.arm is not None and self.arm.grasped_body == body:
+            self.arm.release()
+        pb.resetBaseVelocity(body, v.tolist(), [0, 0, 0], physicsClientId=self.client)
+
+    def place_block(self, index: int, x_m: float, y_m: float, yaw_rad: float = 0.0,
+                    z_m: float | None = None) -> None:
+        """Teleport block `index` upright to world (x, y[, z]) at yaw (out of the grasp if held);
+        z defaults to resting on the table top."""
+        body = self._block_body(index)
+        vals = [x_m, y_m, yaw_rad] + ([] if z_m is None else [z_m])
+        if not all(math.isfinite(float(v)) for v in vals):
+            raise ValueError("place_block needs finite coordinates")
+        if self.arm is not None and self.arm.grasped_body == body:
+            self.arm.release()
+        cls = block_classes.block_class(self._blocks[index][1])
+        z = cls.rest_centre_z_m + 1e-4 if z_m is None else float(z_m)
+        pb.resetBasePositionAndOrientation(body, [float(x_m), float(y_m), z],
+                                           frames.yaw_to_quaternion(float(yaw_rad)),
+                                           physicsClientId=self.client)
+        pb.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+
+    def _block_body(self, index: int) -> int:
+        self._check_open()
+        if not isinstance(index, (int, np.integer)) or not 0 <= index < len(self._blocks):
+            raise ValueError(f"block index {index!r} out of range (scene has {len(self._blocks)} blocks)")
+        return self._blocks[int(index)][0]
+
+    # --- time -----------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        """Simulation time (s) since this world was made."""
+        return self._steps * self.dt
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics n steps of 1 / physics_hz seconds (arm servo and grasp included)."""
+        self._check_open()
+        c = self.client
+        arm = self.arm
+        for _ in range(int(n)):
+            if arm is not None:
+                arm.before_step()
+            pb.stepSimulation(physicsClientId=c)
+            self._steps += 1
+            if arm is not None:
+                arm.after_step(self._block_bodies, self.cfg.grasp_constraint)
+
+    # --- arm ------------------------------------------------------------------------------
+    def set_arm_command(self, q_arm6: Sequence[float], fingers2: Sequence[float]) -> None:
+        """Position targets: 6 arm joints (rad, ARM_JOINT_NAMES order) and 2 fingers (m, pad
+        face to tool axis). Followed within the joint speed limits. CommandError (a ValueError)
+        for a wrong length, NaN or a value beyond the limits; the arm then keeps its target."""
+        self._require_arm().command(q_arm6, fingers2)
+
+    def arm_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(q_arm (6,) rad, fingers (2,) m) measured now."""
+        q = self._require_arm().positions()
+        return q[:6], q[6:]
+
+    def arm_velocities(self) -> np.ndarray:
+        """(8,) joint velocities (rad/s, m/s)."""
+        return self._require_arm().velocities()
+
+    def arm_moving(self) -> bool:
+        """True while the commanded set-point still travels towards the target."""
+        return self.arm is not None and self.arm.moving()
+
+    def reset_arm(self, q_arm6: Sequence[float], fingers2: Sequence[float]) -> None:
+        """Teleport the arm to a configuration (tests, dataset making)."""
+        self._require_arm().reset(np.asarray(q_arm6, float), np.asarray(fingers2, float))
+
+    def grasped_block(self) -> int | None:
+        """Index (ground_truth order) of the block held by the grasp constraint, or None."""
+        if self.arm is None or self.arm.grasped_body is None:
+            return None
+        return int(self._seg_lut[self.arm.grasped_body])
+
+    def flange_pose_world(self) -> np.ndarray:
+        """4x4 world pose of the tool flange (DH frame 6)."""
+        arm = self._require_arm()
+        return arm.link_pose(arm.flange_link)
+
+    def tcp_pose_world(self) -> np.ndarray:
+        """4x4 world pose of the TCP (flange + TOOL_LENGTH_M along flange z)."""
+        arm = self._require_arm()
+        return arm.link_pose(arm.tool_link)
+
+    def _require_arm(self) -> SimArm:
+        self._check_open()
+        if self.arm is None:
+            raise RuntimeError("this SimWorld was made with with_arm=False")
+        return self.arm
+
+    # --- camera ---------------------------------------------------------------------------
+    @property
+    def renderer_name(self) -> str:
+        return self.renderer.name
+
+    def camera_pose(self, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(world_R_cam, world_p_cam) of the ZED left optical frame; jittered by rng (a few mm,
+        < 0.5 degree) when given."""
+        r, t = frames.WORLD_R_CAMERA.copy(), frames.WORLD_P_CAMERA.copy()
+        if rng is not None:
+            dt = np.clip(rng.normal(0.0, JITTER_TRANSLATION_M, 3), -1.5 * JITTER_TRANSLATION_M,
+                         1.5 * JITTER_TRANSLATION_M)
+            axis = rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            angle = rng.uniform(0.0, JITTER_ROTATION_RAD)
+            r = cam.small_rotation(axis * angle) @ r
+            t = t + dt
+        return r, t
+
+    def capture(self, rng: np.random.Generator | None = None) -> CameraFrame:
+        """Render the ZED left camera now (see CameraFrame). Without rng: the nominal camera
+        and light; with rng: random light direction/colour/ambient and a small pose jitter
+        (dataset making). Depth noise (cfg.depth_noise_sigma_m on camera z) is always applied,
+        drawn from rng when given, else from the world's own seeded generator."""
+        self._check_open()
+        r, t = self.camera_pose(rng)
+        view = cam.view_matrix(r, t)
+        w, h = self.pinhole.width, self.pinhole.height
+        light = dict(lightDirection=[0.4, 0.9, 1.0], lightColor=[1.0, 1.0, 1.0],
+                     lightAmbientCoeff=0.55, lightDiffuseCoeff=0.5, lightSpecularCoeff=0.05)
+        if rng is not None:
+            d = rng.normal(size=3)
+            d[2] = abs(d[2]) + 0.5
+            light = dict(lightDirection=(d / np.linalg.norm(d)).tolist(),
+                         lightColor=rng.uniform(0.8, 1.0, 3).tolist(),
+                         lightAmbientCoeff=float(rng.uniform(0.35, 0.7)),
+                         lightDiffuseCoeff=float(rng.uniform(0.3, 0.7)),
+                         lightSpecularCoeff=float(rng.uniform(0.0, 0.2)))
+        out = pb.getCameraImage(w, h, view, self._proj, shadow=int(self.cfg.shadows),
+                                renderer=self.renderer.flag, physicsClientId=self.client, **light)
+        rgb = np.asarray(out[2], np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+        depth = np.asarray(out[3], np.float32).reshape(h, w)
+        seg_raw = np.asarray(out[4], np.int64).reshape(h, w)
+        z = cam.depth_buffer_to_z(depth, self.cfg.near_m, self.cfg.far_m).astype(np.float32)
+        nothing = (seg_raw < 0) | (depth >= 1.0 - 1e-7)
+        sigma = self.cfg.depth_noise_sigma_m
+        if sigma > 0:
+            noise_rng = rng if rng is not None else self._noise_rng
+            z = z + noise_rng.normal(0.0, sigma, z.shape).astype(np.float32)
+        z[nothing] = np.nan
+        points = self._rays.points(z)
+        seg = np.full((h, w), -1, np.int32)
+        inside = (seg_raw >= 0) & (seg_raw < len(self._seg_lut))
+        seg[inside] = self._seg_lut[seg_raw[inside]]
+        return CameraFrame(rgb=rgb, points_cam=points, segmentation=seg, fx=self.pinhole.fx,
+                           fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
+                           stamp_s=self.time_s)
+
+    # --- life -----------------------------------------------------------------------------
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("this SimWorld is closed")
+
+    def close(self) -> None:
+        """Disconnect the physics client (idempotent)."""
+        if not self._closed:
+            self.renderer.close()
+            pb.disconnect(physicsClientId=self.client)
+            self._closed = True
+
+    def __enter__(self) -> "SimWorld":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass
