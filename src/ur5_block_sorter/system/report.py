@@ -1,0 +1,118 @@
+"""The demo's report: report.json from the client's episode and the ground truth before and after,
+and the top view of the table and strip (matplotlib, headless)."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Sequence
+
+from ur5_block_sorter import world
+from ur5_block_sorter.block_classes import BLOCK_CLASSES, block_class
+from ur5_block_sorter.evaluation import TruePose, judge_block
+
+
+def _nearest_detection(records: Sequence[dict], truth: TruePose) -> dict | None:
+    """The client's placed record of this block: same class, detected start nearest the truth."""
+    best, best_d = None, math.inf
+    for rec in records:
+        block = rec["block"]
+        if block["class_name"] != truth.class_name or not rec["placed"]:
+            continue
+        d = math.dist(block["position_m"][:2], truth.position_m[:2])
+        if d < best_d:
+            best, best_d = rec, d
+    return best if best_d < 0.05 else None
+
+
+def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequence[TruePose],
+                 meta: dict[str, Any]) -> dict[str, Any]:
+    """report.json content. `start` and `final` list the same bodies in the same order."""
+    blocks = []
+    for before, after in zip(start, final):
+        verdict = judge_block(after)
+        rec = _nearest_detection(episode.get("records", []), before)
+        blocks.append({
+            "class": before.class_name,
+            "true_start": {"position_m": list(before.position_m), "yaw_rad": before.yaw_rad},
+            "detected_start": None if rec is None else {
+                "position_m": rec["block"]["position_m"], "yaw_rad": rec["block"]["yaw_rad"],
+                "error_mm": 1000 * math.dist(rec["block"]["position_m"][:2], before.position_m[:2])},
+            "final": {"position_m": list(after.position_m), "yaw_rad": after.yaw_rad},
+            "slot_position_m": list(verdict.slot_position_m),
+            "slot_error_mm": 1000 * verdict.slot_error_m,
+            "yaw_error_deg": math.degrees(verdict.yaw_error_rad),
+            "on_strip": verdict.on_strip,
+            "success": verdict.success,
+            "vision_round": None if rec is None else rec["round_index"],
+            "motion_s": None if rec is None else rec["motion_s"],
+            "plan_wall_s": None if rec is None else rec["plan_wall_s"],
+        })
+    n_ok = sum(b["success"] for b in blocks)
+    return {
+        **meta,
+        "finished": episode.get("finished", False),
+        "reason": episode.get("reason", ""),
+        "vision_rounds": episode.get("rounds", 0),
+        "attempts": len(episode.get("records", [])),
+        "blocks": blocks,
+        "success_rate": n_ok / len(blocks) if blocks else 1.0,
+        "skipped": [{"class": r["block"]["class_name"], "round": r["round_index"],
+                     "message": r["message"]} for r in episode.get("records", []) if not r["placed"]],
+    }
+
+
+def write_report(report: dict[str, Any], path: Path) -> None:
+    Path(path).write_text(json.dumps(report, indent=2))
+
+
+def draw_top_view(report: dict[str, Any], path: Path) -> None:
+    """Top view (world x right, y up): the table, the strip, each class's slot and where each
+    block ended (green: success, red: not)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon, Rectangle
+
+    fig, ax = plt.subplots(figsize=(9, 7.5))
+    x0, x1 = world.TABLE_X_RANGE_M
+    y0, y1 = world.TABLE_Y_RANGE_M
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color="#d9c7a7", zorder=0))
+    cx, cy, _ = world.STRIP_CENTRE_M
+    sx, sy, _ = world.STRIP_SIZE_M
+    ax.add_patch(Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, color="#a58e6a", zorder=1))
+    for cls in BLOCK_CLASSES:
+        x, y, _ = cls.slot_position_m()
+        ax.add_patch(_footprint(x, y, math.pi / 2, cls.length_m, cls.width_m, Polygon,
+                                fill=False, ls="--", ec="k", lw=0.8, zorder=2))
+        ax.text(x, y - 0.085, cls.name, rotation=90, ha="center", va="top", fontsize=6)
+    for b in report["blocks"]:
+        cls = block_class(b["class"])
+        colour = "#2a9d3a" if b["success"] else "#d0342c"
+        sx0, sy0, _ = b["true_start"]["position_m"]
+        fx, fy, _ = b["final"]["position_m"]
+        ax.add_patch(_footprint(sx0, sy0, b["true_start"]["yaw_rad"], cls.length_m, cls.width_m,
+                                Polygon, fill=False, ec="#555", lw=0.8, zorder=2))
+        ax.add_patch(_footprint(fx, fy, b["final"]["yaw_rad"], cls.length_m, cls.width_m, Polygon,
+                                color=colour, alpha=0.8, zorder=3))
+        ax.annotate("", (fx, fy), (sx0, sy0), arrowprops=dict(arrowstyle="->", color="#555",
+                                                              lw=0.6), zorder=2)
+    ax.set_xlim(-0.05, 1.05)
+    ax.set_ylim(-0.05, 0.85)
+    ax.set_aspect("equal")
+    ax.set_xlabel("world x (m)")
+    ax.set_ylabel("world y (m)")
+    ok = sum(b["success"] for b in report["blocks"])
+    ax.set_title(f"top view: {ok}/{len(report['blocks'])} blocks in their slots "
+                 "(grey outline: start, filled: end)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _footprint(x, y, yaw, length, width, polygon_cls, **kwargs):
+    c, s = math.cos(yaw), math.sin(yaw)
+    corners = [(x + c * dx - s * dy, y + s * dx + c * dy)
+               for dx, dy in ((length / 2, width / 2), (-length / 2, width / 2),
+                              (-length / 2, -width / 2), (length / 2, -width / 2))]
+    return polygon_cls(corners, closed=True, **kwargs)
