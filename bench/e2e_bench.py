@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""End-to-end benchmark: whole episodes, headless, judged by the simulation's ground truth.
+
+For scene i (seed = --seed + i) it runs scripts/start_system with --blocks B on a private master
+port and reads its report.json: a block succeeds when it rests on the strip within 1 cm of its
+class slot's centre and 5 degrees of the slot's yaw (modulo symmetry).
+
+Last line, JSON: success_rate, blocks, sim_s_per_block, wall_s_per_block, real_time_factor,
+vision_rounds_per_block, peak_rss_mb (all nodes together), plus scenes and failures.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: float) -> dict:
+    run_dir = out_dir / f"seed_{seed}"
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{_free_port()}")
+    argv = [sys.executable, str(ROOT / "scripts" / "start_system"), "--seed", str(seed),
+            "--blocks", str(blocks), "--noise", str(noise), "--run-dir", str(run_dir),
+            "--timeout", str(timeout_s)]
+    with open(out_dir / f"seed_{seed}.out", "w") as log:
+        subprocess.run(argv, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s + 120)
+    report_path = run_dir / "report.json"
+    if not report_path.exists():
+        return {"seed": seed, "error": f"no report; see {out_dir / f'seed_{seed}.out'}"}
+    return json.loads(report_path.read_text())
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scenes", type=int, default=3)
+    p.add_argument("--blocks", type=int, default=8)
+    p.add_argument("--noise", type=float, default=0.002)
+    p.add_argument("--timeout", type=float, default=900.0, help="wall seconds per episode")
+    p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "e2e")
+    args = p.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    reports = []
+    for i in range(args.scenes):
+        report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout)
+        reports.append(report)
+        ok = sum(b["success"] for b in report.get("blocks", []))
+        print(f"seed {args.seed + i}: {ok}/{len(report.get('blocks', []))} blocks in their slots"
+              f"{'  ERROR ' + report['error'] if 'error' in report else ''}", flush=True)
+
+    n_blocks = args.scenes * args.blocks
+    n_ok = sum(b["success"] for r in reports for b in r.get("blocks", []))
+    sim_s = sum(r.get("episode_sim_s", 0.0) for r in reports)
+    wall_s = sum(r.get("episode_wall_s", 0.0) for r in reports)
+    rounds = sum(r.get("vision_rounds", 0) for r in reports)
+    print(json.dumps({
+        "success_rate": n_ok / n_blocks if n_blocks else 0.0,
+        "blocks": n_blocks,
+        "sim_s_per_block": sim_s / n_blocks if n_blocks else None,
+        "wall_s_per_block": wall_s / n_blocks if n_blocks else None,
+        "real_time_factor": sim_s / wall_s if wall_s else None,
+        "vision_rounds_per_block": rounds / n_blocks if n_blocks else None,
+        "peak_rss_mb": max((r.get("peak_rss_mb", 0.0) for r in reports), default=0.0),
+        "scenes": args.scenes,
+        "failures": sum("error" in r for r in reports),
+    }))
+
+
+if __name__ == "__main__":
+    main()
