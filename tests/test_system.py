@@ -1,0 +1,203 @@
+"""The whole system under a private roscore with the real nodes: episodes end with every block
+in its slot, even when the vision node is restarted mid-episode or a block is knocked out of
+the gripper; start_system stops what it started and listens on loopback only."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+import rosgraph
+
+from ros_harness import REPO_ROOT, NodeProcess, RosMaster, python_node, script
+from ur5_block_sorter.evaluation import TruePose, judge_block
+from ur5_block_sorter.frames import quaternion_to_yaw
+
+pytestmark = pytest.mark.timeout(600)
+
+EPISODE_TIMEOUT_S = 240.0
+
+
+class System:
+    """sim, movement and vision nodes against the session's master."""
+
+    def __init__(self, master: RosMaster, log_dir: Path) -> None:
+        self.master = master
+        self.log_dir = log_dir
+        self.nodes: dict[str, NodeProcess] = {}
+        rosgraph.Master("/pytest_system", master_uri=master.uri).setParam("/use_sim_time", True)
+
+    def start(self, name: str, *params: str) -> NodeProcess:
+        node = NodeProcess(python_node(script(name), *params), self.master.env,
+                           self.log_dir / f"{name}-{len(self.nodes)}.log", name=name).start()
+        self.nodes[name] = node
+        return node
+
+    def stop(self) -> None:
+        for node in reversed(list(self.nodes.values())):
+            node.stop()
+
+
+@pytest.fixture(scope="module")
+def system(ros_master, tmp_path_factory):
+    sys_ = System(ros_master, tmp_path_factory.mktemp("system_logs"))
+    try:
+        sys_.start("sim_node", "_blocks:=2", "_seed:=1").wait_for_service("/sim/reset", 90)
+        sys_.start("movement_node").wait_for_service("/movement_handler", 60)
+        sys_.start("vision_node").wait_for_service("/vision", 120)
+        yield sys_
+    finally:
+        sys_.stop()
+
+
+def reset_scene(rospy, seed: int, n_blocks: int) -> None:
+    from ur5_block_sorter.srv import SimReset
+    res = rospy.ServiceProxy("/sim/reset", SimReset)(seed=seed, n_blocks=n_blocks, classes=[])
+    assert res.ok, res.message
+
+
+def ground_truth(rospy) -> list[TruePose]:
+    from ur5_block_sorter.srv import SimGroundTruth
+    res = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)()
+    return [TruePose(n, (p.position.x, p.position.y, p.position.z),
+                     quaternion_to_yaw(p.orientation.x, p.orientation.y, p.orientation.z,
+                                       p.orientation.w))
+            for n, p in zip(res.class_names, res.poses)]
+
+
+def start_client(system: System, tmp_path: Path, *params: str) -> tuple[NodeProcess, Path]:
+    result = tmp_path / "client_result.json"
+    client = system.start("client_node", f"_result_path:={result}", *params)
+    return client, result
+
+
+def wait_exit(node: NodeProcess, timeout_s: float) -> int:
+    deadline = time.monotonic() + timeout_s
+    while node.running():
+        if time.monotonic() > deadline:
+            node.stop()
+            pytest.fail(f"{node.name} did not finish within {timeout_s} s; log:\n{node.log()}")
+        time.sleep(0.5)
+    return node.returncode
+
+
+def assert_all_in_slots(rospy, client: NodeProcess) -> None:
+    verdicts = [judge_block(t) for t in ground_truth(rospy)]
+    failed = [v for v in verdicts if not v.success]
+    assert not failed, f"blocks not in their slots: {failed}\nclient log:\n{client.log()}"
+
+
+def test_two_block_episode_ends_with_both_in_their_slots(rospy_node, system, tmp_path):
+    reset_scene(rospy_node, seed=101, n_blocks=2)
+    client, result_path = start_client(system, tmp_path)
+    assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
+    result = json.loads(result_path.read_text())
+    assert result["finished"] and len([r for r in result["records"] if r["placed"]]) >= 2
+    assert_all_in_slots(rospy_node, client)
+
+
+def test_episode_completes_when_the_vision_node_is_restarted(rospy_node, system, tmp_path):
+    reset_scene(rospy_node, seed=102, n_blocks=2)
+    client, _ = start_client(system, tmp_path, "_vision_attempts:=60")
+    # Wait until the first block stands on the strip, then kill vision and bring it back.
+    deadline = time.monotonic() + EPISODE_TIMEOUT_S
+    while not any(judge_block(t).on_strip for t in ground_truth(rospy_node)):
+        assert client.running(), client.log()
+        assert time.monotonic() < deadline, "no block reached the strip"
+        time.sleep(0.3)
+    system.nodes["vision_node"].stop()
+    time.sleep(1.0)
+    system.start("vision_node").wait_for_service("/vision", 120)
+    assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
+    assert_all_in_slots(rospy_node, client)
+
+
+def test_a_block_knocked_out_of_the_gripper_is_placed_in_a_later_round(rospy_node, system, tmp_path):
+    from ur5_block_sorter.srv import SimKnockGrasped
+    reset_scene(rospy_node, seed=103, n_blocks=1)
+    client, result_path = start_client(system, tmp_path)
+    knock = rospy_node.ServiceProxy("/sim/knock_grasped", SimKnockGrasped)
+    deadline = time.monotonic() + EPISODE_TIMEOUT_S
+    while True:  # wait for the grasp, then knock the block away
+        assert client.running(), client.log()
+        assert time.monotonic() < deadline, "the block was never grasped"
+        truth = ground_truth(rospy_node)[0]
+        if truth.position_m[2] > 0.95 and not judge_block(truth).on_strip:
+            res = knock()
+            if res.ok:
+                break
+        time.sleep(0.05)
+    assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
+    result = json.loads(result_path.read_text())
+    assert result["rounds"] >= 3, "the knocked block must be found again in a later round"
+    assert_all_in_slots(rospy_node, client)
+
+
+def _listening_sockets(pids: set[int]) -> list:
+    return [c for c in psutil.net_connections(kind="inet")
+            if c.status == psutil.CONN_LISTEN and c.pid in pids]
+
+
+def _tree(pid: int) -> set[int]:
+    root = psutil.Process(pid)
+    return {root.pid, *(p.pid for p in root.children(recursive=True))}
+
+
+def test_start_system_listens_on_loopback_and_stops_only_what_it_started(tmp_path):
+    bystander = subprocess.Popen(["sleep", "600"], start_new_session=True)
+    port = RosMaster().port
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
+    proc = subprocess.Popen(
+        [sys.executable, str(script("start_system")), "--keep-alive", "--blocks", "1",
+         "--run-dir", str(tmp_path / "run")], env=env, stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        lines = []
+        deadline = time.monotonic() + 240
+        for line in proc.stdout:
+            lines.append(line)
+            if "services are up" in line:
+                break
+            assert time.monotonic() < deadline, "".join(lines)
+        else:
+            pytest.fail("start_system ended early:\n" + "".join(lines))
+        pids = _tree(proc.pid)
+        assert len(pids) >= 5, "roscore, sim, movement and vision nodes expected"
+        sockets = _listening_sockets(pids)
+        assert sockets, "the nodes must listen somewhere"
+        exposed = [c for c in sockets if c.laddr.ip not in ("127.0.0.1", "::1")]
+        assert not exposed, f"sockets listening beyond loopback: {exposed}"
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)
+        time.sleep(0.5)
+        alive = [p for p in pids if psutil.pid_exists(p) and psutil.Process(p).status() != "zombie"]
+        assert not alive, f"processes left running: {alive}"
+        assert bystander.poll() is None, "start_system must not stop what it did not start"
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+        bystander.kill()
+
+
+def test_start_system_leaves_a_running_master_alone(tmp_path):
+    master = RosMaster(ros_home=tmp_path / "ros_home").start()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, str(script("start_system")), "--keep-alive", "--blocks", "1",
+             "--run-dir", str(tmp_path / "run")], env=master.env, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        for line in proc.stdout:
+            if "services are up" in line or "error" in line:
+                break
+        assert "services are up" in line, line
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)
+        assert master.is_up(), "the master start_system did not start must survive it"
+    finally:
+        master.stop()
