@@ -1,0 +1,160 @@
+"""From the camera's organised cloud to world points of the table region and the slice.
+
+Frames: the cloud is in the ZED left optical frame (x right, y down, z forward, metres), organised
+H x W (pixel (u, v) -> points[v, u]); world = table frame, z up (SPEC.md), p_world = R p_cam + t
+(`frames.camera_to_world`).
+
+Steps (report section 1.2, with the choices written here):
+1. Only the table region of the image is used: at 1280 x 720 the table top spans about u 459-1148,
+   v 274-604; the region is that rectangle widened by `REGION_MARGIN_PX` (tops of blocks at the
+   far edge stand above the table's far edge in the image) and scaled with the image size.
+2. Depth de-noising (`median_px` 3 or 5): a median of the optical-frame depth over the pixel's
+   neighbours, the point moved along its ray. The median keeps depth steps (block/table edges)
+   sharp. Without it, at depth sigma 7 mm (height noise of a table point about 3.5 mm) a quarter
+   of the table's points fall into the slice and DBSCAN finds blocks everywhere; a 5x5 median
+   brings the noise to about a quarter. By default (`median_px = -1`) the window is chosen from
+   the measured height noise of the table points: 3x3 below AUTO_MEDIAN_NOISE_M, else 5x5
+   (a 5x5 window costs the slice's corners some sharpness, which the report's method feels).
+3. Points to the world frame; only those above the work area (x in [-0.02, 1.02], y in
+   [WORK_Y_MIN_M, 0.82]) are kept: y >= 0.165 leaves out the elevated strip (y up to 0.155) and
+   the back wall, where no block is spawned (the arm's spawn region starts at y = 0.2).
+4. The slice: world z in [z_lo, z_hi]. The report sliced at z = 0.875 with a dictionary keyed by
+   z; a band is the same idea without the exact-float key. Default band [0.874, 0.884]: its bottom
+   is 4 mm above the table top (2 sigma of the height noise a table point has at depth
+   sigma 2 mm, the ray being about 30 degrees below horizontal), its top 5 mm below the top of the
+   lowest (Z1, 0.019 m) blocks, so that the slice holds only the side faces the camera sees.
+5. Object points: everything between `object_z_min_m` and `object_z_max_m` above the work area
+   (side faces, top faces, studs) - what the footprint fit uses.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ur5_block_sorter import frames, world
+
+#: Table region of the image at 1280 x 720 (pixels, inclusive): u0, v0, u1, v1.
+TABLE_REGION_1280x720: tuple[int, int, int, int] = (459, 274, 1148, 604)
+REGION_MARGIN_PX: int = 24
+WORK_X_RANGE_M: tuple[float, float] = (-0.02, 1.02)
+WORK_Y_MIN_M: float = 0.165
+WORK_Y_MAX_M: float = 0.82
+#: Height noise of the table points (m, robust sigma) above which the 5x5 median is used.
+AUTO_MEDIAN_NOISE_M: float = 0.002
+
+
+@dataclass(frozen=True)
+class CloudConfig:
+    """Parameters of the cloud stage (metres, world z)."""
+
+    slice_z_lo_m: float = world.TABLE_TOP_Z_M + 0.004
+    slice_z_hi_m: float = world.TABLE_TOP_Z_M + 0.014
+    object_z_min_m: float = world.TABLE_TOP_Z_M + 0.004
+    object_z_max_m: float = world.TABLE_TOP_Z_M + 0.06
+    median_px: int = -1  # 0 = no de-noising; 3 or 5 = median window of the depth; -1 = auto
+
+    def __post_init__(self) -> None:
+        if self.median_px not in (-1, 0, 3, 5):
+            raise ValueError(f"median_px must be -1 (auto), 0, 3 or 5, got {self.median_px}")
+        if not self.slice_z_lo_m < self.slice_z_hi_m:
+            raise ValueError("slice_z_lo_m must be below slice_z_hi_m")
+
+
+@dataclass
+class PreparedCloud:
+    """World points of the table region, flattened, with the pixel each came from.
+
+    points_world: (N, 3) metres, world frame; pixels_uv: (N, 2) int (u, v) full-image pixels;
+    in_slice / is_object: (N,) bool masks of the slice and of the object points."""
+
+    points_world: np.ndarray
+    pixels_uv: np.ndarray
+    in_slice: np.ndarray
+    is_object: np.ndarray
+    median_px: int = 0
+    table_noise_m: float = float("nan")
+
+    @property
+    def slice_points(self) -> np.ndarray:
+        return self.points_world[self.in_slice]
+
+    @property
+    def object_points(self) -> np.ndarray:
+        return self.points_world[self.is_object]
+
+    @property
+    def slice_empty(self) -> bool:
+        return not bool(self.in_slice.any())
+
+
+def table_region(width: int, height: int, margin_px: int = REGION_MARGIN_PX) -> tuple[int, int, int, int]:
+    """(u0, v0, u1, v1) of the table region (half-open u0..u1, v0..v1) for an image width x height."""
+    su, sv = width / 1280.0, height / 720.0
+    u0, v0, u1, v1 = TABLE_REGION_1280x720
+    return (max(0, int((u0 - margin_px) * su)), max(0, int((v0 - margin_px) * sv)),
+            min(width, int(np.ceil((u1 + 1 + margin_px) * su))),
+            min(height, int(np.ceil((v1 + 1 + margin_px) * sv))))
+
+
+def check_cloud(points_cam: np.ndarray, width: int | None = None, height: int | None = None) -> None:
+    """ValueError unless `points_cam` is an organised (H, W, 3) float cloud (of the image's size)."""
+    if not isinstance(points_cam, np.ndarray) or points_cam.ndim != 3 or points_cam.shape[2] != 3:
+        shape = getattr(points_cam, "shape", None)
+        raise ValueError(f"the cloud must be organised H x W x 3 (x, y, z), got shape {shape}")
+    if width is not None and height is not None and points_cam.shape[:2] != (height, width):
+        raise ValueError(f"cloud is {points_cam.shape[1]}x{points_cam.shape[0]} but the image is "
+                         f"{width}x{height}: they must be the same size")
+
+
+def denoise_depth(points_cam: np.ndarray, median_px: int) -> np.ndarray:
+    """Points (H, W, 3, camera frame) moved along their rays to the median depth of their
+    median_px x median_px neighbourhood. NaN pixels stay NaN (and count as far away)."""
+    if median_px == 0:
+        return points_cam
+    z = points_cam[..., 2].astype(np.float32)
+    valid = np.isfinite(z) & (z > 0)
+    z_filled = np.where(valid, z, np.float32(100.0))
+    z_med = cv2.medianBlur(np.ascontiguousarray(z_filled), median_px)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(valid & (z_med < 50.0), z_med / z, np.nan)
+    return points_cam * scale[..., None].astype(points_cam.dtype)
+
+
+def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> PreparedCloud:
+    """The table region of an organised camera-frame cloud, in the world frame, with its masks."""
+    check_cloud(points_cam)
+    height, width = points_cam.shape[:2]
+    u0, v0, u1, v1 = table_region(width, height)
+    region = points_cam[v0:v1, u0:u1]
+    table_noise = table_height_noise(region)
+    median_px = config.median_px
+    if median_px < 0:
+        median_px = 3 if table_noise < AUTO_MEDIAN_NOISE_M else 5
+    region = denoise_depth(region, median_px)
+    vv, uu = np.mgrid[v0:v1, u0:u1]
+    flat = region.reshape(-1, 3).astype(np.float64)
+    finite = np.isfinite(flat).all(axis=1)
+    pts = frames.camera_to_world(flat[finite])
+    pix = np.c_[uu.reshape(-1)[finite], vv.reshape(-1)[finite]]
+    x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    in_work = (x >= WORK_X_RANGE_M[0]) & (x <= WORK_X_RANGE_M[1]) & (y >= WORK_Y_MIN_M) & (y <= WORK_Y_MAX_M)
+    pts, pix, z = pts[in_work], pix[in_work], z[in_work]
+    in_slice = (z >= config.slice_z_lo_m) & (z <= config.slice_z_hi_m)
+    is_object = (z >= config.object_z_min_m) & (z <= config.object_z_max_m)
+    return PreparedCloud(pts, pix, in_slice, is_object, median_px, table_noise)
+
+
+def table_height_noise(region_cam: np.ndarray, stride: int = 3) -> float:
+    """Robust standard deviation (metres) of the world height of the table points of a region of
+    the raw cloud (every `stride`-th pixel; points within 15 mm of the table top; 1.4826 MAD)."""
+    sub = region_cam[::stride, ::stride].reshape(-1, 3)
+    sub = sub[np.isfinite(sub).all(axis=1)]
+    if len(sub) == 0:
+        return float("nan")
+    z = frames.camera_to_world(sub.astype(np.float64))[:, 2] - world.TABLE_TOP_Z_M
+    z = z[np.abs(z) < 0.015]
+    if len(z) < 50:
+        return float("nan")
+    return float(1.4826 * np.median(np.abs(z - np.median(z))))

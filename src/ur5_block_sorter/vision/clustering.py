@@ -1,0 +1,57 @@
+"""DBSCAN (scikit-learn) of world points into one cluster per block, in the table plane.
+
+Points are clustered on their world (x, y) only: every point of a block (side faces in the slice,
+top face, studs) projects into its footprint, and blocks are spawned with gaps >= 1 cm.
+`eps_m` must exceed the spacing of neighbouring points on a face seen at a grazing angle
+(SPEC.md: a 31 mm edge along world x spans only 4 px at the far table edge at 1280 x 720, i.e.
+about 8 mm per pixel), and stay below the gap between blocks: 9 mm by default.
+Clusters with fewer than `min_points` points (stray points, slivers of a hidden face) are dropped.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.cluster import DBSCAN
+
+
+@dataclass(frozen=True)
+class ClusterConfig:
+    """DBSCAN radius (metres, world xy), its core-point count, and the smallest cluster kept."""
+
+    eps_m: float = 0.009
+    min_samples: int = 4
+    min_points: int = 15
+    cell_m: float = 0.002  # points are binned in cells this size before DBSCAN (speed); 0 = off
+
+
+def _grid_dbscan(xy: np.ndarray, config: ClusterConfig) -> np.ndarray:
+    """DBSCAN labels of the points, computed on the occupied cells of a `cell_m` grid (each cell
+    weighted by its point count, at its points' mean), then handed back to the points. With
+    cells 4x smaller than eps this changes the neighbourhoods by at most a cell's diagonal and
+    makes the clustering 5-10x faster on the 5-10 thousand points of a scene."""
+    if config.cell_m <= 0:
+        return DBSCAN(eps=config.eps_m, min_samples=config.min_samples).fit_predict(xy)
+    keys = np.floor(xy / config.cell_m).astype(np.int64)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    centres = np.zeros((counts.size, 2))
+    np.add.at(centres, inverse, xy)
+    centres /= counts[:, None]
+    cell_labels = DBSCAN(eps=config.eps_m, min_samples=config.min_samples).fit_predict(
+        centres, sample_weight=counts)
+    return cell_labels[inverse]
+
+
+def cluster_xy(points: np.ndarray, config: ClusterConfig = ClusterConfig()) -> list[np.ndarray]:
+    """Index arrays into `points` (N, >=2; world x, y first), one per cluster, largest first."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] < 2:
+        raise ValueError(f"points must be (N, 2) or (N, 3), got shape {pts.shape}")
+    if len(pts) < config.min_points:
+        return []
+    labels = _grid_dbscan(pts[:, :2], config)
+    clusters = [np.flatnonzero(labels == k) for k in range(labels.max() + 1)]
+    clusters = [c for c in clusters if c.size >= config.min_points]
+    clusters.sort(key=lambda c: -c.size)
+    return clusters

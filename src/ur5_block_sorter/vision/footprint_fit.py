@@ -1,0 +1,135 @@
+"""The better estimator: the class's known footprint rectangle fitted to all of a block's points.
+
+The report's method uses a few slice points (the far ends A and B of the visible sides), so the
+pixel spacing (up to 8 mm per pixel along world x at the far edge) and the noise of those two
+points go straight into the centre. Here every point of the block takes part:
+- side points (world z below the lowest point of the block's top, see `side_band_height_m`) lie
+  on the visible side faces, so their signed distance to the rectangle's boundary should be zero;
+- top points (top face, studs, chamfers/fillets) lie inside the footprint, so only their distance
+  outside the rectangle counts.
+The rectangle (length x width of the class, world xy) has three unknowns: centre (x, y) and yaw.
+They minimise the sum of Huber-weighted squared residuals, by Gauss-Newton with a numerical
+Jacobian (a few ms for a few hundred points), started from OpenCV's minimum-area rectangle of
+the points at its two orientations (one for a square) and the best end kept.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ur5_block_sorter import block_classes, world
+from ur5_block_sorter.vision.vertices import wrap_half_pi
+
+
+@dataclass(frozen=True)
+class FootprintFit:
+    """Fitted pose (world xy metres, yaw rad in [-pi/2, pi/2)) and how well the points agree.
+
+    rms_m: root mean square residual; extents_m: the points' extent along the fitted long and
+    short axes (what the block shows of its length and width); inside_share: share of the points
+    within 3 mm of the rectangle."""
+
+    centre_xy: np.ndarray
+    yaw_rad: float
+    rms_m: float
+    extents_m: tuple[float, float]
+    inside_share: float
+
+    def sides_match(self, length_m: float, width_m: float, tol_m: float) -> bool:
+        """True when the points span the class's length and width (within tol)."""
+        return abs(self.extents_m[0] - length_m) <= tol_m and abs(self.extents_m[1] - width_m) <= tol_m
+
+
+def _residuals(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray) -> np.ndarray:
+    cx, cy, yaw = params
+    cs, sn = math.cos(yaw), math.sin(yaw)
+    dx, dy = xy[:, 0] - cx, xy[:, 1] - cy
+    qx = np.abs(cs * dx + sn * dy) - half[0]
+    qy = np.abs(-sn * dx + cs * dy) - half[1]
+    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+    signed = np.where((qx > 0) | (qy > 0), outside, np.maximum(qx, qy))
+    return np.where(is_side, signed, outside)
+
+
+def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
+                  huber_m: float, iterations: int = 15) -> tuple[np.ndarray, float]:
+    steps = np.array([1e-4, 1e-4, 1e-3])
+    for _ in range(iterations):
+        r = _residuals(params, xy, is_side, half)
+        a = np.abs(r)
+        w = np.where(a <= huber_m, 1.0, huber_m / np.maximum(a, 1e-12))
+        jac = np.empty((len(r), 3))
+        for k in range(3):
+            p = params.copy()
+            p[k] += steps[k]
+            jac[:, k] = (_residuals(p, xy, is_side, half) - r) / steps[k]
+        jw = jac * w[:, None]
+        h = jw.T @ jac + 1e-9 * np.eye(3)
+        g = jw.T @ r
+        delta = -np.linalg.solve(h, g)
+        delta[:2] = np.clip(delta[:2], -0.01, 0.01)
+        delta[2] = np.clip(delta[2], -0.2, 0.2)
+        params = params + delta
+        if abs(delta[0]) < 1e-6 and abs(delta[1]) < 1e-6 and abs(delta[2]) < 1e-5:
+            break
+    r = _residuals(params, xy, is_side, half)
+    a = np.abs(r)
+    cost = float(np.sum(np.where(a <= huber_m, 0.5 * a ** 2, huber_m * (a - 0.5 * huber_m))))
+    return params, cost
+
+
+def side_band_height_m(cls: block_classes.BlockClass) -> float:
+    """Height above the table (m) below which a block's points can only be on its side faces:
+    4 mm under a flat top; for a CHAMFER/FILLET/TWINFILLET top (sloping down to 25 % of the body
+    height, sim.block_models) 1 mm under the low end of the slope."""
+    if cls.top == "STUDS":
+        return cls.height_m - 0.004
+    return 0.25 * cls.height_m - 0.001
+
+
+def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band_m: float,
+                  huber_m: float = 0.003, extra_inits: list[tuple[float, float, float]] | None = None
+                  ) -> FootprintFit:
+    """Fit the length x width rectangle to a block's world points (N, 3; metres).
+
+    Points lower than `side_band_m` above the table count as side points (`side_band_height_m`);
+    `extra_inits` adds (x, y, yaw) starting poses (e.g. the report's estimate)."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 5:
+        raise ValueError(f"need at least 5 points of shape (N, 3), got {pts.shape}")
+    if not (length_m > 0 and width_m > 0 and length_m >= width_m):
+        raise ValueError(f"bad footprint {length_m} x {width_m} m (length >= width > 0)")
+    xy = pts[:, :2]
+    is_side = pts[:, 2] < world.TABLE_TOP_Z_M + side_band_m
+    half = np.array([length_m / 2, width_m / 2])
+
+    (rcx, rcy), (rw, rh), rangle = cv2.minAreaRect(xy.astype(np.float32))
+    angle = math.radians(rangle)
+    if rh > rw:
+        angle += math.pi / 2
+    # minAreaRect's centre is that of the visible part; a hidden part lies behind it (away from
+    # the camera), so start also from there.
+    inits = []
+    turns = [0.0] if math.isclose(length_m, width_m) else [0.0, math.pi / 2]
+    for turn in turns:
+        inits.append((rcx, rcy, angle + turn))
+    inits.extend(extra_inits or [])
+
+    best: tuple[np.ndarray, float] | None = None
+    for init in inits:
+        params, cost = _gauss_newton(np.array(init, dtype=float), xy, is_side, half, huber_m)
+        if best is None or cost < best[1]:
+            best = (params, cost)
+    params, _ = best
+    r = _residuals(params, xy, is_side, half)
+    cs, sn = math.cos(params[2]), math.sin(params[2])
+    local_x = (xy - params[:2]) @ np.array([cs, sn])
+    local_y = (xy - params[:2]) @ np.array([-sn, cs])
+    extents = (float(np.percentile(local_x, 99.5) - np.percentile(local_x, 0.5)),
+               float(np.percentile(local_y, 99.5) - np.percentile(local_y, 0.5)))
+    yaw = wrap_half_pi(float(params[2]))
+    return FootprintFit(np.array(params[:2]), yaw, float(np.sqrt(np.mean(r ** 2))), extents,
+                        float(np.mean(np.abs(r) <= 0.003)))

@@ -1,0 +1,194 @@
+"""One vision request: image + organised cloud -> the well-detected blocks (report section 1).
+
+The detector runs in its own thread while the cloud is processed (the report threaded it: the
+cloud takes about twice the detector's time). Two estimators, same clustering/fusion rules:
+- "report": DBSCAN of the slice, the vertex method of `vertices` (centre = midpoint of AB, yaw
+  of the longest side), the special case of a single visible side;
+- "fit" (default): DBSCAN of all the points above the table (side faces, tops, studs), the
+  class's footprint fitted to all of them (`footprint_fit`); its pose needs no special case for a
+  single visible side (the top face shows the other dimension), so a well-fitted block whose
+  points span its class's size is well detected whichever sides the camera sees.
+No rospy here: `scripts/vision_node` wires it.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import time
+from dataclasses import dataclass, field
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from ur5_block_sorter import block_classes
+from ur5_block_sorter.vision import cloud as cloud_mod
+from ur5_block_sorter.vision import clustering, footprint_fit, fusion, vertices
+
+METHODS: tuple[str, ...] = ("fit", "report")
+
+
+class DetectorLike(Protocol):
+    def predict(self, image_rgb: np.ndarray) -> list: ...
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """The estimator ("fit" or "report") and the parameters of every stage."""
+
+    method: str = "fit"
+    cloud: cloud_mod.CloudConfig = cloud_mod.CloudConfig()
+    clusters: clustering.ClusterConfig = clustering.ClusterConfig()
+    fusion: fusion.FusionConfig = fusion.FusionConfig()
+    line_tol_m: float = 0.006
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(METHODS)}")
+
+
+@dataclass(frozen=True)
+class BlockEstimate:
+    """A block returned to the manipulator: world frame, metres, radians (yaw of the long side
+    about world z, in [-pi/2, pi/2)); position = body centre, z from the class name."""
+
+    class_name: str
+    position_m: tuple[float, float, float]
+    yaw_rad: float
+    confidence: float
+    rule: str
+
+
+@dataclass
+class ClusterInfo:
+    """What was measured on one cluster (for the debug image and the tests)."""
+
+    points: np.ndarray                         # (N, 3) world points of the cluster
+    slice_points: np.ndarray                   # (M, 3) its slice points
+    vertex: vertices.VertexEstimate | None
+    reference_xy: np.ndarray                   # the zed centre used for the box test
+    candidate: fusion.Candidate | None = None
+
+
+@dataclass
+class VisionResult:
+    """Blocks returned, finished flag (no block in the slice), and what led to them."""
+
+    blocks: list[BlockEstimate]
+    finished: bool
+    rule: str
+    detections: list
+    clusters: list[ClusterInfo] = field(default_factory=list)
+    quads: list[np.ndarray] = field(default_factory=list)
+    timings_ms: dict[str, float] = field(default_factory=dict)
+    prepared: cloud_mod.PreparedCloud | None = None
+
+
+class VisionPipeline:
+    """Holds the detector and the configuration; `process` serves one request."""
+
+    def __init__(self, detector: DetectorLike, config: PipelineConfig = PipelineConfig()) -> None:
+        self.detector = detector
+        self.config = config
+        self._executor = concurrent.futures.ThreadPoolExecutor(max_workers=1,
+                                                               thread_name_prefix="detector")
+
+    def close(self) -> None:
+        self._executor.shutdown(wait=False)
+
+    def process(self, image_rgb: np.ndarray, points_cam: np.ndarray, fx: float, fy: float,
+                cx: float, cy: float) -> VisionResult:
+        """Serve one request. image_rgb: uint8 (H, W, 3); points_cam: (H, W, 3) camera optical
+        frame, metres, NaN where nothing; fx, fy, cx, cy: the image's intrinsics (pixels)."""
+        if not isinstance(image_rgb, np.ndarray) or image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
+            raise ValueError(f"the image must be H x W x 3 RGB, got shape {getattr(image_rgb, 'shape', None)}")
+        cloud_mod.check_cloud(points_cam, image_rgb.shape[1], image_rgb.shape[0])
+        t0 = time.perf_counter()
+        future = self._executor.submit(self.detector.predict, image_rgb)
+        cfg = self.config
+        timings: dict[str, float] = {}
+
+        prepared = cloud_mod.prepare(points_cam, cfg.cloud)
+        t1 = time.perf_counter()
+        timings["cloud_ms"] = 1e3 * (t1 - t0)
+        if cfg.method == "report":
+            base = prepared.slice_points
+            base_in_slice = np.ones(len(base), dtype=bool)
+        else:
+            base = prepared.object_points
+            base_in_slice = prepared.in_slice[prepared.is_object]
+        cluster_idx = clustering.cluster_xy(base, cfg.clusters)
+        infos: list[ClusterInfo] = []
+        for idx in cluster_idx:
+            pts = base[idx]
+            spts = pts[base_in_slice[idx]]
+            vertex = None
+            if len(spts) >= 3:
+                try:
+                    vertex = vertices.estimate_vertices(spts, cfg.line_tol_m)
+                except ValueError:
+                    vertex = None
+            if cfg.method == "report":
+                if vertex is None:
+                    continue
+                ref = vertex.reference_xy
+            else:
+                ref = pts[:, :2].mean(axis=0)
+            infos.append(ClusterInfo(pts, spts, vertex, np.asarray(ref)))
+        t2 = time.perf_counter()
+        timings["clusters_ms"] = 1e3 * (t2 - t1)
+
+        detections = list(future.result())
+        t3 = time.perf_counter()
+        timings["detector_wait_ms"] = 1e3 * (t3 - t2)
+        z_plane = (cfg.cloud.slice_z_lo_m + cfg.cloud.slice_z_hi_m) / 2
+        quads = [fusion.box_quad_world(d.box_xyxy, points_cam, z_plane, fx, fy, cx, cy)
+                 for d in detections]
+        links = fusion.link_blocks([info.reference_xy for info in infos], quads)
+        candidates = []
+        for k, (info, link) in enumerate(zip(infos, links)):
+            cand = self._candidate(k, info, link, detections)
+            info.candidate = cand
+            candidates.append(cand)
+        chosen, rule = fusion.select_blocks(candidates, cfg.fusion)
+        blocks = []
+        for cand in chosen:
+            cls = block_classes.block_class(cand.class_name)
+            blocks.append(BlockEstimate(cand.class_name,
+                                        (float(cand.centre_xy[0]), float(cand.centre_xy[1]), cls.rest_centre_z_m),
+                                        float(cand.yaw_rad), float(cand.confidence), rule))
+        t4 = time.perf_counter()
+        timings["fusion_ms"] = 1e3 * (t4 - t3)
+        timings["total_ms"] = 1e3 * (t4 - t0)
+        return VisionResult(blocks, finished=not infos, rule=rule, detections=detections,
+                            clusters=infos, quads=quads, timings_ms=timings, prepared=prepared)
+
+    def _candidate(self, k: int, info: ClusterInfo, link: fusion.Link, detections: Sequence) -> fusion.Candidate:
+        vertex_x = info.vertex.vertex_x_m if info.vertex is not None else float(info.points[:, 0].min())
+        if link.box_index is None:
+            return fusion.Candidate(k, link, None, 0.0, None, None, False, False, vertex_x)
+        det = detections[link.box_index]
+        try:
+            cls = block_classes.block_class(det.class_name)
+        except ValueError:
+            return fusion.Candidate(k, link, None, 0.0, None, None, False, False, vertex_x)
+        tol = self.config.fusion.side_tol_m
+        centre = yaw = None
+        sides_ok = one_side = False
+        if self.config.method == "report":
+            v = info.vertex
+            if v.n_sides == 2:
+                centre, yaw = v.centre_xy, v.yaw_rad
+                sides_ok = vertices.sides_match(v, cls.length_m, cls.width_m, tol)
+            else:
+                pose = vertices.one_side_pose(v, cls.length_m, cls.width_m, tol)
+                if pose is not None:
+                    centre, yaw = pose
+                    one_side = True
+        else:
+            if len(info.points) >= 5:
+                fit = footprint_fit.fit_footprint(info.points, cls.length_m, cls.width_m,
+                                                  footprint_fit.side_band_height_m(cls))
+                centre, yaw = fit.centre_xy, fit.yaw_rad
+                sides_ok = fit.sides_match(cls.length_m, cls.width_m, tol)
+        return fusion.Candidate(k, link, cls.name, float(det.confidence),
+                                None if centre is None else np.asarray(centre), yaw, sides_ok,
+                                one_side, vertex_x)

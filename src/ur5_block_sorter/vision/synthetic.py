@@ -1,0 +1,175 @@
+"""Synthetic organised point clouds of boxes on the table, seen from the ZED camera of SPEC.md.
+
+A small ray caster for tests and quick benchmarks that need neither PyBullet nor the detector:
+every pixel's ray (pinhole, camera optical frame x right, y down, z forward) is intersected with
+the table top (z = 0.87, slab x in [0, 1], y in [0, 0.8]) and with upright boxes (footprint
+length x width, body height, studs ignored). The hit point is expressed in the camera frame and
+depth noise is added the way a stereo camera has it: Gaussian on the optical-frame depth z, the
+point moved along its ray. Pixels whose ray hits nothing are NaN, as in the simulation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ur5_block_sorter import block_classes, frames, world
+
+
+@dataclass(frozen=True)
+class SynthBlock:
+    """One upright block: class name, world centre of the footprint (x, y) in metres, yaw (rad)."""
+
+    class_name: str
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+    @property
+    def cls(self) -> block_classes.BlockClass:
+        return block_classes.block_class(self.class_name)
+
+    def footprint_corners_xy(self) -> np.ndarray:
+        """(4, 2) world xy corners of the footprint, counter-clockwise."""
+        c = self.cls
+        hl, hw = c.length_m / 2, c.width_m / 2
+        local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
+        cs, sn = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        rot = np.array([[cs, -sn], [sn, cs]])
+        return local @ rot.T + np.array([self.x_m, self.y_m])
+
+    def corners_world(self) -> np.ndarray:
+        """(8, 3) world corners of the body box (bottom four, then top four)."""
+        xy = self.footprint_corners_xy()
+        z0 = world.TABLE_TOP_Z_M
+        z1 = z0 + self.cls.height_m
+        return np.vstack([np.c_[xy, np.full(4, z0)], np.c_[xy, np.full(4, z1)]])
+
+
+@dataclass
+class SynthFrame:
+    """What `render` returns: the organised cloud (camera frame, metres, NaN where nothing),
+    a colour image, the per-pixel block index (-1 = none) and the intrinsics (pixels)."""
+
+    points_cam: np.ndarray   # float32 (H, W, 3)
+    rgb: np.ndarray          # uint8 (H, W, 3)
+    segmentation: np.ndarray  # int32 (H, W)
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+
+def intrinsics(width: int, height: int) -> tuple[float, float, float, float]:
+    """(fx, fy, cx, cy) in pixels of the camera rendered width x height (square pixels)."""
+    f = frames.camera_focal_px(width)
+    return f, f, width / 2.0, height / 2.0
+
+
+def pixel_rays_cam(width: int, height: int) -> np.ndarray:
+    """(H, W, 3) ray directions in the camera optical frame with z = 1 (pixel centres)."""
+    fx, fy, cx, cy = intrinsics(width, height)
+    u = (np.arange(width) + 0.5 - cx) / fx
+    v = (np.arange(height) + 0.5 - cy) / fy
+    uu, vv = np.meshgrid(u, v)
+    return np.stack([uu, vv, np.ones_like(uu)], axis=-1)
+
+
+def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
+           noise_sigma_m: float = 0.0, rng: np.random.Generator | None = None,
+           stray_points: int = 0) -> SynthFrame:
+    """Ray-cast the table and `blocks`; `stray_points` random pixels get a random depth (outliers)."""
+    rng = rng or np.random.default_rng(0)
+    fx, fy, cx, cy = intrinsics(width, height)
+    rays_cam = pixel_rays_cam(width, height).reshape(-1, 3)
+    dirs = rays_cam @ frames.WORLD_R_CAMERA.T          # world direction per unit of camera depth
+    origin = frames.WORLD_P_CAMERA
+    n = dirs.shape[0]
+    best_t = np.full(n, np.inf)
+    seg = np.full(n, -1, dtype=np.int32)
+
+    # Table top plane.
+    z_top = world.TABLE_TOP_Z_M
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_table = (z_top - origin[2]) / dirs[:, 2]
+    hit = t_table > 0
+    pts = origin + dirs * t_table[:, None]
+    on_table = hit & (pts[:, 0] >= world.TABLE_X_RANGE_M[0]) & (pts[:, 0] <= world.TABLE_X_RANGE_M[1]) \
+        & (pts[:, 1] >= world.TABLE_Y_RANGE_M[0]) & (pts[:, 1] <= world.TABLE_Y_RANGE_M[1])
+    best_t[on_table] = t_table[on_table]
+
+    for index, block in enumerate(blocks):
+        c = block.cls
+        cs, sn = math.cos(block.yaw_rad), math.sin(block.yaw_rad)
+        rot_t = np.array([[cs, sn, 0.0], [-sn, cs, 0.0], [0.0, 0.0, 1.0]])  # world -> block local
+        centre = np.array([block.x_m, block.y_m, z_top + c.height_m / 2])
+        o_local = rot_t @ (origin - centre)
+        d_local = dirs @ rot_t.T
+        half = np.array([c.length_m / 2, c.width_m / 2, c.height_m / 2])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1 = (-half - o_local) / d_local
+            t2 = (half - o_local) / d_local
+        t_near = np.nanmax(np.minimum(t1, t2), axis=1)
+        t_far = np.nanmin(np.maximum(t1, t2), axis=1)
+        hit = (t_near <= t_far) & (t_near > 0) & (t_near < best_t)
+        best_t[hit] = t_near[hit]
+        seg[hit] = index
+
+    valid = np.isfinite(best_t)
+    depth = np.where(valid, best_t, np.nan)  # camera-frame z, since rays have z = 1
+    if noise_sigma_m > 0:
+        depth = depth + rng.normal(0.0, noise_sigma_m, size=n)
+    if stray_points > 0:
+        idx = rng.choice(np.flatnonzero(valid), size=min(stray_points, int(valid.sum())), replace=False)
+        depth[idx] = depth[idx] * rng.uniform(0.9, 0.99, size=idx.size)
+    points = (rays_cam * depth[:, None]).astype(np.float32).reshape(height, width, 3)
+
+    rgb = np.zeros((n, 3), dtype=np.uint8)
+    rgb[on_table] = (150, 150, 150)
+    palette = np.array([(200, 40, 40), (40, 160, 40), (40, 60, 200), (220, 180, 30), (160, 50, 160),
+                        (30, 170, 170), (230, 120, 20), (90, 90, 30)], dtype=np.uint8)
+    has_block = seg >= 0
+    rgb[has_block] = palette[seg[has_block] % len(palette)]
+    return SynthFrame(points, rgb.reshape(height, width, 3), seg.reshape(height, width), fx, fy, cx, cy)
+
+
+def project_world(points_world: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
+    """(N, 2) pixel coordinates (u, v) of world points (N, 3) in the pinhole camera."""
+    p = frames.world_to_camera(np.asarray(points_world, dtype=float))
+    return np.c_[fx * p[:, 0] / p[:, 2] + cx, fy * p[:, 1] / p[:, 2] + cy]
+
+
+def box_of_block(block: SynthBlock, fx: float, fy: float, cx: float, cy: float) -> tuple[float, float, float, float]:
+    """Tight image box (u0, v0, u1, v1) in pixels of a block's body: what a perfect detector gives."""
+    uv = project_world(block.corners_world(), fx, fy, cx, cy)
+    return (float(uv[:, 0].min()), float(uv[:, 1].min()), float(uv[:, 0].max()), float(uv[:, 1].max()))
+
+
+@dataclass(frozen=True)
+class SynthDetection:
+    """A detector's answer for one block (same fields as ur5_block_sorter.detector.Detection)."""
+
+    class_name: str
+    confidence: float
+    box_xyxy: tuple[float, float, float, float]
+
+
+class OracleDetector:
+    """A perfect detector for tests: the tight box of each block's body, a fixed confidence.
+    `overrides` maps a block index to (class_name, confidence) to play a wrong or unsure one;
+    `extra` adds boxes (e.g. one covering two blocks)."""
+
+    def __init__(self, blocks: list[SynthBlock], width: int, height: int, confidence: float = 0.95,
+                 overrides: dict[int, tuple[str, float]] | None = None,
+                 extra: list[SynthDetection] | None = None) -> None:
+        fx, fy, cx, cy = intrinsics(width, height)
+        dets = []
+        for i, block in enumerate(blocks):
+            name, conf = (overrides or {}).get(i, (block.class_name, confidence))
+            dets.append(SynthDetection(name, conf, box_of_block(block, fx, fy, cx, cy)))
+        dets.extend(extra or [])
+        self.detections = sorted(dets, key=lambda d: -d.confidence)
+
+    def predict(self, image_rgb: np.ndarray) -> list[SynthDetection]:
+        return list(self.detections)
