@@ -1,0 +1,169 @@
+"""Fusion of zed blocks with detector boxes (report section 1.3), alone and through the pipeline
+on synthetic clouds with a perfect (or deliberately wrong) detector."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter import block_classes
+from ur5_block_sorter.vision import fusion
+from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
+from ur5_block_sorter.vision.synthetic import (OracleDetector, SynthBlock, SynthDetection,
+                                               box_of_block, render)
+
+pytestmark = pytest.mark.timeout(120)
+
+W, H = 1280, 720
+SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+
+
+def _cand(k, status="linked", conf=0.9, sides_ok=True, one_side=False, x=0.5, centre=(0.5, 0.5)):
+    link = fusion.Link(0 if status == "linked" else None, status)
+    return fusion.Candidate(k, link, "X1-Y2-Z2" if status == "linked" else None, conf,
+                            np.array(centre) if centre is not None else None, 0.0, sides_ok, one_side, x)
+
+
+def test_centre_inside_one_box_links_to_it():
+    quads = [SQUARE, SQUARE + [2.0, 0.0]]
+    (link,) = fusion.link_blocks([np.array([2.5, 0.5])], quads)
+    assert link.status == "linked" and link.box_index == 1
+
+
+def test_centre_inside_two_boxes_is_held_back():
+    quads = [SQUARE, SQUARE + [0.5, 0.0]]
+    (link,) = fusion.link_blocks([np.array([0.75, 0.5])], quads)
+    assert link.status == "ambiguous" and link.box_index is None and link.boxes_containing == [0, 1]
+
+
+def test_centre_in_no_box_has_no_class():
+    (link,) = fusion.link_blocks([np.array([5.0, 5.0])], [SQUARE])
+    assert link.status == "no_box" and link.box_index is None
+
+
+def test_point_in_quad_takes_either_winding():
+    assert fusion.point_in_quad(np.array([0.5, 0.5]), SQUARE[::-1])
+    assert not fusion.point_in_quad(np.array([1.5, 0.5]), SQUARE[::-1])
+
+
+def test_well_detected_needs_confidence_above_threshold_and_matching_sides():
+    cands = [_cand(0, conf=0.9), _cand(1, conf=0.6), _cand(2, sides_ok=False), _cand(3, status="ambiguous")]
+    chosen, rule = fusion.select_blocks(cands)
+    assert rule == "well_detected" and [c.cluster_index for c in chosen] == [0]
+
+
+def test_special_cases_choose_the_block_nearest_the_camera():
+    # Nothing well detected: a low-confidence block with matching sides and a one-side block;
+    # the one with the smaller vertex x wins, alone.
+    cands = [_cand(0, conf=0.5, x=0.6), _cand(1, one_side=True, x=0.3), _cand(2, conf=0.5, sides_ok=False, x=0.1)]
+    chosen, rule = fusion.select_blocks(cands)
+    assert rule == "special_one_side" and [c.cluster_index for c in chosen] == [1]
+    chosen, rule = fusion.select_blocks([cands[0], cands[2]])
+    assert rule == "special_low_confidence" and [c.cluster_index for c in chosen] == [0]
+    chosen, rule = fusion.select_blocks([cands[2], _cand(3, status="ambiguous", x=0.0)])
+    assert chosen == [] and rule == "none"
+
+
+def test_box_corners_through_the_cloud_enclose_the_block_centre():
+    block = SynthBlock("X1-Y3-Z2", 0.7, 0.3, 0.8)
+    frame = render([block])
+    box = box_of_block(block, frame.fx, frame.fy, frame.cx, frame.cy)
+    quad = fusion.box_quad_world(box, frame.points_cam, 0.879, frame.fx, frame.fy, frame.cx, frame.cy)
+    assert fusion.point_in_quad(np.array([block.x_m, block.y_m]), quad)
+    # A NaN corner falls back on the pinhole ray and gives the same corner.
+    cloud_nan = frame.points_cam.copy()
+    cloud_nan[int(round(box[1])), int(round(box[0]))] = np.nan
+    quad2 = fusion.box_quad_world(box, cloud_nan, 0.879, frame.fx, frame.fy, frame.cx, frame.cy)
+    assert np.allclose(quad, quad2, atol=0.003)
+
+
+SCENE = [SynthBlock("X1-Y2-Z2", 0.30, 0.35, 0.4), SynthBlock("X1-Y4-Z2", 0.55, 0.60, -0.3),
+         SynthBlock("X2-Y2-Z2-FILLET", 0.75, 0.40, 1.0), SynthBlock("X1-Y1-Z2", 0.45, 0.50, 0.2)]
+
+
+@pytest.fixture(scope="module")
+def scene_frame():
+    return render(SCENE, noise_sigma_m=0.002, rng=np.random.default_rng(21))
+
+
+def _run(frame, detector, method="fit"):
+    pipe = VisionPipeline(detector, PipelineConfig(method=method))
+    try:
+        return pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    finally:
+        pipe.close()
+
+
+def _nearest(block_estimate, blocks):
+    d = [math.hypot(block_estimate.position_m[0] - b.x_m, block_estimate.position_m[1] - b.y_m) for b in blocks]
+    return blocks[int(np.argmin(d))], min(d)
+
+
+@pytest.mark.parametrize("method", ["fit", "report"])
+def test_pipeline_returns_every_well_seen_block_with_z_from_its_class(scene_frame, method):
+    result = _run(scene_frame, OracleDetector(SCENE, W, H), method)
+    assert result.rule == "well_detected" and not result.finished
+    assert len(result.blocks) >= (4 if method == "fit" else 3)
+    for est in result.blocks:
+        truth, dist = _nearest(est, SCENE)
+        assert est.class_name == truth.class_name
+        assert dist < (0.002 if method == "fit" else 0.005)
+        assert est.position_m[2] == pytest.approx(block_classes.block_class(truth.class_name).rest_centre_z_m)
+        assert math.degrees(block_classes.yaw_error_rad(est.yaw_rad, truth.yaw_rad,
+                                                        truth.cls.yaw_symmetry_rad)) < 3.0
+
+
+def test_block_under_two_boxes_waits_for_a_later_round(scene_frame):
+    # An extra loose box around blocks 0 and 3 puts both centres inside two boxes.
+    b0 = box_of_block(SCENE[0], scene_frame.fx, scene_frame.fy, scene_frame.cx, scene_frame.cy)
+    b3 = box_of_block(SCENE[3], scene_frame.fx, scene_frame.fy, scene_frame.cx, scene_frame.cy)
+    loose = SynthDetection("X1-Y4-Z2", 0.7, (min(b0[0], b3[0]), min(b0[1], b3[1]), max(b0[2], b3[2]), max(b0[3], b3[3])))
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[loose]))
+    names = sorted(b.class_name for b in result.blocks)
+    assert names == sorted([SCENE[1].class_name, SCENE[2].class_name])
+    held = [c.candidate.link.status for c in result.clusters]
+    assert held.count("ambiguous") == 2
+
+
+def test_wrong_class_with_mismatched_sides_is_not_returned(scene_frame):
+    # The detector calls the X1-Y1 an X1-Y4: the measured sides contradict it.
+    det = OracleDetector(SCENE, W, H, overrides={3: ("X1-Y4-Z2", 0.9)})
+    result = _run(scene_frame, det)
+    assert all(_nearest(b, SCENE)[0] is not SCENE[3] for b in result.blocks)
+    assert len(result.blocks) == 3
+
+
+def test_low_confidence_only_returns_the_block_nearest_the_camera(scene_frame):
+    det = OracleDetector(SCENE, W, H, confidence=0.5)
+    for method in ("fit", "report"):
+        result = _run(scene_frame, det, method)
+        assert result.rule == "special_low_confidence", method
+        assert len(result.blocks) == 1
+        truth, dist = _nearest(result.blocks[0], SCENE)
+        assert truth is SCENE[0] and dist < 0.005  # x = 0.30 is the nearest the camera
+
+
+def test_single_side_block_is_returned_by_the_special_case_of_the_report_method():
+    block = SynthBlock("X1-Y4-Z1", 0.5, 0.59, 0.0)
+    frame = render([block], noise_sigma_m=0.002, rng=np.random.default_rng(22))
+    result = _run(frame, OracleDetector([block], W, H), "report")
+    assert result.rule == "special_one_side" and len(result.blocks) == 1
+    assert _nearest(result.blocks[0], [block])[1] < 0.004
+    result = _run(frame, OracleDetector([block], W, H), "fit")
+    assert result.rule == "well_detected" and _nearest(result.blocks[0], [block])[1] < 0.002
+
+
+def test_empty_table_is_finished_with_no_block():
+    frame = render([], noise_sigma_m=0.002, rng=np.random.default_rng(23))
+    result = _run(frame, OracleDetector([], W, H))
+    assert result.finished and result.blocks == []
+
+
+def test_image_and_cloud_of_different_sizes_are_refused(scene_frame):
+    pipe = VisionPipeline(OracleDetector([], W, H))
+    try:
+        with pytest.raises(ValueError, match="same size"):
+            pipe.process(scene_frame.rgb[:360], scene_frame.points_cam, 527.0, 527.0, 640.0, 360.0)
+    finally:
+        pipe.close()

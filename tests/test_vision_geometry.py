@@ -1,0 +1,181 @@
+"""The point-cloud stages of vision on synthetic clouds: boxes ray-cast from the SPEC camera pose.
+
+Covers the slice, DBSCAN, the report's vertex method (both sides seen, one side seen), the
+footprint fit, blocks close together, stray points and the empty table."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter import block_classes
+from ur5_block_sorter.vision import cloud, clustering, footprint_fit, vertices
+from ur5_block_sorter.vision.synthetic import SynthBlock, render
+
+pytestmark = pytest.mark.timeout(120)
+
+
+def _clusters(frame, source: str = "slice", median_px: int = -1):
+    pc = cloud.prepare(frame.points_cam, cloud.CloudConfig(median_px=median_px))
+    pts = pc.slice_points if source == "slice" else pc.object_points
+    return pc, pts, clustering.cluster_xy(pts)
+
+
+def _yaw_err_deg(est: float, block: SynthBlock) -> float:
+    return math.degrees(block_classes.yaw_error_rad(est, block.yaw_rad, block.cls.yaw_symmetry_rad))
+
+
+def test_region_scales_with_image_size():
+    assert cloud.table_region(1280, 720, margin_px=0) == (459, 274, 1149, 605)
+    u0, v0, u1, v1 = cloud.table_region(640, 360, margin_px=0)
+    assert (u0, v0) == (229, 137) and abs(u1 - 575) <= 1 and abs(v1 - 303) <= 1
+
+
+def test_bad_cloud_shape_is_refused_with_its_shape():
+    with pytest.raises(ValueError, match="organised"):
+        cloud.prepare(np.zeros((100, 3), dtype=np.float32))
+    with pytest.raises(ValueError, match="same size"):
+        cloud.check_cloud(np.zeros((10, 20, 3)), width=30, height=10)
+
+
+def test_empty_table_has_no_cluster_even_at_7mm_noise():
+    for sigma in (0.002, 0.007):
+        frame = render([], noise_sigma_m=sigma, rng=np.random.default_rng(3))
+        _, _, slice_clusters = _clusters(frame, "slice")
+        _, _, object_clusters = _clusters(frame, "object")
+        assert slice_clusters == [] and object_clusters == []
+
+
+def test_auto_median_follows_the_measured_noise():
+    low = cloud.prepare(render([], noise_sigma_m=0.002).points_cam)
+    high = cloud.prepare(render([], noise_sigma_m=0.007).points_cam)
+    assert low.median_px == 3 and high.median_px == 5
+    assert 0.0005 < low.table_noise_m < 0.002 < high.table_noise_m < 0.006
+
+
+def test_slice_holds_only_side_faces_of_a_low_block():
+    block = SynthBlock("X1-Y2-Z1", 0.5, 0.45, 0.3)
+    frame = render([block])
+    pc = cloud.prepare(frame.points_cam)
+    z = pc.slice_points[:, 2]
+    assert len(z) > 50
+    assert z.min() >= 0.874 and z.max() <= 0.884  # below the Z1 top at 0.889
+
+
+def test_two_visible_sides_give_centre_yaw_and_right_angle():
+    block = SynthBlock("X1-Y2-Z2", 0.5, 0.45, 0.5)
+    frame = render([block], noise_sigma_m=0.002, rng=np.random.default_rng(1))
+    _, pts, clusters = _clusters(frame, "slice")
+    assert len(clusters) == 1
+    est = vertices.estimate_vertices(pts[clusters[0]])
+    assert est.n_sides == 2
+    assert np.linalg.norm(est.centre_xy - [block.x_m, block.y_m]) < 0.003
+    assert _yaw_err_deg(est.yaw_rad, block) < 2.0
+    assert est.accuracy > 0.9
+    assert vertices.sides_match(est, block.cls.length_m, block.cls.width_m, 0.012)
+    assert not vertices.sides_match(est, 0.124, 0.031, 0.012)  # an X1-Y4 would not fit
+
+
+def test_side_square_to_the_line_of_sight_is_one_side_completed_by_the_class():
+    # Camera at world y = 0.59 looking along +x: a block at y = 0.59 with yaw 0 shows only its
+    # short front face; its long faces are edge-on.
+    block = SynthBlock("X1-Y4-Z1", 0.5, 0.59, 0.0)
+    frame = render([block], noise_sigma_m=0.002, rng=np.random.default_rng(2))
+    _, pts, clusters = _clusters(frame, "slice")
+    assert len(clusters) == 1
+    est = vertices.estimate_vertices(pts[clusters[0]])
+    assert est.n_sides == 1 and est.centre_xy is None
+    assert abs(est.side_lengths_m[0] - 0.031) < 0.006
+    pose = vertices.one_side_pose(est, block.cls.length_m, block.cls.width_m, 0.012)
+    assert pose is not None
+    centre, yaw = pose
+    assert np.linalg.norm(centre - [block.x_m, block.y_m]) < 0.004
+    assert _yaw_err_deg(yaw, block) < 3.0
+    # A class whose sides are all longer than what is seen does not match.
+    assert vertices.one_side_pose(est, 0.124, 0.062, 0.012) is None
+
+
+def test_two_blocks_12mm_apart_are_two_clusters():
+    a = SynthBlock("X1-Y2-Z2", 0.5, 0.40, 0.0)
+    b = SynthBlock("X1-Y2-Z2", 0.5, 0.40 + 0.031 + 0.012, 0.0)
+    frame = render([a, b], noise_sigma_m=0.002, rng=np.random.default_rng(4))
+    for source in ("slice", "object"):
+        _, pts, clusters = _clusters(frame, source)
+        assert len(clusters) == 2, source
+        centres = sorted(pts[c][:, 1].mean() for c in clusters)
+        assert centres[0] < 0.42 < centres[1]
+
+
+def test_stray_points_add_no_block():
+    blocks = [SynthBlock("X1-Y3-Z2", 0.35, 0.5, 1.0), SynthBlock("X2-Y2-Z2", 0.7, 0.35, 0.2)]
+    frame = render(blocks, noise_sigma_m=0.002, rng=np.random.default_rng(5), stray_points=400)
+    for source in ("slice", "object"):
+        _, _, clusters = _clusters(frame, source)
+        assert len(clusters) == 2, source
+
+
+def _random_scene(rng: np.random.Generator, n: int = 8) -> list[SynthBlock]:
+    blocks: list[SynthBlock] = []
+    while len(blocks) < n:
+        cls = block_classes.BLOCK_CLASSES[int(rng.integers(11))]
+        cand = SynthBlock(cls.name, rng.uniform(0.08, 0.92), rng.uniform(0.22, 0.72), rng.uniform(-math.pi, math.pi))
+        if all(math.hypot(cand.x_m - o.x_m, cand.y_m - o.y_m) > (cls.length_m + o.cls.length_m) / 2 + 0.015
+               for o in blocks):
+            blocks.append(cand)
+    return blocks
+
+
+def _fit_errors(frame, blocks):
+    _, pts, clusters = _clusters(frame, "object")
+    errs, yaws, report_errs = [], [], []
+    pc = cloud.prepare(frame.points_cam)
+    in_slice = pc.in_slice[pc.is_object]
+    for c in clusters:
+        p = pts[c]
+        d = [math.hypot(*(p[:, :2].mean(axis=0) - [b.x_m, b.y_m])) for b in blocks]
+        block = blocks[int(np.argmin(d))]
+        fit = footprint_fit.fit_footprint(p, block.cls.length_m, block.cls.width_m,
+                                          footprint_fit.side_band_height_m(block.cls))
+        errs.append(np.linalg.norm(fit.centre_xy - [block.x_m, block.y_m]))
+        yaws.append(_yaw_err_deg(fit.yaw_rad, block))
+        est = vertices.estimate_vertices(p[in_slice[c]])
+        if est.n_sides == 2:
+            report_errs.append(np.linalg.norm(est.centre_xy - [block.x_m, block.y_m]))
+    return np.array(errs), np.array(yaws), np.array(report_errs), len(clusters)
+
+
+def test_footprint_fit_is_sub_millimetre_and_beats_the_vertex_method():
+    rng = np.random.default_rng(11)
+    blocks = _random_scene(rng)
+    frame = render(blocks, noise_sigma_m=0.002, rng=rng)
+    errs, yaws, report_errs, n = _fit_errors(frame, blocks)
+    assert n == len(blocks)
+    assert np.median(errs) < 0.001 and errs.max() < 0.003
+    assert np.median(yaws) < 0.5 and yaws.max() < 2.0
+    assert np.median(errs) < np.median(report_errs)
+
+
+def test_footprint_fit_at_7mm_noise_stays_within_the_targets():
+    rng = np.random.default_rng(12)
+    blocks = _random_scene(rng)
+    frame = render(blocks, noise_sigma_m=0.007, rng=rng)
+    errs, yaws, _, n = _fit_errors(frame, blocks)
+    assert n == len(blocks)
+    assert np.median(errs) < 0.002 and np.percentile(errs, 95) < 0.005
+    assert np.median(yaws) < 1.0
+
+
+def test_fit_of_a_square_block_reports_extents_of_its_sides():
+    block = SynthBlock("X2-Y2-Z2", 0.45, 0.5, 0.4)
+    frame = render([block], noise_sigma_m=0.002, rng=np.random.default_rng(6))
+    _, pts, clusters = _clusters(frame, "object")
+    fit = footprint_fit.fit_footprint(pts[clusters[0]], 0.062, 0.062, 0.038 - 0.004)
+    assert fit.sides_match(0.062, 0.062, 0.012)
+    assert not fit.sides_match(0.124, 0.031, 0.012)
+    assert _yaw_err_deg(fit.yaw_rad, block) < 1.0
+
+
+def test_fit_refuses_too_few_points():
+    with pytest.raises(ValueError, match="at least 5 points"):
+        footprint_fit.fit_footprint(np.zeros((3, 3)), 0.062, 0.031, 0.03)
