@@ -1,0 +1,78 @@
+"""The gripper really holds blocks: a scripted grasp (reading the ground truth) lifts a block
+of each width class, carries it and releases it upright; opening lets go."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter import block_classes, gripper
+from ur5_block_sorter.sim import SimConfig, SimWorld, oracle
+
+
+@pytest.fixture(scope="module")
+def sim():
+    w = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
+    yield w
+    w.close()
+
+
+@pytest.mark.parametrize("name", ["X1-Y2-Z1", "X1-Y4-Z2", "X2-Y2-Z2", "X2-Y2-Z2-FILLET"])
+def test_a_scripted_grasp_lifts_carries_and_releases_a_block(sim, name):
+    states = sim.reset(seed=7, classes=[name])
+    start = states[0]
+    cls = block_classes.block_class(name)
+    target = (0.3, 0.6)
+    result = oracle.pick_and_place(sim, 0, target, place_yaw=0.4)
+    assert result.grasped, "the grasp constraint did not hold the block"
+    assert result.lifted_m > 0.09
+    end = sim.ground_truth()[0]
+    assert sim.grasped_block() is None
+    assert end.position_m[:2] == pytest.approx(target, abs=0.004)
+    assert end.position_m[2] == pytest.approx(cls.rest_centre_z_m, abs=0.002)
+    assert end.tilt_rad < 0.02
+    assert block_classes.yaw_error_rad(end.yaw_rad, 0.4, cls.yaw_symmetry_rad) < 0.05
+    _, fingers = sim.arm_state()
+    assert np.all(fingers > cls.width_m / 2)          # opened past the block
+    assert start.position_m[:2] != pytest.approx(target, abs=0.05)
+
+
+def test_a_block_placed_in_its_slot_on_the_strip_stands_there(sim):
+    sim.reset(seed=2, classes=["X1-Y3-Z2"])
+    cls = block_classes.block_class("X1-Y3-Z2")
+    x, y, z = cls.slot_position_m()
+    oracle.pick_and_place(sim, 0, (x, y), block_classes.SLOT_YAW_RAD, place_surface_z=1.025)
+    end = sim.ground_truth()[0]
+    assert end.position_m == pytest.approx([x, y, z], abs=0.004)
+    assert block_classes.yaw_error_rad(end.yaw_rad, block_classes.SLOT_YAW_RAD, cls.yaw_symmetry_rad) < 0.05
+
+
+def test_closing_on_nothing_attaches_nothing_and_fingers_meet_their_target(sim):
+    sim.reset(seed=0, n_blocks=0)
+    q, _ = sim.arm_state()
+    sim.set_arm_command(q, [0.0, 0.0])
+    sim.step(240)
+    assert sim.grasped_block() is None
+    assert sim.arm_state()[1] == pytest.approx([0.0, 0.0], abs=5e-4)
+
+
+def test_a_block_knocked_out_of_the_gripper_is_let_go(sim):
+    sim.reset(seed=3, classes=["X1-Y2-Z2"])
+    s = sim.ground_truth()[0]
+    cls = block_classes.block_class("X1-Y2-Z2")
+    x, y, z = s.position_m
+    zg = oracle.grasp_tcp_z(cls, z)
+    q, _ = sim.arm_state()
+    down = oracle.tool_down_ik(x, y, zg, s.yaw_rad, q)
+    open_f = np.full(2, gripper.finger_position_open(cls.width_m))
+    closed_f = np.full(2, gripper.finger_position_closed(cls.width_m))
+    oracle.move_to(sim, oracle.tool_down_ik(x, y, zg + 0.1, s.yaw_rad, q), open_f)
+    oracle.move_to(sim, down, open_f)
+    oracle.move_to(sim, down, closed_f, settle_steps=48)
+    assert sim.grasped_block() == 0
+    oracle.move_to(sim, oracle.tool_down_ik(x, y, zg + 0.1, s.yaw_rad, down), closed_f)
+    sim.place_block(0, 0.25, 0.7, 0.0)
+    sim.step(120)
+    assert sim.grasped_block() is None
+    assert sim.ground_truth()[0].position_m[:2] == pytest.approx([0.25, 0.7], abs=2e-3)
+    # The fingers close on the empty air: a client sees the gripper narrower than the block.
+    assert np.all(sim.arm_state()[1] < cls.width_m / 2 - 0.002)

@@ -1,0 +1,92 @@
+"""The generated models: block meshes, the UR5 URDF against the C++ kinematics, up to date."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter import block_classes, frames, gripper, ur5_motion
+from ur5_block_sorter.sim import SimConfig, SimWorld, block_models, paths, table_model, ur5_urdf
+
+
+def _read_obj(path):
+    verts, normals, faces = [], [], []
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if not parts:
+            continue
+        if parts[0] == "v":
+            verts.append([float(x) for x in parts[1:]])
+        elif parts[0] == "vn":
+            normals.append([float(x) for x in parts[1:]])
+        elif parts[0] == "f":
+            faces.append([tuple(int(a) for a in t.split("//")) for t in parts[1:]])
+    return np.array(verts), np.array(normals), faces
+
+
+@pytest.mark.parametrize("name", block_classes.CLASS_NAMES)
+def test_block_mesh_has_the_class_size_and_outward_faces(name):
+    cls = block_classes.block_class(name)
+    v, n, faces = _read_obj(paths.models_dir() / "blocks" / f"{name}.obj")
+    assert np.allclose(v.min(0), [-cls.length_m / 2, -cls.width_m / 2, -cls.height_m / 2], atol=1e-6)
+    top = cls.height_m / 2 + (block_classes.STUD_HEIGHT_M if block_models.stud_centres(cls) else 0.0)
+    assert np.allclose(v.max(0), [cls.length_m / 2, cls.width_m / 2, top], atol=1e-6)
+    for face in faces:
+        a, b, c = (v[i - 1] for i, _ in face)
+        cross = np.cross(b - a, c - a)
+        if np.linalg.norm(cross) > 1e-12:
+            assert cross @ n[face[0][1] - 1] > 0, f"{name}: a face winds against its normal"
+
+
+def test_shaped_tops_differ_from_the_plain_top():
+    plain = block_classes.block_class("X1-Y2-Z2")
+    for name in ("X1-Y2-Z2-CHAMFER", "X1-Y2-Z2-TWINFILLET"):
+        shaped = block_classes.block_class(name)
+        assert block_models.block_mass_kg(shaped) < block_models.block_mass_kg(plain)
+        assert len(block_models.stud_centres(shaped)) < len(block_models.stud_centres(plain))
+    assert len(block_models.stud_centres(block_classes.block_class("X1-Y4-Z2"))) == 4
+    assert len(block_models.stud_centres(block_classes.block_class("X2-Y2-Z2-FILLET"))) == 2
+
+
+def test_committed_models_equal_the_generators_output(tmp_path):
+    block_models.generate(tmp_path / "blocks")
+    for f in sorted((tmp_path / "blocks").iterdir()):
+        assert f.read_text() == (paths.models_dir() / "blocks" / f.name).read_text(), f.name
+    assert ur5_urdf.urdf_text() == paths.ur5_urdf_path().read_text()
+    assert table_model.urdf_text() == paths.table_urdf_path().read_text()
+
+
+@pytest.mark.parametrize("model_name", ["course", "cb3"])
+def test_urdf_flange_pose_equals_direct_kinematics_through_world_T_base(model_name):
+    world = SimWorld(SimConfig(renderer="tiny", ur5_model=model_name, image_width=64, image_height=36))
+    try:
+        model = ur5_motion.Ur5Model.by_name(model_name)
+        rng = np.random.default_rng(11)
+        for _ in range(60):
+            q = rng.uniform(np.asarray(model.q_min), np.asarray(model.q_max))
+            world.reset_arm(q, [0.02, 0.03])
+            expected = frames.WORLD_T_BASE @ np.asarray(ur5_motion.direct_kinematics(q, model))
+            assert np.allclose(world.flange_pose_world(), expected, atol=2e-6)
+            tcp = expected @ np.array([0, 0, gripper.TOOL_LENGTH_M, 1.0])
+            assert np.allclose(world.tcp_pose_world()[:3, 3], tcp[:3], atol=2e-6)
+    finally:
+        world.close()
+
+
+def test_urdf_joints_have_the_spec_names_limits_and_speeds():
+    import pybullet as pb
+    world = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
+    try:
+        model = ur5_motion.Ur5Model.course()
+        info = {pb.getJointInfo(world.arm.body, j, physicsClientId=world.client)[1].decode():
+                pb.getJointInfo(world.arm.body, j, physicsClientId=world.client)
+                for j in range(pb.getNumJoints(world.arm.body, physicsClientId=world.client))}
+        for i, name in enumerate(ur5_motion.ARM_JOINT_NAMES):
+            assert info[name][2] == pb.JOINT_REVOLUTE
+            assert info[name][8] == pytest.approx(model.q_min[i])
+            assert info[name][9] == pytest.approx(model.q_max[i])
+            assert info[name][11] == pytest.approx(model.max_joint_speed)
+        for name in gripper.FINGER_JOINT_NAMES:
+            assert info[name][2] == pb.JOINT_PRISMATIC
+            assert (info[name][8], info[name][9]) == pytest.approx((0.0, gripper.FINGER_MAX_M))
+    finally:
+        world.close()
