@@ -27,7 +27,12 @@ catkin_package(
 add_library(ur5_motion_core STATIC
   src/cpp/ur5_model.cpp
   src/cpp/kinematics.cpp
-  src/cpp/world_frames.cpp)
+  src/cpp/world_frames.cpp
+  src/cpp/quaternion.cpp
+  src/cpp/tool.cpp
+  src/cpp/differential_kinematics.cpp
+  src/cpp/block_catalogue.cpp
+  src/cpp/planner.cpp)
 target_include_directories(ur5_motion_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ur5_motion_core PUBLIC Eigen3::Eigen)
 target_compile_options(ur5_motion_core PRIVATE -Wall -Wextra)

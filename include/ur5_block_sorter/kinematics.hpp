@@ -18,4 +18,11 @@ Eigen::Matrix4d directKinematics(const Ur5Model& model, const Vector6d& q);
 // rows 3-5 angular velocity (rad/s per rad/s); column i belongs to joint i.
 Matrix6d geometricJacobian(const Ur5Model& model, const Vector6d& q);
 
+// Both of the above from one pass over the chain (what the differential kinematics needs).
+struct FlangeKinematics {
+  Eigen::Matrix4d flange;  // base -> flange, as directKinematics
+  Matrix6d jacobian;       // as geometricJacobian
+};
+FlangeKinematics flangeKinematics(const Ur5Model& model, const Vector6d& q);
+
 }  // namespace ur5

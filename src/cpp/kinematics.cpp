@@ -35,6 +35,10 @@ Eigen::Matrix4d directKinematics(const Ur5Model& model, const Vector6d& q) {
 }
 
 Matrix6d geometricJacobian(const Ur5Model& model, const Vector6d& q) {
+  return flangeKinematics(model, q).jacobian;
+}
+
+FlangeKinematics flangeKinematics(const Ur5Model& model, const Vector6d& q) {
   const auto frames = chain(model, q);
   const Eigen::Vector3d p_e = frames[6].block<3, 1>(0, 3);
   Matrix6d jac;
@@ -45,7 +49,7 @@ Matrix6d geometricJacobian(const Ur5Model& model, const Vector6d& q) {
     jac.block<3, 1>(0, i) = z.cross(p_e - p);
     jac.block<3, 1>(3, i) = z;
   }
-  return jac;
+  return {frames[6], jac};
 }
 
 }  // namespace ur5

@@ -1,0 +1,44 @@
+// The 11 block classes and the numbers of the scene the planner needs, mirrored from the Python
+// modules ur5_block_sorter.block_classes and ur5_block_sorter.world (a test checks they agree).
+//
+// World frame = table frame, z up, metres. Block frame: origin at the body centre, local x along
+// the long side, local y along the short side (the block's width), z up.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace ur5 {
+
+constexpr double kUnitXYM = 0.031;        // footprint unit (m)
+constexpr double kUnitZM = 0.019;         // height unit (m)
+constexpr double kTableTopZM = 0.87;      // world z of the table top
+constexpr double kStripTopZM = 1.025;     // world z of the elevated strip's top
+constexpr double kStripXMinM = 0.0, kStripXMaxM = 1.0;    // strip footprint, world x
+constexpr double kStripYMinM = 0.005, kStripYMaxM = 0.155;  // strip footprint, world y
+constexpr double kSlotYM = 0.075;         // world y of every slot centre
+constexpr double kSlotYawRad = M_PI / 2;  // slot yaw: long side along world y
+constexpr int kNumBlockClasses = 11;
+
+struct BlockClassInfo {
+  int index;         // 0-based, the slot number
+  std::string name;  // e.g. "X1-Y2-Z2-CHAMFER"
+  int nx, ny, nz;    // footprint units (short side, long side), height units
+  double widthM() const { return nx * kUnitXYM; }    // short side (m)
+  double lengthM() const { return ny * kUnitXYM; }   // long side (m)
+  double heightM() const { return nz * kUnitZM; }    // body height without studs (m)
+  // The footprint looks the same after this turn about z: pi/2 for squares, pi otherwise.
+  double yawSymmetryRad() const { return nx == ny ? M_PI / 2 : M_PI; }
+  // World position (m) of the body centre standing in its slot on the strip.
+  Eigen::Vector3d slotPositionWorld() const;
+};
+
+// The 11 classes in slot order.
+const std::vector<BlockClassInfo>& blockClasses();
+
+// The class called `name`; throws std::invalid_argument naming the known classes otherwise.
+const BlockClassInfo& blockClass(const std::string& name);
+
+}  // namespace ur5

@@ -1,0 +1,113 @@
+// The pick-and-place planner of the report's section 3, in the UR5 base frame.
+//
+// The TCP travels at STD_HEIGHT (base z = 0.4 m, i.e. 0.4 m below the base, tool pointing down)
+// and changes height only above the block and above its slot. Between two places at STD_HEIGHT it
+// goes to the nearest of 40 equally spaced points of a circle around the base axis, along the
+// circle in the shorter direction to the circle point nearest the goal, and out to the goal, which
+// keeps the wrist away from the singular region under the base. STD_HEIGHT is the flange's
+// height (the report's end effector carried no 0.13 m tool); the TCP travels tool_length lower.
+// With the tool vertical the wrist centre lies d4 = 0.133 m off the arm's plane, so a TCP closer
+// than about that to the base axis is out of reach: there the tool leans (at most max_tilt_rad)
+// so that the wrist centre stays near_axis_wrist_radius_m from the axis. The plan (report steps):
+//   4 up to STD_HEIGHT above the start; 5-7 around the circle to above the block; 8 open;
+//   9 down to the grasp; 10 close; 11 up; 12-15 around the circle to above the slot; 16 down to
+//   the release; 17 open; 18 up.
+// Each Cartesian segment is tracked by the closed-loop differential kinematics at a fine step,
+// then time-scaled so that no joint exceeds the speed limit (and no finger its speed), and
+// sampled for output so that consecutive points are at most a few degrees / centimetres apart.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "ur5_block_sorter/differential_kinematics.hpp"
+#include "ur5_block_sorter/types.hpp"
+#include "ur5_block_sorter/ur5_model.hpp"
+
+namespace ur5 {
+
+// A request the planner cannot serve although it is well formed (unreachable pose, limits).
+class PlanningError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct PlannerParams {
+  double std_height_m = 0.4;         // STD_HEIGHT: base z of the flange while travelling (m; base
+                                     // z points down); the TCP travels tool_length lower
+  double near_axis_wrist_radius_m = 0.16;  // the wrist centre (TCP - (d6 + tool) z_tool) kept at
+                                     // least this far from the base axis by leaning the tool
+  double max_tilt_rad = 0.35;        // at most this lean from vertical (rad)
+  double circle_radius_m = 0.4;      // radius of the circle around the base axis (m)
+  int circle_points = 40;
+  double max_joint_speed = 3.0;      // rad/s used for time scaling (<= model.max_joint_speed)
+  double max_joint_accel = 12.0;     // rad/s^2
+  double max_tcp_speed = 1.5;        // m/s
+  double max_tcp_accel = 4.0;        // m/s^2
+  double max_tcp_angular_speed = 3.0;  // rad/s
+  double finger_speed = kFingerSpeedMS * 0.95;  // m/s used for gripper steps
+  double grip_settle_s = 0.3;        // still time after each gripper step (s)
+  double fine_step_m = 0.002;        // CLIK sample spacing along the path (m)
+  double fine_step_rad = 0.01;       // CLIK sample spacing in orientation (rad)
+  double out_max_joint_step = 0.05;  // output points at most this far apart in every joint (rad)
+  double out_max_tcp_step_m = 0.02;  // ... and this far apart at the TCP (m)
+  double out_max_dt_s = 0.1;         // ... and this far apart in time (s)
+  double grasp_min_above_table_m = 0.012;  // TCP never lower than table top + this at the grasp
+  double release_above_slot_m = 0.005;     // TCP at slot centre z + this at the release
+  double track_tolerance_m = 0.004;        // tracking error that makes a pose "unreachable"
+  double track_tolerance_rad = 0.03;
+  double joint_limit_margin = 0.02;        // rad kept from each joint limit
+  ClikParams clik;
+};
+
+// The plan's segments, in order; kSegmentReportStep gives the report's step number of each.
+enum class Segment : int {
+  kUpToStd = 0, kToCircle, kCircle, kToBlock, kOpen, kDownToBlock, kClose, kUpFromBlock,
+  kToCircle2, kCircle2, kToSlot, kDownToSlot, kRelease, kUpFromSlot, kCount
+};
+extern const char* const kSegmentNames[static_cast<int>(Segment::kCount)];
+extern const int kSegmentReportStep[static_cast<int>(Segment::kCount)];
+
+struct PickPlaceRequest {
+  Vector6d q_start;                  // current arm joints (rad)
+  Eigen::Vector2d fingers_start;     // current finger joints (m)
+  Eigen::Vector3d block_position;    // block centre, base frame (m)
+  double block_yaw;                  // angle of the block's local x about base z (rad)
+  std::string block_class;           // class name, e.g. "X1-Y2-Z2"
+};
+
+// The planned path: N points of 8 joints (6 arm in rad, 2 fingers in m) with strictly increasing
+// times, and for evaluation the desired TCP pose at every point (base frame).
+struct JointPath {
+  std::vector<std::string> joint_names;  // kArmJointNames, then kFingerJointNames
+  Eigen::MatrixXd positions;             // N x 8
+  Eigen::VectorXd times;                 // N, seconds from the start, times[0] = 0
+  Eigen::MatrixXd desired_tcp;           // N x 7: position (m), quaternion (x, y, z, w)
+  std::vector<int> segment;              // N, the Segment of each point
+  double grasp_yaw = 0.0;                // chosen TCP yaw at the grasp (rad, base z)
+  double release_yaw = 0.0;              // chosen TCP yaw at the release (rad, base z)
+};
+
+// Base z (m) of the TCP while travelling: std_height_m + the tool length.
+double tcpTravelZ(const PlannerParams& params);
+
+// The 40 (circle_points) circle points at the TCP travel height, point k at angle 2 pi k / n from base x.
+std::vector<Eigen::Vector3d> circlePoints(const PlannerParams& params);
+
+// Index of the circle point nearest p (base frame; only x, y matter).
+int nearestCirclePoint(const Eigen::Vector3d& p, const PlannerParams& params);
+
+// Signed number of circle steps from index a to index b along the shorter direction
+// (positive = counter-clockwise about base z), in [-n/2, n/2].
+int shorterCircleSteps(int a, int b, int n);
+
+// Plans the whole pick-and-place of one block. Throws std::invalid_argument for bad input
+// (non-finite numbers, unknown class) and PlanningError when the block or its slot cannot be
+// reached within the joint limits.
+JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& request,
+                           const PlannerParams& params = PlannerParams());
+
+}  // namespace ur5

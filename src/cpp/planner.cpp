@@ -1,0 +1,480 @@
+#include "ur5_block_sorter/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "ur5_block_sorter/block_catalogue.hpp"
+#include "ur5_block_sorter/quaternion.hpp"
+#include "ur5_block_sorter/tool.hpp"
+#include "ur5_block_sorter/world_frames.hpp"
+
+namespace ur5 {
+
+const char* const kSegmentNames[static_cast<int>(Segment::kCount)] = {
+    "up_to_std", "to_circle", "circle", "to_block", "open", "down_to_block", "close",
+    "up_from_block", "to_circle_2", "circle_2", "to_slot", "down_to_slot", "release",
+    "up_from_slot"};
+const int kSegmentReportStep[static_cast<int>(Segment::kCount)] = {4, 5, 7, 7, 8, 9, 10,
+                                                                    11, 13, 15, 15, 16, 17, 18};
+
+double tcpTravelZ(const PlannerParams& params) {
+  return params.std_height_m + params.clik.tool_length_m;
+}
+
+std::vector<Eigen::Vector3d> circlePoints(const PlannerParams& params) {
+  std::vector<Eigen::Vector3d> pts;
+  pts.reserve(params.circle_points);
+  for (int k = 0; k < params.circle_points; ++k) {
+    const double phi = 2.0 * M_PI * k / params.circle_points;
+    pts.emplace_back(params.circle_radius_m * std::cos(phi), params.circle_radius_m * std::sin(phi),
+                     tcpTravelZ(params));
+  }
+  return pts;
+}
+
+int nearestCirclePoint(const Eigen::Vector3d& p, const PlannerParams& params) {
+  const auto pts = circlePoints(params);
+  int best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < static_cast<int>(pts.size()); ++k) {
+    const double d = (pts[k].head<2>() - p.head<2>()).squaredNorm();
+    if (d < best_d - 1e-15) {
+      best_d = d;
+      best = k;
+    }
+  }
+  return best;
+}
+
+int shorterCircleSteps(int a, int b, int n) {
+  int d = ((b - a) % n + n) % n;  // counter-clockwise steps in [0, n)
+  return d > n / 2 ? d - n : d;
+}
+
+namespace {
+
+constexpr int kNumJoints = 8;
+
+double wrapPi(double a) { return std::remainder(a, 2.0 * M_PI); }
+
+double yawOf(const Eigen::Quaterniond& q) {
+  const Eigen::Matrix3d r = q.toRotationMatrix();
+  return std::atan2(r(1, 0), r(0, 0));
+}
+
+// The path being built, at the fine step: every sample with its time step from the previous one.
+struct FinePath {
+  std::vector<Vector6d> q;
+  std::vector<Eigen::Vector2d> fingers;
+  std::vector<Pose> desired;
+  std::vector<double> dt;  // time from the previous sample (s); dt[0] = 0
+  std::vector<int> segment;
+
+  void push(const Vector6d& qi, const Eigen::Vector2d& f, const Pose& d, double h, Segment s) {
+    q.push_back(qi);
+    fingers.push_back(f);
+    desired.push_back(d);
+    dt.push_back(h);
+    segment.push_back(static_cast<int>(s));
+  }
+};
+
+// A TCP orientation of the plan: the tool pointing down with flange x at `yaw` about base z,
+// then leaned by `tilt` (rad) about the horizontal base axis `axis` (only near the base axis,
+// where a vertical tool cannot reach).
+struct Orient {
+  double yaw = 0.0;
+  double tilt = 0.0;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
+  Eigen::Quaterniond quat() const {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(tilt, axis)) * toolDownOrientation(yaw);
+  }
+};
+
+// Orientation at fraction s between a and b: yaw and tilt turn linearly (the tilt axis is the
+// one of whichever end leans). For a pure yaw change this is the slerp between the two
+// tool-down orientations, taken the way yaw_b - yaw_a says (possibly more than pi).
+Orient blend(const Orient& a, const Orient& b, double s) {
+  Orient o;
+  o.yaw = a.yaw + s * (b.yaw - a.yaw);
+  o.tilt = a.tilt + s * (b.tilt - a.tilt);
+  o.axis = b.tilt != 0.0 ? b.axis : a.axis;
+  return o;
+}
+
+int fineCount(double len, const Orient& a, const Orient& b, const PlannerParams& params) {
+  const double turn = std::abs(b.yaw - a.yaw) + std::abs(b.tilt - a.tilt);
+  return static_cast<int>(std::ceil(std::max(len / params.fine_step_m, turn / params.fine_step_rad)));
+}
+
+// Samples (excluding s = 0, including s = 1) of a straight TCP line from a to b.
+void appendLine(std::vector<Pose>& out, std::vector<int>& labels, Segment label,
+                const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Orient& oa,
+                const Orient& ob, const PlannerParams& params) {
+  const int n = fineCount((b - a).norm(), oa, ob, params);
+  for (int i = 1; i <= n; ++i) {
+    const double s = static_cast<double>(i) / n;
+    out.push_back({a + s * (b - a), blend(oa, ob, s).quat()});
+    labels.push_back(static_cast<int>(label));
+  }
+}
+
+// Samples (excluding the start) of the circle arc at the travel height from angle phi_a
+// turning by dphi (rad, + = counter-clockwise about base z).
+void appendArc(std::vector<Pose>& out, std::vector<int>& labels, Segment label, double phi_a,
+               double dphi, const Orient& oa, const Orient& ob, const PlannerParams& params) {
+  const int n = fineCount(std::abs(dphi) * params.circle_radius_m, oa, ob, params);
+  for (int i = 1; i <= n; ++i) {
+    const double s = static_cast<double>(i) / n;
+    const double phi = phi_a + s * dphi;
+    out.push_back({Eigen::Vector3d(params.circle_radius_m * std::cos(phi),
+                                   params.circle_radius_m * std::sin(phi), tcpTravelZ(params)),
+                   blend(oa, ob, s).quat()});
+    labels.push_back(static_cast<int>(label));
+  }
+}
+
+// Durations (s) of the intervals between consecutive samples [first, last] of one segment: the
+// fastest profile that starts and ends at rest within the joint speed and acceleration limits
+// and the TCP speed and acceleration limits (a forward-backward pass over the path speed).
+std::vector<double> timeScale(const FinePath& path, size_t first, size_t last,
+                              const PlannerParams& params) {
+  const size_t n = last - first;
+  std::vector<double> h_v(n), acc(n), u(n + 1, 0.0);
+  for (size_t i = 0; i < n; ++i) {
+    const size_t a = first + i, b = a + 1;
+    const double dq = (path.q[b] - path.q[a]).cwiseAbs().maxCoeff();
+    const double dp = (path.desired[b].position - path.desired[a].position).norm();
+    const double dth = angleBetween(path.desired[a].orientation, path.desired[b].orientation);
+    h_v[i] = std::max({dq / params.max_joint_speed, dp / params.max_tcp_speed,
+                       dth / params.max_tcp_angular_speed, 1e-9});
+    // path acceleration (intervals / s^2) the joints and the TCP allow
+    acc[i] = std::min(dq > 0 ? params.max_joint_accel / dq : 1e12,
+                      dp > 0 ? params.max_tcp_accel / dp : 1e12);
+    if (dq == 0 && dp == 0) acc[i] = 1e12;
+  }
+  for (size_t i = 1; i < n; ++i) u[i] = std::min(1.0 / h_v[i - 1], 1.0 / h_v[i]);
+  for (size_t i = 0; i < n; ++i) u[i + 1] = std::min(u[i + 1], std::sqrt(u[i] * u[i] + 2 * acc[i]));
+  for (size_t i = n; i-- > 0;) u[i] = std::min(u[i], std::sqrt(u[i + 1] * u[i + 1] + 2 * acc[i]));
+  std::vector<double> h(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double sum = u[i] + u[i + 1];
+    const double h_a = sum > 0 ? 2.0 / sum : std::sqrt(4.0 / acc[i]);
+    h[i] = std::max(h_a, h_v[i]);
+  }
+  return h;
+}
+
+void checkFinite(const Eigen::MatrixXd& m, const char* what) {
+  if (!m.allFinite()) throw std::invalid_argument(std::string(what) + " must be finite (no NaN or inf)");
+}
+
+class Planner {
+ public:
+  Planner(const Ur5Model& model, const PickPlaceRequest& req, const PlannerParams& params)
+      : model_(model), req_(req), params_(params), cls_(blockClass(req.block_class)) {}
+
+  JointPath plan() {
+    const Pose start = toolPose(model_, req_.q_start, params_.clik.tool_length_m);
+    path_.push(req_.q_start, req_.fingers_start, start, 0.0, Segment::kUpToStd);
+
+    const Eigen::Vector3d table_top_base = worldToBase(Eigen::Vector3d(0.5, 0.35, kTableTopZM));
+    const double grasp_z = std::min(req_.block_position.z(),
+                                    table_top_base.z() - params_.grasp_min_above_table_m);
+    const Eigen::Vector3d grasp(req_.block_position.x(), req_.block_position.y(), grasp_z);
+    const Eigen::Vector3d slot_world = cls_.slotPositionWorld();
+    const Eigen::Vector3d release = worldToBase(
+        slot_world + Eigen::Vector3d(0, 0, params_.release_above_slot_m));
+    const double z_travel = tcpTravelZ(params_);
+    const Eigen::Vector3d brick_std(grasp.x(), grasp.y(), z_travel);
+    const Eigen::Vector3d slot_std(release.x(), release.y(), z_travel);
+    const Eigen::Vector3d start_std(start.position.x(), start.position.y(), z_travel);
+    const double yaw0 = yawOf(start.orientation);
+    const double open = fingerPositionOpen(cls_.widthM());
+    const double closed = fingerPositionClosed(cls_.widthM());
+    Orient start_o = lean(start_std);
+    start_o.yaw = yaw0;
+
+    // 4: up (or down) to the travel height, the tool turned to point down keeping its yaw.
+    {
+      std::vector<Pose> d{start};
+      std::vector<int> labels{static_cast<int>(Segment::kUpToStd)};
+      const Eigen::Quaterniond goal = start_o.quat();
+      const double ang = angleBetween(start.orientation, goal);
+      const double len = (start_std - start.position).norm();
+      const int n = std::max(1, static_cast<int>(std::ceil(
+                                    std::max(len / params_.fine_step_m, ang / params_.fine_step_rad))));
+      for (int i = 1; i <= n; ++i) {
+        const double s = static_cast<double>(i) / n;
+        d.push_back({start.position + s * (start_std - start.position),
+                     slerp(start.orientation, goal, s)});
+        labels.push_back(static_cast<int>(Segment::kUpToStd));
+      }
+      trackAndAppend(d, labels, "up to the travel height");
+    }
+    // 5-7: around the circle to above the block, turning to the grasp yaw.
+    const Orient grasp_o = transfer(start_std, start_o, brick_std, req_.block_yaw,
+                                    Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
+                                    "the block");
+    out_.grasp_yaw = grasp_o.yaw;
+    gripper(open, Segment::kOpen);                                                 // 8
+    line(brick_std, grasp, grasp_o, Segment::kDownToBlock, "down to the block");   // 9
+    gripper(closed, Segment::kClose);                                              // 10
+    line(grasp, brick_std, grasp_o, Segment::kUpFromBlock, "up from the block");   // 11
+    // 12-15: around the circle to above the slot; the slot yaw is a world yaw (base: minus).
+    const Orient release_o = transfer(brick_std, grasp_o, slot_std, -kSlotYawRad,
+                                      Segment::kToCircle2, Segment::kCircle2, Segment::kToSlot,
+                                      "the slot");
+    out_.release_yaw = release_o.yaw;
+    line(slot_std, release, release_o, Segment::kDownToSlot, "down to the slot");  // 16
+    gripper(open, Segment::kRelease);                                              // 17
+    line(release, slot_std, release_o, Segment::kUpFromSlot, "up from the slot");  // 18
+    return output();
+  }
+
+ private:
+  const Ur5Model& model_;
+  const PickPlaceRequest& req_;
+  const PlannerParams& params_;
+  const BlockClassInfo& cls_;
+  FinePath path_;
+  JointPath out_;
+
+  const Vector6d& q() const { return path_.q.back(); }
+  const Eigen::Vector2d& fingers() const { return path_.fingers.back(); }
+
+  // Tracks desired[0..] (desired[0] = where the path stands now) and checks it; returns false
+  // (appending nothing) if it leaves the joint limits and allow_limit_failure.
+  bool trackAndAppend(const std::vector<Pose>& desired, const std::vector<int>& labels,
+                      const std::string& what, bool allow_limit_failure = false) {
+    if (desired.size() < 2) return true;
+    const TrackResult tr = trackPath(model_, q(), desired, params_.clik);
+    if (tr.max_pos_error_m > params_.track_tolerance_m ||
+        tr.max_rot_error_rad > params_.track_tolerance_rad) {
+      std::ostringstream msg;
+      msg << "unreachable: the tool cannot follow the path " << what << " (tracking error "
+          << tr.max_pos_error_m * 1000 << " mm, " << tr.max_rot_error_rad * 180 / M_PI
+          << " deg; target at base (" << desired.back().position.transpose() << ") m)";
+      throw PlanningError(msg.str());
+    }
+    for (size_t k = 1; k < tr.q.size(); ++k) {
+      if (!model_.withinLimits(tr.q[k])) {
+        if (allow_limit_failure) return false;
+        std::ostringstream msg;
+        msg << "unreachable within the joint limits: the path " << what
+            << " needs q = (" << tr.q[k].transpose() << ") rad";
+        throw PlanningError(msg.str());
+      }
+    }
+    const size_t first = path_.q.size() - 1;
+    for (size_t k = 1; k < tr.q.size(); ++k) {
+      path_.push(tr.q[k], fingers(), desired[k], 0.0, static_cast<Segment>(labels[k]));
+    }
+    // time-scale each labelled run separately: the path stops where the segment changes
+    size_t a = first;
+    while (a + 1 < path_.q.size()) {
+      size_t b = a + 1;
+      while (b + 1 < path_.q.size() && path_.segment[b + 1] == path_.segment[a + 1]) ++b;
+      const std::vector<double> h = timeScale(path_, a, b, params_);
+      for (size_t i = 0; i < h.size(); ++i) path_.dt[a + 1 + i] = h[i];
+      a = b;
+    }
+    return true;
+  }
+
+  void line(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Orient& o, Segment seg,
+            const std::string& what) {
+    std::vector<Pose> d{path_.desired.back()};
+    std::vector<int> labels{static_cast<int>(seg)};
+    appendLine(d, labels, seg, a, b, o, o, params_);
+    trackAndAppend(d, labels, what);
+  }
+
+  // The lean a TCP at p (base frame) needs: none unless the wrist centre of a vertical tool
+  // would come closer than near_axis_wrist_radius_m to the base axis; then the tool tip leans
+  // towards the axis (about r x z) so that the wrist centre moves out to that radius.
+  Orient lean(const Eigen::Vector3d& p) const {
+    Orient o;
+    const double r = p.head<2>().norm();
+    const double reach = model_.d(5) + params_.clik.tool_length_m;  // wrist centre -> TCP
+    if (r >= params_.near_axis_wrist_radius_m) return o;
+    const Eigen::Vector3d radial =
+        r > 1e-9 ? Eigen::Vector3d(p.x() / r, p.y() / r, 0.0) : Eigen::Vector3d::UnitX();
+    o.axis = radial.cross(Eigen::Vector3d::UnitZ());
+    o.tilt = std::min(params_.max_tilt_rad,
+                      std::asin(std::min(1.0, (params_.near_axis_wrist_radius_m - r) / reach)));
+    return o;
+  }
+
+  void gripper(double target, Segment seg) {
+    const double from = fingers()(0);
+    const double travel = std::abs(target - from);
+    const int n = std::max(1, static_cast<int>(std::ceil(travel / 0.002)));
+    const double h = travel / params_.finger_speed / n;
+    for (int i = 1; i <= n; ++i) {
+      const double f = from + (target - from) * i / n;
+      path_.push(q(), Eigen::Vector2d(f, f), path_.desired.back(), std::max(h, 1e-3), seg);
+    }
+    const int n_settle = std::max(1, static_cast<int>(std::ceil(params_.grip_settle_s / 0.05)));
+    for (int i = 0; i < n_settle; ++i) {
+      path_.push(q(), fingers(), path_.desired.back(), params_.grip_settle_s / n_settle, seg);
+    }
+  }
+
+  // Predicted change of the shoulder pan when the TCP goes from `from` to `to` at std height and
+  // its azimuth turns by dphi (unwrapped): q1 = azimuth + asin(offset / radius), the offset being
+  // the TCP's distance from the arm's plane (constant while the tool points down).
+  double predictedPanChange(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                            double dphi) const {
+    const double q1 = q()(0);
+    const Eigen::Vector2d z1(std::sin(q1), -std::cos(q1));
+    const double offset = from.head<2>().dot(z1);
+    auto beta = [&](const Eigen::Vector3d& p) {
+      const double r = std::max(p.head<2>().norm(), 1e-6);
+      return std::asin(std::clamp(offset / r, -1.0, 1.0));
+    };
+    return dphi + beta(to) - beta(from);
+  }
+
+  // Steps 5-7 / 13-15: from `from` (orientation o_from) to `to`, ending with a yaw equal to
+  // yaw_target modulo the block's symmetry. Returns the orientation reached.
+  Orient transfer(const Eigen::Vector3d& from, const Orient& o_from, const Eigen::Vector3d& to,
+                  double yaw_target, Segment s_in, Segment s_arc, Segment s_out,
+                  const std::string& goal) {
+    const int n = params_.circle_points;
+    const auto pts = circlePoints(params_);
+    const int ka = nearestCirclePoint(from, params_), kb = nearestCirclePoint(to, params_);
+    auto azimuth = [](const Eigen::Vector3d& p) { return std::atan2(p.y(), p.x()); };
+    const double phi_a = 2.0 * M_PI * ka / n;
+    auto pan_change = [&](int steps) {
+      const double dphi_arc = 2.0 * M_PI * steps / n;
+      const double dphi = wrapPi(phi_a - azimuth(from)) + dphi_arc +
+                          wrapPi(azimuth(to) - (phi_a + dphi_arc));
+      return predictedPanChange(from, to, dphi);
+    };
+    // the shorter direction, unless it would turn the shoulder pan past its limits
+    int steps = shorterCircleSteps(ka, kb, n);
+    double dq1 = pan_change(steps);
+    auto pan_inside = [&](double d) {
+      const double q1 = q()(0) + d;
+      return q1 > model_.q_min(0) + 0.3 && q1 < model_.q_max(0) - 0.3;
+    };
+    if (!pan_inside(dq1) && steps != 0) {
+      const int other = steps > 0 ? steps - n : steps + n;
+      if (pan_inside(pan_change(other))) {
+        steps = other;
+        dq1 = pan_change(other);
+      }
+    }
+    const double dphi_arc = 2.0 * M_PI * steps / n;
+    const double len_in = (pts[ka] - from).norm(), len_out = (to - pts[kb]).norm();
+    const double len_arc = std::abs(dphi_arc) * params_.circle_radius_m;
+    const double len = std::max(len_in + len_arc + len_out, 1e-9);
+
+    // Candidate final yaws: the target modulo the block's symmetry, smallest wrist turn first,
+    // those whose predicted wrist 3 stays inside its limits (with a margin) before the others.
+    const double sym = cls_.yawSymmetryRad();
+    const double q6 = q()(5), yaw_from = o_from.yaw;
+    struct Candidate { double yaw, turn; bool inside; };
+    std::vector<Candidate> cands;
+    const double base = yaw_from + wrapPi(yaw_target - yaw_from);
+    for (int k = -8; k <= 8; ++k) {
+      const double y = base + k * sym;
+      const double turn = (y - yaw_from) - dq1;  // predicted change of wrist 3
+      const double q6_end = q6 + turn;
+      const bool inside = q6_end > model_.q_min(5) + 0.3 && q6_end < model_.q_max(5) - 0.3;
+      cands.push_back({y, std::abs(turn), inside});
+    }
+    std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
+      if (a.inside != b.inside) return a.inside;
+      return a.turn < b.turn;
+    });
+    const int tries = 3;
+    for (int t = 0; t < tries; ++t) {
+      Orient o_to = lean(to);
+      o_to.yaw = cands[t].yaw;
+      const Orient o1{yaw_from + (o_to.yaw - yaw_from) * len_in / len, 0.0, o_from.axis};
+      const Orient o2{yaw_from + (o_to.yaw - yaw_from) * (len_in + len_arc) / len, 0.0, o_to.axis};
+      std::vector<Pose> d{path_.desired.back()};
+      std::vector<int> labels{static_cast<int>(s_in)};
+      appendLine(d, labels, s_in, from, pts[ka], o_from, o1, params_);
+      appendArc(d, labels, s_arc, phi_a, dphi_arc, o1, o2, params_);
+      appendLine(d, labels, s_out, pts[kb], to, o2, o_to, params_);
+      if (trackAndAppend(d, labels, "to above " + goal, t + 1 < tries)) return o_to;
+    }
+    throw PlanningError("unreachable within the joint limits: no wrist turn reaches above " + goal);
+  }
+
+  // Samples the fine path for output: consecutive points at most out_max_* apart; every
+  // segment's last sample is kept.
+  JointPath output() {
+    const size_t n = path_.q.size();
+    std::vector<size_t> keep{0};
+    double t_since = 0.0;
+    for (size_t j = 1; j < n; ++j) {
+      const size_t last = keep.back();
+      t_since += path_.dt[j];
+      const bool too_far =
+          (path_.q[j] - path_.q[last]).cwiseAbs().maxCoeff() > params_.out_max_joint_step ||
+          (path_.desired[j].position - path_.desired[last].position).norm() >
+              params_.out_max_tcp_step_m ||
+          t_since > params_.out_max_dt_s + 1e-12;
+      if (too_far && j - 1 > last) {
+        keep.push_back(j - 1);
+        t_since = path_.dt[j];
+      }
+      const bool seg_end = j + 1 == n || path_.segment[j + 1] != path_.segment[j];
+      if (seg_end && keep.back() != j) {
+        keep.push_back(j);
+        t_since = 0.0;
+      }
+    }
+    std::vector<double> t_abs(n, 0.0);
+    for (size_t j = 1; j < n; ++j) t_abs[j] = t_abs[j - 1] + path_.dt[j];
+
+    const size_t m = keep.size();
+    out_.joint_names.clear();
+    for (const char* name : kArmJointNames) out_.joint_names.emplace_back(name);
+    for (const char* name : kFingerJointNames) out_.joint_names.emplace_back(name);
+    out_.positions.resize(m, kNumJoints);
+    out_.times.resize(m);
+    out_.desired_tcp.resize(m, 7);
+    out_.segment.resize(m);
+    for (size_t i = 0; i < m; ++i) {
+      const size_t j = keep[i];
+      out_.positions.row(i).head<6>() = path_.q[j].transpose();
+      out_.positions.row(i).tail<2>() = path_.fingers[j].transpose();
+      out_.times(i) = t_abs[j];
+      out_.desired_tcp.row(i).head<3>() = path_.desired[j].position.transpose();
+      out_.desired_tcp.row(i).tail<4>() = path_.desired[j].orientation.coeffs().transpose();
+      out_.segment[i] = path_.segment[j];
+    }
+    return out_;
+  }
+};
+
+}  // namespace
+
+JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& request,
+                           const PlannerParams& params) {
+  checkFinite(request.q_start, "the start joint positions");
+  checkFinite(request.fingers_start, "the start finger positions");
+  checkFinite(request.block_position, "the block position");
+  if (!std::isfinite(request.block_yaw)) throw std::invalid_argument("the block yaw must be finite");
+  Vector6d lo = model.q_min.array() - 1e-3, hi = model.q_max.array() + 1e-3;
+  if ((request.q_start.array() < lo.array()).any() || (request.q_start.array() > hi.array()).any()) {
+    std::ostringstream msg;
+    msg << "the start configuration (" << request.q_start.transpose()
+        << ") rad is outside the joint limits";
+    throw std::invalid_argument(msg.str());
+  }
+  if (params.max_joint_speed > model.max_joint_speed) {
+    throw std::invalid_argument("max_joint_speed of the planner exceeds the robot's");
+  }
+  blockClass(request.block_class);  // throws for an unknown class
+  return Planner(model, request, params).plan();
+}
+
+}  // namespace ur5

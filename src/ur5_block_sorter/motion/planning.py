@@ -1,0 +1,70 @@
+"""Calling the C++ planner with a world-frame block, and measuring a planned path.
+
+A path is the C++ `ur5_motion.JointPath`: joint_names (6 arm + 2 fingers), positions (N x 8:
+rad x 6, m x 2), times (N, s) and, for evaluation, desired_tcp (N x 7, base frame: position m,
+quaternion x y z w) and segment (N indices into ur5_motion.SEGMENT_NAMES).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ur5_block_sorter import frames, ur5_motion
+from ur5_block_sorter.motion.request import BlockTarget, block_target_from_world
+
+
+def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_name: str,
+                        model=None, params=None):
+    """Validate the world pose, convert it to the base frame and plan.
+
+    Raises ValueError for a bad request, ur5_motion.PlanningError for an unreachable one."""
+    target: BlockTarget = block_target_from_world(position_world, quaternion_xyzw, class_name)
+    return plan_for_target(q_arm, fingers, target, model, params)
+
+
+def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None):
+    """Plan for an already converted BlockTarget (base frame)."""
+    model = model or ur5_motion.Ur5Model.course()
+    params = params or ur5_motion.PlannerParams()
+    return ur5_motion.plan_pick_and_place(
+        np.asarray(q_arm, dtype=float), np.asarray(fingers, dtype=float), target.position_base,
+        target.yaw_base, target.class_name, model, params)
+
+
+@dataclass(frozen=True)
+class PathMetrics:
+    """Figures of one path. Errors: desired TCP vs direct kinematics of the output joints."""
+
+    max_pos_err_m: float
+    max_rot_err_rad: float
+    max_joint_speed: float      # rad/s between consecutive points, any arm joint
+    max_finger_speed: float     # m/s between consecutive points
+    duration_s: float
+    tcp_world_z: np.ndarray  # (N,) world z of the TCP at every point
+
+
+def tcp_poses(q_arm_rows: np.ndarray, model=None) -> tuple[np.ndarray, np.ndarray]:
+    """TCP positions (N x 3, m) and quaternions (N x 4, x y z w), base frame."""
+    model = model or ur5_motion.Ur5Model.course()
+    pos = np.empty((len(q_arm_rows), 3))
+    quat = np.empty((len(q_arm_rows), 4))
+    for i, q in enumerate(q_arm_rows):
+        pos[i], quat[i] = ur5_motion.tool_pose(q, model)
+    return pos, quat
+
+
+def measure(path, model=None) -> PathMetrics:
+    """Tracking errors, speeds and duration of a planned path."""
+    q = np.asarray(path.positions)
+    t = np.asarray(path.times)
+    pos, quat = tcp_poses(q[:, :6], model)
+    desired = np.asarray(path.desired_tcp)
+    pos_err = np.linalg.norm(pos - desired[:, :3], axis=1)
+    dots = np.clip(np.abs(np.sum(quat * desired[:, 3:], axis=1)), 0.0, 1.0)
+    rot_err = 2.0 * np.arccos(dots)
+    dt = np.diff(t)
+    joint_speed = np.abs(np.diff(q[:, :6], axis=0)).max(axis=1) / dt
+    finger_speed = np.abs(np.diff(q[:, 6:], axis=0)).max(axis=1) / dt
+    return PathMetrics(float(pos_err.max()), float(rot_err.max()), float(joint_speed.max()),
+                       float(finger_speed.max()), float(t[-1]), frames.base_to_world(pos)[:, 2])

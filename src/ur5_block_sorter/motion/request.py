@@ -1,0 +1,67 @@
+"""A block pose in the world frame -> the planner's request in the UR5 base frame.
+
+World frame = table frame, z up (metres). The pose's orientation is a yaw about world z: the
+angle of the block's local x (its long side) from world x. In the base frame (z down) that
+axis has the yaw -yaw_world about base z; the conversion uses frames.BASE_T_WORLD.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ur5_block_sorter import block_classes, frames
+
+#: |norm - 1| above this makes a quaternion "non-unit" (a bad request).
+QUATERNION_NORM_TOLERANCE: float = 1e-3
+#: The block's local z may lean this far (rad) from world z; beyond it is not upright.
+MAX_TILT_RAD: float = math.radians(10.0)
+
+
+@dataclass(frozen=True)
+class BlockTarget:
+    """What the planner needs of one block: base-frame centre (m), yaw about base z (rad),
+    and its class."""
+
+    position_base: np.ndarray
+    yaw_base: float
+    class_name: str
+
+
+def _rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def block_target_from_world(position_world, quaternion_xyzw, class_name: str) -> BlockTarget:
+    """Validate a world pose and convert it to a BlockTarget.
+
+    Raises ValueError, saying which, for: an unknown class, NaN or infinite numbers, a zero or
+    non-unit quaternion, a block that is not upright.
+    """
+    cls = block_classes.block_class(class_name)  # ValueError naming the known classes
+    p = np.asarray(position_world, dtype=float).reshape(-1)
+    quat = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
+    if p.shape != (3,) or quat.shape != (4,):
+        raise ValueError(f"expected a position (3) and a quaternion (4), got {p.shape} and {quat.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"block position must be finite, got {p.tolist()}")
+    if not np.all(np.isfinite(quat)):
+        raise ValueError(f"block orientation must be finite, got {quat.tolist()}")
+    norm = float(np.linalg.norm(quat))
+    if norm < 1e-9:
+        raise ValueError("block orientation is a zero quaternion")
+    if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise ValueError(f"block orientation is not a unit quaternion (norm {norm:.6g})")
+    r_world = _rotation_from_quaternion(*(quat / norm))
+    tilt = math.acos(max(-1.0, min(1.0, r_world[2, 2])))
+    if tilt > MAX_TILT_RAD:
+        raise ValueError(f"block is not upright: its z axis leans {math.degrees(tilt):.1f} deg "
+                         f"from world z (at most {math.degrees(MAX_TILT_RAD):.0f})")
+    x_base = frames.rotation_world_to_base(r_world)[:, 0]
+    yaw_base = math.atan2(x_base[1], x_base[0])
+    return BlockTarget(frames.world_to_base(p), yaw_base, cls.name)
