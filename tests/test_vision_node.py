@@ -1,0 +1,179 @@
+"""scripts/vision_node under a private roscore, fed by this test on its own topics and clock:
+a call with no frames, clouds without x/y/z fields, unorganised or of the wrong size all fail
+with a message that says which, and the node keeps serving; from rospy and from the shell."""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+import rosgraph
+
+from ros_harness import python_node, rosservice_call, script
+from ur5_block_sorter.vision.synthetic import SynthBlock, render
+
+pytestmark = pytest.mark.timeout(180)
+
+IMAGE_TOPIC = "/test_vision/image"
+CLOUD_TOPIC = "/test_vision/cloud"
+BLOCKS = [SynthBlock("X1-Y2-Z2", 0.35, 0.45, 0.4), SynthBlock("X1-Y4-Z2", 0.6, 0.6, -0.3)]
+
+
+def _weights_available() -> bool:
+    try:
+        from ur5_block_sorter.detector import DEFAULT_WEIGHTS
+    except Exception:
+        return False
+    return DEFAULT_WEIGHTS.exists()
+
+
+class FakeCamera:
+    """Publishes /clock (its own simulated time, from 1e6 s on) and the current image/cloud
+    messages at 20 Hz of wall time, stamped with that clock, from a plain thread."""
+
+    def __init__(self, rospy) -> None:
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import Image, PointCloud2
+        self.rospy = rospy
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
+        self.image_pub = rospy.Publisher(IMAGE_TOPIC, Image, queue_size=1)
+        self.cloud_pub = rospy.Publisher(CLOUD_TOPIC, PointCloud2, queue_size=1)
+        self.Clock = Clock
+        self.t = 1.0e6
+        self.image = None
+        self.cloud = None
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.t += 0.05
+            stamp = self.rospy.Time.from_sec(self.t)
+            self.clock_pub.publish(self.Clock(clock=stamp))
+            if self.image is not None and self.cloud is not None:
+                self.image.header.stamp = stamp
+                self.cloud.header.stamp = stamp
+                self.image_pub.publish(self.image)
+                self.cloud_pub.publish(self.cloud)
+            time.sleep(0.05)
+
+    def show(self, image, cloud) -> None:
+        self.image, self.cloud = image, cloud
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2)
+
+
+def image_msg(rgb: np.ndarray):
+    from sensor_msgs.msg import Image
+    msg = Image()
+    msg.height, msg.width = rgb.shape[:2]
+    msg.encoding, msg.step = "rgb8", rgb.shape[1] * 3
+    msg.data = np.ascontiguousarray(rgb).tobytes()
+    return msg
+
+
+def cloud_msg(points: np.ndarray, fields=("x", "y", "z"), organised: bool = True):
+    from sensor_msgs.msg import PointCloud2, PointField
+    h, w = points.shape[:2]
+    msg = PointCloud2()
+    msg.header.frame_id = "zed_left_camera_optical_frame"
+    msg.fields = [PointField(name=n, offset=4 * i, datatype=PointField.FLOAT32, count=1)
+                  for i, n in enumerate(fields)]
+    msg.point_step = 4 * len(fields)
+    data = np.zeros((h, w, len(fields)), np.float32)
+    data[..., :min(3, len(fields))] = points[..., :min(3, len(fields))]
+    msg.height, msg.width = (h, w) if organised else (1, h * w)
+    msg.row_step = msg.point_step * msg.width
+    msg.is_bigendian, msg.is_dense = False, False
+    msg.data = data.tobytes()
+    return msg
+
+
+@pytest.fixture(scope="module")
+def camera_and_node(ros_master, rospy_node, tmp_path_factory):
+    rosgraph.Master("/pytest_vision", master_uri=ros_master.uri).setParam("/use_sim_time", True)
+    from ros_harness import NodeProcess
+    camera = FakeCamera(rospy_node)
+    log_dir = tmp_path_factory.mktemp("vision_node_logs")
+    node = NodeProcess(python_node(script("vision_node"), f"_image_topic:={IMAGE_TOPIC}",
+                                   f"_cloud_topic:={CLOUD_TOPIC}", "_timeout_s:=1.5",
+                                   f"_debug_dir:={log_dir / 'debug'}"),
+                       ros_master.env, log_dir / "vision_node.log", name="vision_node").start()
+    try:
+        node.wait_for_service("/vision", 120)
+        yield camera, node, log_dir
+    finally:
+        node.stop()
+        camera.stop()
+        rosgraph.Master("/pytest_vision", master_uri=ros_master.uri).setParam("/use_sim_time", False)
+
+
+def _call(rospy):
+    from ur5_block_sorter.srv import GetBlocks
+    return rospy.ServiceProxy("/vision", GetBlocks)()
+
+
+@pytest.fixture(scope="module")
+def good_frame():
+    frame = render(BLOCKS, noise_sigma_m=0.002, rng=np.random.default_rng(7))
+    return frame
+
+
+def test_call_without_frames_fails_naming_both_topics(rospy_node, camera_and_node):
+    camera, _, _ = camera_and_node
+    camera.show(None, None)
+    with pytest.raises(rospy_node.ServiceException) as info:
+        _call(rospy_node)
+    text = str(info.value)
+    assert f"no camera image on {IMAGE_TOPIC}" in text and f"no point cloud on {CLOUD_TOPIC}" in text
+    assert "stamped after the request" in text
+
+
+def test_cloud_without_xyz_fields_fails_and_says_so(rospy_node, camera_and_node, good_frame):
+    camera, _, _ = camera_and_node
+    camera.show(image_msg(good_frame.rgb), cloud_msg(good_frame.points_cam, fields=("rgb",)))
+    with pytest.raises(rospy_node.ServiceException, match=r"no field\(s\) x, y, z"):
+        _call(rospy_node)
+
+
+def test_unorganised_cloud_fails_and_says_so(rospy_node, camera_and_node, good_frame):
+    camera, _, _ = camera_and_node
+    camera.show(image_msg(good_frame.rgb), cloud_msg(good_frame.points_cam, organised=False))
+    with pytest.raises(rospy_node.ServiceException, match="not organised"):
+        _call(rospy_node)
+
+
+def test_cloud_of_another_size_than_the_image_fails(rospy_node, camera_and_node, good_frame):
+    camera, _, _ = camera_and_node
+    camera.show(image_msg(good_frame.rgb[:, :640]), cloud_msg(good_frame.points_cam))
+    with pytest.raises(rospy_node.ServiceException, match="1280x720 but the image is 640x720"):
+        _call(rospy_node)
+
+
+def test_node_keeps_serving_a_good_frame_after_bad_calls(rospy_node, camera_and_node, good_frame):
+    camera, node, log_dir = camera_and_node
+    camera.show(image_msg(good_frame.rgb), cloud_msg(good_frame.points_cam))
+    assert node.running(), node.log()
+    if not _weights_available():
+        with pytest.raises(rospy_node.ServiceException, match="detector not available"):
+            _call(rospy_node)
+        return
+    res = _call(rospy_node)
+    assert not res.finished
+    assert res.n_blocks == len(res.poses) == len(res.blocks_id)
+    for pose, name in zip(res.poses, res.blocks_id):
+        d = [np.hypot(pose.position.x - b.x_m, pose.position.y - b.y_m) for b in BLOCKS]
+        assert min(d) < 0.005 and name == BLOCKS[int(np.argmin(d))].class_name
+    assert any(p.name.endswith("_slice.png") for p in (log_dir / "debug").iterdir())
+
+
+def test_rosservice_call_from_the_shell_reports_the_failure(ros_master, camera_and_node):
+    camera, _, _ = camera_and_node
+    camera.show(None, None)
+    out = rosservice_call("/vision", "", ros_master.env, timeout_s=60)
+    assert out.returncode != 0
+    assert "no camera image" in (out.stdout + out.stderr)
