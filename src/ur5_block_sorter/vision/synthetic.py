@@ -173,3 +173,23 @@ class OracleDetector:
 
     def predict(self, image_rgb: np.ndarray) -> list[SynthDetection]:
         return list(self.detections)
+
+
+class SegmentationOracle:
+    """A perfect detector built from a simulator's segmentation image (for tests and benchmarks
+    only: vision itself never sees ground truth). Box = the pixels of each block, widened by one
+    pixel; class = the block's true class."""
+
+    def __init__(self, segmentation: np.ndarray, class_names: list[str], confidence: float = 0.95,
+                 min_pixels: int = 20) -> None:
+        dets = []
+        for i, name in enumerate(class_names):
+            vv, uu = np.nonzero(segmentation == i)
+            if uu.size < min_pixels:
+                continue
+            dets.append(SynthDetection(name, confidence, (float(uu.min()) - 1.0, float(vv.min()) - 1.0,
+                                                          float(uu.max()) + 1.0, float(vv.max()) + 1.0)))
+        self.detections = dets
+
+    def predict(self, image_rgb: np.ndarray) -> list[SynthDetection]:
+        return list(self.detections)

@@ -1,0 +1,86 @@
+"""The vision pipeline on frames rendered by the PyBullet simulation, scored against its ground
+truth (the test reads ground truth; vision does not): a perfect detector from the segmentation
+isolates the geometry, and the figures must meet the issue's targets on a few scenes."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter import block_classes
+from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
+from ur5_block_sorter.vision.synthetic import SegmentationOracle
+
+pytestmark = pytest.mark.timeout(240)
+
+SEEDS = (101, 102, 103)
+
+
+@pytest.fixture(scope="module")
+def sim_frames():
+    sim = pytest.importorskip("ur5_block_sorter.sim")
+    world = sim.SimWorld(sim.SimConfig(depth_noise_sigma_m=0.002, with_arm=False))
+    try:
+        frames = []
+        for seed in SEEDS:
+            world.reset(seed=seed, n_blocks=8)
+            frames.append((world.capture(), world.ground_truth()))
+        world.reset(seed=0, n_blocks=0)
+        frames.append((world.capture(), world.ground_truth()))
+        yield frames
+    finally:
+        world.close()
+
+
+def _score(frames, method):
+    centre_err, yaw_err, returned, total, wrong = [], [], 0, 0, 0
+    for frame, truth in frames:
+        if not truth:
+            continue
+        det = SegmentationOracle(frame.segmentation, [t.class_name for t in truth])
+        pipe = VisionPipeline(det, PipelineConfig(method=method))
+        try:
+            result = pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+        finally:
+            pipe.close()
+        total += len(truth)
+        for block in result.blocks:
+            d = [math.hypot(block.position_m[0] - t.position_m[0], block.position_m[1] - t.position_m[1])
+                 for t in truth]
+            t = truth[int(np.argmin(d))]
+            if min(d) > 0.02 or t.class_name != block.class_name:
+                wrong += 1
+                continue
+            returned += 1
+            centre_err.append(min(d))
+            sym = block_classes.block_class(t.class_name).yaw_symmetry_rad
+            yaw_err.append(math.degrees(block_classes.yaw_error_rad(block.yaw_rad, t.yaw_rad, sym)))
+            assert block.position_m[2] == pytest.approx(t.position_m[2], abs=0.002)
+    return np.array(centre_err), np.array(yaw_err), returned / total, wrong
+
+
+def test_footprint_fit_meets_the_targets_on_rendered_scenes(sim_frames):
+    centre, yaw, recall, wrong = _score(sim_frames, "fit")
+    assert wrong == 0
+    assert recall >= 0.8
+    assert np.median(centre) <= 0.002 and np.percentile(centre, 95) <= 0.005
+    assert np.median(yaw) <= 1.0 and np.percentile(yaw, 95) <= 3.0
+
+
+def test_report_method_finds_blocks_on_rendered_scenes(sim_frames):
+    centre, yaw, recall, wrong = _score(sim_frames, "report")
+    assert wrong == 0
+    assert recall >= 0.5
+    assert np.median(centre) <= 0.004
+
+
+def test_rendered_empty_table_is_finished(sim_frames):
+    frame, truth = sim_frames[-1]
+    assert truth == []
+    pipe = VisionPipeline(SegmentationOracle(frame.segmentation, []))
+    try:
+        result = pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    finally:
+        pipe.close()
+    assert result.finished and result.blocks == []
