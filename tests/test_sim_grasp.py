@@ -19,6 +19,7 @@ def sim():
 @pytest.mark.parametrize("name", ["X1-Y2-Z1", "X1-Y4-Z2", "X2-Y2-Z2", "X2-Y2-Z2-FILLET"])
 def test_a_scripted_grasp_lifts_carries_and_releases_a_block(sim, name):
     states = sim.reset(seed=7, classes=[name])
+    sim.step(1200)     # 5 s: the resting block has fallen asleep; the pads must wake it
     start = states[0]
     cls = block_classes.block_class(name)
     target = (0.3, 0.6)

@@ -83,6 +83,10 @@ class SimWorld:
                                basePosition=[p.x_m, p.y_m, cls.rest_centre_z_m + 1e-4],
                                baseOrientation=frames.yaw_to_quaternion(p.yaw_rad), physicsClientId=c)
             pb.changeVisualShape(body, -1, rgbaColor=list(p.colour_rgba), physicsClientId=c)
+            # Resting blocks sleep: Bullet's contact jitter would let long boxes creep by
+            # millimetres a minute. A touch (finger, arm, another block) wakes them.
+            pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING,
+                              physicsClientId=c)
             self._blocks.append((body, cls.name, p.colour_rgba))
         self._block_bodies = {b for b, _, _ in self._blocks}
         lut = np.full(max([self.table] + list(self._block_bodies)) + 2, -1, np.int32)
@@ -121,6 +125,7 @@ class SimWorld:
             raise ValueError(f"velocity must be 3 finite numbers (m/s), got {velocity_m_s!r}")
         if self.arm is not None and self.arm.grasped_body == body:
             self.arm.release()
+        pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
         pb.resetBaseVelocity(body, v.tolist(), [0, 0, 0], physicsClientId=self.client)
 
     def place_block(self, index: int, x_m: float, y_m: float, yaw_rad: float = 0.0,
@@ -139,6 +144,7 @@ class SimWorld:
                                            frames.yaw_to_quaternion(float(yaw_rad)),
                                            physicsClientId=self.client)
         pb.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+        pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
 
     def _block_body(self, index: int) -> int:
         self._check_open()

@@ -1,0 +1,186 @@
+"""scripts/sim_node over a private roscore: topics, the command interface, the /sim services."""
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from ros_harness import python_node, script
+
+from ur5_block_sorter import block_classes, frames, gripper, ur5_motion, world
+from ur5_block_sorter.sim.ros_convert import cloud_from_bytes
+
+TOPICS = ("/clock", "/ur5/joint_states", "/ur5/zed_node/left/image_rect_color",
+          "/ur5/zed_node/point_cloud/cloud_registered")
+COMMAND = "/ur5/joint_group_pos_controller/command"
+
+
+class Latest:
+    """Keeps the messages of one topic (the last `keep`)."""
+
+    def __init__(self, rospy, topic, msg_type, keep=400):
+        self.msgs = []
+        self.keep = keep
+        self.lock = threading.Lock()
+        self.sub = rospy.Subscriber(topic, msg_type, self._on, queue_size=50)
+
+    def _on(self, msg):
+        with self.lock:
+            self.msgs.append(msg)
+            del self.msgs[:-self.keep]
+
+    def wait(self, pred=lambda m: True, timeout_s=30.0):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            with self.lock:
+                for m in reversed(self.msgs):
+                    if pred(m):
+                        return m
+            time.sleep(0.02)
+        raise TimeoutError(f"no matching message on {self.sub.name} in {timeout_s} s")
+
+    def close(self):
+        self.sub.unregister()
+
+
+def _start_sim(start_node, *params):
+    node = start_node(python_node(script("sim_node"), *params), name="sim_node")
+    node.wait_for_service("/sim/reset", timeout_s=60)
+    return node
+
+
+def _arm(js):
+    return np.array(js.position[:6]), np.array(js.position[6:8])
+
+
+def test_node_publishes_every_topic_with_sim_time_and_a_cloud_that_fits_the_world(rospy_node, start_node):
+    rospy = rospy_node
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import Image, JointState, PointCloud2
+    from ur5_block_sorter.srv import SimGroundTruth
+    node = _start_sim(start_node, "_seed:=4", "_blocks:=6")
+    for topic in TOPICS:
+        node.wait_for_topic(topic)
+    subs = [Latest(rospy, "/clock", Clock), Latest(rospy, "/ur5/joint_states", JointState),
+            Latest(rospy, TOPICS[2], Image, keep=2), Latest(rospy, TOPICS[3], PointCloud2, keep=2)]
+    try:
+        cloud = subs[3].wait(timeout_s=60)
+        img = subs[2].wait(lambda m: m.header.stamp == cloud.header.stamp, timeout_s=30)
+        js = subs[1].wait()
+        assert js.name == list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+        clock = subs[0].wait()
+        assert clock.clock.to_sec() > 0
+        # Joint states at >= 100 Hz of simulation time.
+        time.sleep(0.5)
+        with subs[1].lock:
+            stamps = np.array([m.header.stamp.to_sec() for m in subs[1].msgs])
+        assert len(stamps) > 20 and np.median(np.diff(stamps)) <= 0.01 + 1e-9
+        assert (img.height, img.width, img.encoding, img.step) == (720, 1280, "rgb8", 3 * 1280)
+        assert cloud.header.frame_id == img.header.frame_id != ""
+        assert (cloud.height, cloud.width, cloud.point_step) == (720, 1280, 16)
+        assert [f.name for f in cloud.fields] == ["x", "y", "z", "rgb"]
+        pts, rgb = cloud_from_bytes(cloud.data, cloud.height, cloud.width)
+        assert np.array_equal(rgb, np.frombuffer(img.data, np.uint8).reshape(720, 1280, 3))
+        truth = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)()
+        assert len(truth.class_names) == 6 and truth.grasped_index == -1
+        p = frames.camera_to_world(pts.astype(np.float64))
+        ok = ~np.isnan(p[..., 2])
+        table = ok & (np.abs(p[..., 2] - 0.87) < 0.01) & (p[..., 0] > 0.02) & (p[..., 0] < 0.98) \
+            & (p[..., 1] > 0.2) & (p[..., 1] < 0.78)
+        assert np.median(p[table][:, 2]) == pytest.approx(0.87, abs=0.002)
+        for name, pose in zip(truth.class_names, truth.poses):
+            cls = block_classes.block_class(name)
+            c = np.array([pose.position.x, pose.position.y, pose.position.z])
+            near = ok & (np.linalg.norm(p[..., :2] - c[:2], axis=-1) < 0.25 * cls.width_m) \
+                & (p[..., 2] > 0.87 + 0.5 * cls.height_m)
+            assert near.sum() > 5, f"no cloud points on top of {name}"
+            assert np.median(p[near][:, 2]) == pytest.approx(c[2] + cls.height_m / 2, abs=0.006)
+    finally:
+        for s in subs:
+            s.close()
+
+
+def test_commanded_configuration_is_reached_and_malformed_commands_are_refused(rospy_node, start_node):
+    rospy = rospy_node
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    node = _start_sim(start_node, "_seed:=1", "_blocks:=2", "_image_width:=320", "_image_height:=180")
+    states = Latest(rospy, "/ur5/joint_states", JointState)
+    pub = rospy.Publisher(COMMAND, Float64MultiArray, queue_size=10)
+    try:
+        deadline = time.monotonic() + 20
+        while pub.get_num_connections() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        home, _ = _arm(states.wait())
+        assert home == pytest.approx(world.HOME_Q_RAD, abs=1e-3)
+        bad = [[0.0] * 7, [0.0] * 9, [0.1, -1.0, float("nan"), 0, 0, 0, 0.01, 0.01],
+               [0.1, 0.4, -1.0, 0, 0, 0, 0.01, 0.01], [0.1, -1.0, -1.0, 0, 0, 0, 0.01, 0.5]]
+        for values in bad:
+            pub.publish(Float64MultiArray(data=values))
+        t_bad = states.wait().header.stamp.to_sec()
+        js = states.wait(lambda m: m.header.stamp.to_sec() > t_bad + 1.0)
+        q, _ = _arm(js)
+        assert q == pytest.approx(world.HOME_Q_RAD, abs=1e-3), "a refused command moved the arm"
+        log = node.log()
+        for reason in ("expected 8 values", "non-finite", "shoulder_lift_joint", "finger_right_joint"):
+            assert reason in log
+        target = [0.2, -1.3, -1.8, -1.5, -1.6, 2.9, 0.03, 0.02]
+        pub.publish(Float64MultiArray(data=target))
+        js = states.wait(lambda m: np.abs(np.array(m.position) - target).max() < 1e-3, timeout_s=30)
+        assert node.running()
+        assert np.abs(np.array(js.position[:6]) - target[:6]).max() < 1e-3
+    finally:
+        states.close()
+        pub.unregister()
+
+
+def test_sim_services_reset_report_and_push_and_a_frame_follows_the_arm_stop(rospy_node, start_node):
+    rospy = rospy_node
+    from sensor_msgs.msg import Image, JointState
+    from std_msgs.msg import Float64MultiArray
+    from geometry_msgs.msg import Vector3
+    from ur5_block_sorter.srv import SimGroundTruth, SimPushBlock, SimReset
+    _start_sim(start_node, "_seed:=0", "_image_width:=320", "_image_height:=180", "_camera_rate:=0.2")
+    reset = rospy.ServiceProxy("/sim/reset", SimReset)
+    truth = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)
+    push = rospy.ServiceProxy("/sim/push_block", SimPushBlock)
+    res = reset(seed=9, n_blocks=5, classes=[])
+    assert res.ok, res.message
+    a = truth()
+    assert reset(seed=9, n_blocks=5, classes=[]).ok
+    b = truth()
+    assert a.class_names == b.class_names and len(a.class_names) == 5
+    for pa, pb_ in zip(a.poses, b.poses):
+        assert (pa.position.x, pa.position.y) == pytest.approx((pb_.position.x, pb_.position.y), abs=1e-3)
+    bad = reset(seed=9, n_blocks=0, classes=["X7-Y1-Z1"])
+    assert not bad.ok and "unknown block class" in bad.message
+    assert reset(seed=2, n_blocks=0, classes=["X1-Y1-Z2", "X2-Y2-Z2"]).ok
+    assert truth().class_names == ["X1-Y1-Z2", "X2-Y2-Z2"]
+    assert push(index=1, mode="place", x=0.3, y=0.65, yaw=0.2).ok
+    p = truth().poses[1].position
+    assert (p.x, p.y) == pytest.approx((0.3, 0.65), abs=2e-3)
+    assert push(index=0, mode="velocity", velocity=Vector3(0.0, 0.5, 0.0)).ok
+    refused = push(index=5, mode="place", x=0.3, y=0.65, yaw=0.0)
+    assert not refused.ok and "out of range" in refused.message
+    # A frame stamped after the arm stops comes soon, even at a slow camera rate (0.2 Hz).
+    states = Latest(rospy, "/ur5/joint_states", JointState)
+    images = Latest(rospy, "/ur5/zed_node/left/image_rect_color", Image, keep=5)
+    pub = rospy.Publisher(COMMAND, Float64MultiArray, queue_size=10)
+    try:
+        deadline = time.monotonic() + 20
+        while pub.get_num_connections() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        images.wait(timeout_s=30)
+        target = [0.0, -1.2, -2.0, -1.5, -1.57, 3.0, 0.05, 0.05]
+        pub.publish(Float64MultiArray(data=target))
+        js = states.wait(lambda m: np.abs(np.array(m.position) - target).max() < 2e-3, timeout_s=30)
+        t_stop = js.header.stamp.to_sec()
+        img = images.wait(lambda m: m.header.stamp.to_sec() >= t_stop - 0.2, timeout_s=30)
+        assert img.header.stamp.to_sec() - t_stop < 1.0
+    finally:
+        states.close()
+        images.close()
+        pub.unregister()
