@@ -167,3 +167,12 @@ def test_image_and_cloud_of_different_sizes_are_refused(scene_frame):
             pipe.process(scene_frame.rgb[:360], scene_frame.points_cam, 527.0, 527.0, 640.0, 360.0)
     finally:
         pipe.close()
+
+
+def test_plausible_fit_is_the_last_special_case_and_needs_confidence():
+    partial = _cand(0, sides_ok=False, x=0.2)
+    partial.plausible = True
+    chosen, rule = fusion.select_blocks([partial, _cand(1, conf=0.5, sides_ok=False, x=0.1)])
+    assert rule == "special_plausible_fit" and chosen == [partial]
+    partial.confidence = 0.5
+    assert fusion.select_blocks([partial]) == ([], "none")

@@ -11,8 +11,10 @@
 3. The well-detected list: linked, confidence > 0.65 and measured sides matching the class.
 4. When that list is empty, the special cases, over the blocks nearest the camera (smallest
    vertex x) first: (1) one visible side whose length matches the class's length or width,
-   (2) a linked block of too low confidence whose two sides match. The first that qualifies is
-   returned alone.
+   (2) a linked block of too low confidence whose two sides match, and, for the footprint fit
+   only, (3) a confident block whose points fit its class's rectangle well without showing all
+   of it (added here: without it a block whose sloped top hides its far end from the camera
+   would never be returned). The first that qualifies is returned alone.
 The z of every returned block comes from its class name (`rest_centre_z_m`).
 """
 from __future__ import annotations
@@ -104,7 +106,9 @@ class Candidate:
     centre_xy/yaw_rad: the pose estimate with the linked class (None if it could not be made);
     sides_ok: the measured sides match the class; one_side: only one side is visible and its
     length matched one of the class's sides (the pose then comes from the special case 1);
-    vertex_x_m: world x of the vertex nearest the camera."""
+    vertex_x_m: world x of the vertex nearest the camera; plausible: (footprint fit only) the
+    points sit well on the class's rectangle and nothing of them exceeds it, though they do not
+    show all of it (a sloped top hides its far end at the far edge of the table)."""
 
     cluster_index: int
     link: Link
@@ -115,6 +119,7 @@ class Candidate:
     sides_ok: bool
     one_side: bool
     vertex_x_m: float
+    plausible: bool = False
 
 
 def select_blocks(candidates: Sequence[Candidate], config: FusionConfig = FusionConfig()
@@ -131,4 +136,6 @@ def select_blocks(candidates: Sequence[Candidate], config: FusionConfig = Fusion
             return [cand], "special_one_side"
         if cand.sides_ok and cand.confidence <= config.confidence_threshold:
             return [cand], "special_low_confidence"
+        if cand.plausible and cand.confidence > config.confidence_threshold:
+            return [cand], "special_plausible_fit"
     return [], "none"

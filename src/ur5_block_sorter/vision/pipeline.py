@@ -172,7 +172,7 @@ class VisionPipeline:
             return fusion.Candidate(k, link, None, 0.0, None, None, False, False, vertex_x)
         tol = self.config.fusion.side_tol_m
         centre = yaw = None
-        sides_ok = one_side = False
+        sides_ok = one_side = plausible = False
         if self.config.method == "report":
             v = info.vertex
             if v.n_sides == 2:
@@ -188,7 +188,13 @@ class VisionPipeline:
                 fit = footprint_fit.fit_footprint(info.points, cls.length_m, cls.width_m,
                                                   footprint_fit.side_band_height_m(cls))
                 centre, yaw = fit.centre_xy, fit.yaw_rad
-                sides_ok = fit.sides_match(cls.length_m, cls.width_m, tol)
+                # The points span the class's size, or the slice's two sides measure it (a
+                # sloped top hides its far end from the camera, its sides still show it).
+                v = info.vertex
+                sides_ok = fit.sides_match(cls.length_m, cls.width_m, tol) or (
+                    v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol))
+                plausible = (fit.extents_m[0] <= cls.length_m + tol and fit.extents_m[1] <= cls.width_m + tol
+                             and fit.rms_m <= 0.002 and fit.inside_share >= 0.8)
         return fusion.Candidate(k, link, cls.name, float(det.confidence),
                                 None if centre is None else np.asarray(centre), yaw, sides_ok,
-                                one_side, vertex_x)
+                                one_side, vertex_x, plausible)
