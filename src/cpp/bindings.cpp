@@ -280,7 +280,7 @@ PYBIND11_MODULE(ur5_motion, m) {
   }, "The C++ core's table of the 11 block classes (list of dicts, metres).");
 
   // ---- the planner ----
-  static py::exception<ur5::PlanningError> planning_error(m, "PlanningError", PyExc_RuntimeError);
+  py::register_exception<ur5::PlanningError>(m, "PlanningError", PyExc_RuntimeError);
   py::class_<ur5::PlannerParams>(m, "PlannerParams", "Numbers of the section-3 planner.")
       .def(py::init<>())
       .def_readwrite("std_height_m", &ur5::PlannerParams::std_height_m)

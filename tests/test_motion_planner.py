@@ -1,0 +1,243 @@
+"""The section-3 planner: its waypoints (heights, circle points, the shorter arc, the gripper
+steps), the grasp and release yaws, the robot's limits (item 3 of the issue) and bad requests."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter import block_classes, frames, gripper, ur5_motion as m, world
+from ur5_block_sorter.motion import planning
+from ur5_block_sorter.motion.request import block_target_from_world
+
+HOME = np.array(world.HOME_Q_RAD)
+SEG = {name: i for i, name in enumerate(m.SEGMENT_NAMES)}
+PARAMS = m.PlannerParams()
+MODEL = m.Ur5Model.course()
+
+
+def plan(x, y, yaw_world, name, q=HOME, fingers=(0.0, 0.0)):
+    cls = block_classes.block_class(name)
+    return planning.plan_for_world_pose(q, fingers, [x, y, cls.rest_centre_z_m],
+                                        frames.yaw_to_quaternion(yaw_world), name)
+
+
+@pytest.fixture(scope="module")
+def one_plan():
+    return plan(0.2, 0.6, 0.4, "X1-Y3-Z2")
+
+
+def rows(path, segment):
+    return np.flatnonzero(np.asarray(path.segment) == SEG[segment])
+
+
+def tcp_world(path, i):
+    return frames.base_to_world(m.tool_pose(path.positions[i, :6])[0])
+
+
+# ---- the circle ----
+
+def test_circle_has_40_equally_spaced_points_at_std_height_around_the_base_axis():
+    pts = m.circle_points(PARAMS)
+    assert pts.shape == (40, 3)
+    assert np.linalg.norm(pts[:, :2], axis=1) == pytest.approx(np.full(40, PARAMS.circle_radius_m))
+    assert pts[:, 2] == pytest.approx(np.full(40, PARAMS.std_height_m + gripper.TOOL_LENGTH_M))
+    chords = np.linalg.norm(np.diff(np.vstack([pts, pts[:1]]), axis=0), axis=1)
+    assert chords == pytest.approx(np.full(40, chords[0]))
+
+
+def test_nearest_circle_point_and_the_shorter_direction():
+    pts = m.circle_points(PARAMS)
+    assert m.nearest_circle_point(pts[7] * 0.3, PARAMS) == 7
+    assert m.nearest_circle_point(np.array([0.2, -0.001, 0.5]), PARAMS) == 0
+    assert m.shorter_circle_steps(0, 10, 40) == 10
+    assert m.shorter_circle_steps(0, 30, 40) == -10
+    assert m.shorter_circle_steps(38, 2, 40) == 4
+    assert m.shorter_circle_steps(5, 5, 40) == 0
+    assert abs(m.shorter_circle_steps(0, 20, 40)) == 20
+
+
+# ---- the waypoints of one plan ----
+
+def test_segments_come_in_the_order_of_the_report(one_plan):
+    seg = np.asarray(one_plan.segment)
+    order = [s for i, s in enumerate(seg) if i == 0 or s != seg[i - 1]]
+    assert order == sorted(order) and set(order) >= {SEG[n] for n in (
+        "up_to_std", "open", "down_to_block", "close", "up_from_block", "down_to_slot",
+        "release", "up_from_slot")}
+    assert [m.SEGMENT_REPORT_STEPS[s] for s in order] == sorted(m.SEGMENT_REPORT_STEPS[s] for s in order)
+
+
+def test_travel_is_at_std_height_of_the_flange(one_plan):
+    for name in ("to_circle", "circle", "to_block", "to_circle_2", "circle_2", "to_slot"):
+        for i in rows(one_plan, name):
+            flange = m.direct_kinematics(one_plan.positions[i, :6])
+            assert flange[2, 3] == pytest.approx(PARAMS.std_height_m, abs=1e-3)
+            assert one_plan.desired_tcp[i, 2] == pytest.approx(PARAMS.std_height_m + gripper.TOOL_LENGTH_M)
+
+
+def test_circle_segments_lie_on_the_circle_and_take_the_shorter_arc(one_plan):
+    for name in ("circle", "circle_2"):
+        idx = rows(one_plan, name)
+        xy = one_plan.desired_tcp[idx, :2]
+        assert np.linalg.norm(xy, axis=1) == pytest.approx(np.full(len(idx), PARAMS.circle_radius_m))
+        phi = np.unwrap(np.arctan2(xy[:, 1], xy[:, 0]))
+        start_phi = np.arctan2(*one_plan.desired_tcp[idx[0] - 1, 1::-1])
+        total = phi[-1] - start_phi
+        assert abs(total) <= math.pi + 1e-9
+        ends = [round(a / (2 * math.pi / 40)) * (2 * math.pi / 40) for a in (start_phi, phi[-1])]
+        assert start_phi == pytest.approx(ends[0], abs=1e-9) and phi[-1] == pytest.approx(ends[1], abs=1e-9)
+        assert np.all(np.diff(phi) * np.sign(total) > 0)  # one direction only
+
+
+def test_grasp_and_release_heights_and_places(one_plan):
+    cls = block_classes.block_class("X1-Y3-Z2")
+    grasp = tcp_world(one_plan, rows(one_plan, "down_to_block")[-1])
+    assert grasp == pytest.approx([0.2, 0.6, max(cls.rest_centre_z_m, world.TABLE_TOP_Z_M + 0.012)], abs=5e-4)
+    release = tcp_world(one_plan, rows(one_plan, "down_to_slot")[-1])
+    sx, sy, sz = cls.slot_position_m()
+    assert release == pytest.approx([sx, sy, sz + 0.005], abs=5e-4)
+    above = tcp_world(one_plan, rows(one_plan, "to_block")[-1])
+    assert above[:2] == pytest.approx([0.2, 0.6], abs=5e-4)
+
+
+def test_thin_blocks_are_grasped_no_lower_than_12_mm_above_the_table():
+    path = plan(0.7, 0.6, 0.0, "X1-Y2-Z1")  # centre 9.5 mm above the table
+    grasp = tcp_world(path, rows(path, "down_to_block")[-1])
+    assert grasp[2] == pytest.approx(world.TABLE_TOP_Z_M + 0.012, abs=5e-4)
+
+
+def test_gripper_steps_open_close_open_with_the_arm_still(one_plan):
+    width = block_classes.block_class("X1-Y3-Z2").width_m
+    fingers = one_plan.positions[:, 6:]
+    for name, target in (("open", gripper.finger_position_open(width)),
+                         ("close", gripper.finger_position_closed(width)),
+                         ("release", gripper.finger_position_open(width))):
+        idx = rows(one_plan, name)
+        assert fingers[idx[-1]] == pytest.approx([target, target])
+        arm = one_plan.positions[np.r_[idx[0] - 1, idx], :6]
+        assert np.ptp(arm, axis=0).max() < 1e-12
+        travel = abs(fingers[idx[-1], 0] - fingers[idx[0] - 1, 0])
+        duration = one_plan.times[idx[-1]] - one_plan.times[idx[0] - 1]
+        assert duration >= travel / gripper.FINGER_SPEED_M_S + 0.3 - 1e-9
+    down = rows(one_plan, "down_to_block")
+    assert np.all(fingers[down] == pytest.approx(gripper.finger_position_open(width)))
+
+
+def test_grasp_lays_flange_x_along_the_long_side_and_turns_the_wrist_less(one_plan):
+    i = rows(one_plan, "down_to_block")[-1]
+    flange = m.direct_kinematics(one_plan.positions[i, :6])
+    long_side_world = np.array([math.cos(0.4), math.sin(0.4), 0.0])
+    x_world = frames.WORLD_T_BASE[:3, :3] @ flange[:3, 0]
+    assert abs(x_world @ long_side_world) == pytest.approx(1.0, abs=1e-4)
+    assert frames.WORLD_T_BASE[:3, :3] @ flange[:3, 2] == pytest.approx([0, 0, -1], abs=1e-4)
+    # the other grasp would turn wrist 3 by pi more; the chosen turn is the smaller one
+    start = rows(one_plan, "to_circle")[0] - 1
+    turn = one_plan.positions[i, 5] - one_plan.positions[start, 5]
+    assert abs(turn) <= math.pi / 2 + 0.35
+
+
+def test_a_block_turned_by_its_symmetry_gets_the_same_plan(one_plan):
+    other = plan(0.2, 0.6, 0.4 + math.pi, "X1-Y3-Z2")
+    assert other.grasp_yaw == pytest.approx(one_plan.grasp_yaw)
+    assert other.positions == pytest.approx(one_plan.positions)
+
+
+def test_release_puts_the_long_side_along_world_y(one_plan):
+    i = rows(one_plan, "down_to_slot")[-1]
+    x_world = frames.WORLD_T_BASE[:3, :3] @ m.direct_kinematics(one_plan.positions[i, :6])[:3, 0]
+    assert abs(x_world[1]) == pytest.approx(1.0, abs=1e-4)
+
+
+# ---- the robot's limits over many plans (item 3) ----
+
+def random_targets(n, seed):
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        x, y = rng.uniform(0.05, 0.95), rng.uniform(0.2, 0.75)
+        if math.hypot(x - 0.5, y - 0.35) > 0.1:
+            out.append((x, y, rng.uniform(-math.pi, math.pi), block_classes.CLASS_NAMES[rng.integers(11)]))
+    return out
+
+
+@pytest.fixture(scope="module")
+def chained_plans():
+    q, fingers, paths = HOME, np.zeros(2), []
+    for x, y, yaw, name in random_targets(15, seed=5):
+        path = plan(x, y, yaw, name, q, fingers)
+        paths.append(path)
+        q, fingers = path.positions[-1, :6], path.positions[-1, 6:]
+    return paths
+
+
+def test_every_point_within_joint_limits_and_speeds(chained_plans):
+    for path in chained_plans:
+        q, t = path.positions, path.times
+        assert t[0] == 0.0 and np.all(np.diff(t) > 0)
+        assert all(MODEL.within_limits(row[:6]) for row in q)
+        metrics = planning.measure(path)
+        assert metrics.max_joint_speed <= 3.14
+        assert metrics.max_finger_speed <= gripper.FINGER_SPEED_M_S + 1e-9
+        assert np.abs(np.diff(q[:, :6], axis=0)).max() <= 0.05 + 1e-9
+        assert np.linalg.norm(np.diff(path.desired_tcp[:, :3], axis=0), axis=1).max() <= 0.02 + 1e-9
+        assert metrics.max_pos_err_m <= 0.002 and metrics.max_rot_err_rad <= math.radians(1)
+
+
+def test_tool_never_below_the_table_or_the_strip(chained_plans):
+    pad_half = gripper.PAD_HEIGHT_M / 2
+    for path in chained_plans:
+        for i in range(len(path.times)):
+            p = tcp_world(path, i)
+            assert p[2] - pad_half >= world.TABLE_TOP_Z_M - 1e-4
+            over_strip = abs(p[0] - 0.5) <= 0.5 + 0.02 and abs(p[1] - 0.08) <= 0.075 + 0.02
+            if over_strip:
+                assert p[2] - pad_half >= world.STRIP_TOP_Z_M - 1e-4
+
+
+def test_plans_are_as_fast_as_the_limits_allow_not_fixed_segments(chained_plans):
+    durations = [p.times[-1] for p in chained_plans]
+    assert max(durations) < 10.0 and np.median(durations) < 8.0
+    for path in chained_plans:  # some joint runs near the speed limit in every plan
+        assert planning.measure(path).max_joint_speed > 2.5
+
+
+# ---- bad requests ----
+
+def test_unknown_class_fails_with_the_known_classes():
+    with pytest.raises(ValueError, match="unknown block class 'X9'.*X1-Y1-Z2"):
+        planning.plan_for_world_pose(HOME, [0, 0], [0.3, 0.6, 0.9], [0, 0, 0, 1], "X9")
+    with pytest.raises(ValueError, match="unknown block class"):
+        m.plan_pick_and_place(HOME, np.zeros(2), np.array([0.2, -0.2, 0.85]), 0.0, "X9")
+
+
+@pytest.mark.parametrize("position,quat,message", [
+    ([math.nan, 0.6, 0.9], [0, 0, 0, 1], "position must be finite"),
+    ([0.3, math.inf, 0.9], [0, 0, 0, 1], "position must be finite"),
+    ([0.3, 0.6, 0.9], [0, 0, math.nan, 1], "orientation must be finite"),
+    ([0.3, 0.6, 0.9], [0, 0, 0, 0], "zero quaternion"),
+    ([0.3, 0.6, 0.9], [0, 0, 0, 2], "not a unit quaternion"),
+    ([0.3, 0.6, 0.9], [math.sin(0.5), 0, 0, math.cos(0.5)], "not upright"),
+])
+def test_bad_poses_fail_with_a_message_saying_which(position, quat, message):
+    with pytest.raises(ValueError, match=message):
+        planning.plan_for_world_pose(HOME, [0, 0], position, quat, "X1-Y2-Z2")
+
+
+def test_unreachable_pose_fails_with_planning_error():
+    with pytest.raises(m.PlanningError, match="unreachable"):
+        planning.plan_for_world_pose(HOME, [0, 0], [2.5, 0.4, 0.9], [0, 0, 0, 1], "X1-Y2-Z2")
+
+
+def test_start_outside_the_joint_limits_is_refused():
+    q = HOME.copy()
+    q[1] = 0.5
+    with pytest.raises(ValueError, match="outside the joint limits"):
+        planning.plan_for_world_pose(q, [0, 0], [0.3, 0.6, 0.9], [0, 0, 0, 1], "X1-Y2-Z2")
+
+
+def test_world_yaw_becomes_minus_yaw_about_the_base_z():
+    t = block_target_from_world([0.3, 0.6, 0.9], frames.yaw_to_quaternion(0.7), "X1-Y2-Z2")
+    assert t.yaw_base == pytest.approx(-0.7)
+    assert t.position_base == pytest.approx(frames.world_to_base(np.array([0.3, 0.6, 0.9])))
