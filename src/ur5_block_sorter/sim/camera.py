@@ -72,8 +72,8 @@ def project(pin: Pinhole, p_cam: np.ndarray) -> np.ndarray:
 
 def depth_buffer_to_z(depth: np.ndarray, near: float, far: float) -> np.ndarray:
     """Camera z (metres) from the OpenGL depth buffer values in [0, 1]."""
-    d = np.asarray(depth, np.float64)
-    return far * near / (far - (far - near) * d)
+    d = np.asarray(depth, np.float32)
+    return np.float32(far * near) / (np.float32(far) - np.float32(far - near) * d)
 
 
 class PixelRays:
@@ -88,7 +88,11 @@ class PixelRays:
     def points(self, z: np.ndarray) -> np.ndarray:
         """(H, W, 3) float32 optical-frame points from camera z (H, W) (NaN stays NaN)."""
         z = z.astype(np.float32, copy=False)
-        return np.stack([self.xz * z, self.yz * z, z], axis=-1)
+        out = np.empty(z.shape + (3,), np.float32)
+        np.multiply(self.xz, z, out=out[..., 0])
+        np.multiply(self.yz, z, out=out[..., 1])
+        out[..., 2] = z
+        return out
 
 
 def small_rotation(axis_angle: np.ndarray) -> np.ndarray:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+import cv2
 import numpy as np
 import pybullet as pb
 
@@ -23,6 +24,7 @@ __all__ = ["SimWorld", "CommandError"]
 
 JITTER_TRANSLATION_M = 0.003      # camera pose jitter of capture(rng): per-axis sigma, clipped x1.5
 JITTER_ROTATION_RAD = math.radians(0.4)
+RENDER_REUSE_TOL = 1e-4           # m, rad, quaternion units: below this a scene counts as unchanged
 
 
 class SimWorld:
@@ -52,6 +54,10 @@ class SimWorld:
         self._seg_lut = np.full(1, -1, np.int32)
         self._steps = 0
         self._noise_rng = np.random.default_rng(0)
+        self._noise_table: np.ndarray | None = None
+        self._render_cache_key: tuple | None = None
+        self._render_cache: tuple | None = None
+        self._scene_serial = 0
         self.seed: int | None = None
 
     # --- scene --------------------------------------------------------------------------
@@ -89,13 +95,16 @@ class SimWorld:
                               physicsClientId=c)
             self._blocks.append((body, cls.name, p.colour_rgba))
         self._block_bodies = {b for b, _, _ in self._blocks}
-        lut = np.full(max([self.table] + list(self._block_bodies)) + 2, -1, np.int32)
+        # Segmentation look-up: body id -> block index; the last entry (-1) serves id -1.
+        bodies = [self.table] + list(self._block_bodies) + ([self.arm.body] if self.arm else [])
+        lut = np.full(max(bodies) + 2, -1, np.int32)
         for i, (body, _, _) in enumerate(self._blocks):
             lut[body] = i
         self._seg_lut = lut
         if self.arm is not None:
             self.arm.reset(np.asarray(world.HOME_Q_RAD), np.full(2, gripper.FINGER_MAX_M))
         self.seed = seed
+        self._scene_serial += 1
         self._noise_rng = np.random.default_rng(None if seed is None else seed + 7919)
         self.step(self.cfg.settle_steps)
         return self.ground_truth()
@@ -239,8 +248,12 @@ class SimWorld:
     def capture(self, rng: np.random.Generator | None = None) -> CameraFrame:
         """Render the ZED left camera now (see CameraFrame). Without rng: the nominal camera
         and light; with rng: random light direction/colour/ambient and a small pose jitter
-        (dataset making). Depth noise (cfg.depth_noise_sigma_m on camera z) is always applied,
-        drawn from rng when given, else from the world's own seeded generator."""
+        (dataset making). The EGL renderer ignores PyBullet's light arguments, so there the
+        light is randomised on the image (_relight: colour gains, brightness, a directional
+        gradient); the tiny renderer takes them as they are. Depth noise
+        (cfg.depth_noise_sigma_m on camera z) is always applied, drawn from rng when given,
+        else from the world's own seeded generator. A scene that has not changed since the
+        last capture is not rendered again (same image, fresh noise)."""
         self._check_open()
         r, t = self.camera_pose(rng)
         view = cam.view_matrix(r, t)
@@ -255,25 +268,61 @@ class SimWorld:
                          lightAmbientCoeff=float(rng.uniform(0.35, 0.7)),
                          lightDiffuseCoeff=float(rng.uniform(0.3, 0.7)),
                          lightSpecularCoeff=float(rng.uniform(0.0, 0.2)))
-        out = pb.getCameraImage(w, h, view, self._proj, shadow=int(self.cfg.shadows),
-                                renderer=self.renderer.flag, physicsClientId=self.client, **light)
-        rgb = np.asarray(out[2], np.uint8).reshape(h, w, 4)[:, :, :3].copy()
-        depth = np.asarray(out[3], np.float32).reshape(h, w)
-        seg_raw = np.asarray(out[4], np.int64).reshape(h, w)
-        z = cam.depth_buffer_to_z(depth, self.cfg.near_m, self.cfg.far_m).astype(np.float32)
-        nothing = (seg_raw < 0) | (depth >= 1.0 - 1e-7)
+        key = self._render_key(r, t, light)
+        if not self._same_render(key):
+            out = pb.getCameraImage(w, h, view, self._proj, shadow=int(self.cfg.shadows),
+                                    renderer=self.renderer.flag, physicsClientId=self.client, **light)
+            rgb = cv2.cvtColor(np.asarray(out[2], np.uint8).reshape(h, w, 4), cv2.COLOR_RGBA2RGB)
+            depth = np.asarray(out[3], np.float32).reshape(h, w)
+            seg_raw = np.asarray(out[4], np.int32).reshape(h, w)
+            z = cam.depth_buffer_to_z(depth, self.cfg.near_m, self.cfg.far_m)
+            z[(seg_raw < 0) | (depth >= 1.0 - 1e-7)] = np.nan
+            seg = self._seg_lut[np.clip(seg_raw, -1, len(self._seg_lut) - 1)]
+            self._render_cache_key, self._render_cache = key, (rgb, z, seg)
+        rgb, z_clean, seg = self._render_cache
+        if rng is not None and self.renderer.name == "egl":
+            rgb = _relight(rgb, rng)
+        else:
+            rgb = rgb.copy()
         sigma = self.cfg.depth_noise_sigma_m
         if sigma > 0:
-            noise_rng = rng if rng is not None else self._noise_rng
-            z = z + noise_rng.normal(0.0, sigma, z.shape).astype(np.float32)
-        z[nothing] = np.nan
+            z = z_clean + np.float32(sigma) * self._noise_field(rng if rng is not None else self._noise_rng)
+        else:
+            z = z_clean
         points = self._rays.points(z)
-        seg = np.full((h, w), -1, np.int32)
-        inside = (seg_raw >= 0) & (seg_raw < len(self._seg_lut))
-        seg[inside] = self._seg_lut[seg_raw[inside]]
-        return CameraFrame(rgb=rgb, points_cam=points, segmentation=seg, fx=self.pinhole.fx,
+        return CameraFrame(rgb=rgb, points_cam=points, segmentation=seg.copy(), fx=self.pinhole.fx,
                            fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
                            stamp_s=self.time_s)
+
+    def _render_key(self, r: np.ndarray, t: np.ndarray, light: dict) -> tuple:
+        """What a render depends on: (scene, camera pose and light exactly; block poses and arm
+        joints as a vector compared within RENDER_REUSE_TOL). Renders of equal keys would not
+        differ visibly (0.1 mm is a fifth of a pixel at the near table edge), so a static scene
+        is rendered once and re-published with fresh depth noise."""
+        exact = (self._scene_serial, r.tobytes(), t.tobytes(), repr(sorted(light.items())))
+        parts = [np.concatenate(pb.getBasePositionAndOrientation(body, physicsClientId=self.client))
+                 for body, _, _ in self._blocks]
+        if self.arm is not None:
+            parts.append(self.arm.positions())
+        return exact, (np.concatenate(parts) if parts else np.zeros(0))
+
+    def _same_render(self, key: tuple) -> bool:
+        if self._render_cache_key is None or key[0] != self._render_cache_key[0]:
+            return False
+        a, b = key[1], self._render_cache_key[1]
+        return a.shape == b.shape and (a.size == 0 or float(np.abs(a - b).max()) < RENDER_REUSE_TOL)
+
+    def _noise_field(self, rng: np.random.Generator) -> np.ndarray:
+        """(H, W) float32 standard normal noise: a window at a random offset into a long table of
+        normals drawn once (a fresh 1280x720 draw costs 10-25 ms here, the window ~1 ms); the
+        value of a pixel is independent between frames whose offsets differ."""
+        h, w = self.pinhole.height, self.pinhole.width
+        n = h * w
+        if self._noise_table is None:
+            self._noise_table = np.random.default_rng(12345).standard_normal(4 * n, dtype=np.float32)
+        offset = int(rng.integers(0, 3 * n))
+        field = self._noise_table[offset:offset + n].reshape(h, w)
+        return -field if rng.random() < 0.5 else field
 
     # --- life -----------------------------------------------------------------------------
     def _check_open(self) -> None:
@@ -298,3 +347,17 @@ class SimWorld:
             self.close()
         except Exception:
             pass
+
+
+def _relight(rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The image under a random light: per-channel gains (light colour), a brightness factor
+    (ambient) and a linear gradient across the image (light direction, up to +-12 %)."""
+    h, w, _ = rgb.shape
+    gains = rng.uniform(0.88, 1.05, 3) * rng.uniform(0.8, 1.15)
+    direction = rng.normal(size=2)
+    direction *= rng.uniform(0.0, 0.12) / max(np.linalg.norm(direction), 1e-9)
+    u = np.linspace(-1.0, 1.0, w, dtype=np.float32)
+    v = np.linspace(-1.0, 1.0, h, dtype=np.float32)
+    shade = 1.0 + direction[0] * u[None, :] + direction[1] * v[:, None]
+    out = rgb.astype(np.float32) * shade[..., None] * gains.astype(np.float32)
+    return np.clip(out, 0, 255).astype(np.uint8)
