@@ -1,0 +1,109 @@
+"""scripts/movement_node under a private roscore: /movement_handler from rospy and from
+`rosservice call`, with every bad request failing with a message while the node keeps serving."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from ros_harness import REPO_ROOT, NodeProcess, python_node, rosservice_call, script
+
+from ur5_block_sorter import block_classes, frames, gripper, ur5_motion, world
+
+PUBLISHER = REPO_ROOT / "tests" / "nodes" / "joint_state_publisher_node.py"
+
+
+@pytest.fixture(scope="module")
+def movement(ros_master, tmp_path_factory):
+    """The movement node and a joint-state publisher at HOME with the fingers half open, shared
+    by the tests of this module (each start costs seconds on 2 cores); stopped at its end."""
+    logs = tmp_path_factory.mktemp("movement_logs")
+    pub = NodeProcess(python_node(PUBLISHER, *map(str, world.HOME_Q_RAD), "0.01", "0.01"),
+                      ros_master.env, logs / "joint_states.log", name="joint_states").start()
+    node = NodeProcess(python_node(script("movement_node")), ros_master.env,
+                       logs / "movement_node.log", name="movement_node").start()
+    try:
+        pub.wait_for_topic("/ur5/joint_states")
+        node.wait_for_service("/movement_handler")
+        yield node
+    finally:
+        node.stop()
+        pub.stop()
+
+
+def request(rospy_node, x, y, z, quat, block_id, service="/movement_handler"):
+    from geometry_msgs.msg import Pose
+    from ur5_block_sorter.srv import MovementHandler
+
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = x, y, z
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = quat
+    call = rospy_node.ServiceProxy(service, MovementHandler)
+    return call(pose=pose, block_id=block_id)
+
+
+def test_plan_from_rospy_starts_at_the_joint_states_and_reaches_the_block(rospy_node, movement):
+    cls = block_classes.block_class("X1-Y2-Z2")
+    res = request(rospy_node, 0.3, 0.6, cls.rest_centre_z_m, frames.yaw_to_quaternion(0.5), cls.name)
+    path = res.path
+    assert list(path.joint_names) == list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+    q = np.array([p.positions for p in path.points])
+    t = np.array([p.time_from_start.to_sec() for p in path.points])
+    assert q.shape[1] == 8 and len(q) > 50
+    assert q[0] == pytest.approx(list(world.HOME_Q_RAD) + [0.01, 0.01])  # matched by name
+    assert np.all(np.diff(t) > 0) and t[-1] < 10.0
+    tcp = [frames.base_to_world(ur5_motion.tool_pose(row[:6])[0]) for row in q]
+    assert min(np.linalg.norm(np.array(tcp)[:, :2] - [0.3, 0.6], axis=1)) < 1e-3
+
+
+def test_rosservice_call_from_the_shell(ros_master, movement):
+    req = ("{pose: {position: {x: 0.7, y: 0.55, z: 0.889}, orientation: {z: 0.0, w: 1.0}}, "
+           "block_id: X1-Y1-Z2}")
+    out = rosservice_call("/movement_handler", req, ros_master.env)
+    assert out.returncode == 0, out.stderr
+    answer = yaml.safe_load(out.stdout)
+    points = answer["path"]["points"]
+    assert len(answer["path"]["joint_names"]) == 8 and len(points[0]["positions"]) == 8
+    last = points[-1]["time_from_start"]
+    assert 2.0 < last["secs"] + last["nsecs"] * 1e-9 < 10.0
+
+
+@pytest.mark.parametrize("pose,block_id,message", [
+    ((0.3, 0.6, 0.9, (0, 0, 0, 1)), "X7-Y7-Z7", "unknown block class"),
+    ((0.3, 0.6, 0.9, (0, 0, 0, 1)), "nonsense", "block class"),
+    ((math.nan, 0.6, 0.9, (0, 0, 0, 1)), "X1-Y2-Z2", "position must be finite"),
+    ((0.3, math.inf, 0.9, (0, 0, 0, 1)), "X1-Y2-Z2", "position must be finite"),
+    ((0.3, 0.6, 0.9, (0, 0, 0, 0)), "X1-Y2-Z2", "zero quaternion"),
+    ((0.3, 0.6, 0.9, (0, 0, 0.5, 0.5)), "X1-Y2-Z2", "not a unit quaternion"),
+    ((2.5, 0.4, 0.9, (0, 0, 0, 1)), "X1-Y2-Z2", "unreachable"),
+])
+def test_bad_requests_fail_with_a_message_and_the_node_keeps_serving(rospy_node, movement, pose,
+                                                                     block_id, message):
+    x, y, z, quat = pose
+    with pytest.raises(rospy_node.ServiceException, match=message):
+        request(rospy_node, x, y, z, quat, block_id)
+    assert movement.running()
+    ok = request(rospy_node, 0.3, 0.6, 0.9, (0, 0, 0, 1), "X1-Y2-Z2")
+    assert len(ok.path.points) > 50
+
+
+def test_bad_request_from_the_shell_prints_the_reason(ros_master, movement):
+    req = "{pose: {position: {x: 0.3, y: 0.6, z: 0.9}, orientation: {w: 1.0}}, block_id: X9}"
+    out = rosservice_call("/movement_handler", req, ros_master.env)
+    assert out.returncode != 0
+    assert "unknown block class" in out.stdout + out.stderr
+
+
+def test_no_joint_states_fails_within_the_timeout(rospy_node, start_node, movement):
+    """A second movement node, in namespace /silent, that listens where nobody publishes."""
+    node = start_node(python_node(script("movement_node"), "_joint_states_topic:=/nobody/joint_states",
+                                  "__ns:=/silent"), name="movement_silent")
+    node.wait_for_service("/silent/movement_handler")
+    import time
+    t0 = time.monotonic()
+    with pytest.raises(rospy_node.ServiceException, match="no joint states"):
+        request(rospy_node, 0.3, 0.6, 0.9, (0, 0, 0, 1), "X1-Y2-Z2", "/silent/movement_handler")
+    assert 1.5 < time.monotonic() - t0 < 6.0
+    assert node.running()
