@@ -1,0 +1,124 @@
+#!/usr/bin/env python3
+"""Benchmark of the motion planner (issue 3): over N random block poses on the reachable table
+(x in [0.05, 0.95], y in [0.2, 0.75], outside 0.1 m of the base axis at (0.5, 0.35); random class
+and yaw), starting from world.HOME_Q_RAD and chaining each plan from the last one's end.
+
+Measures the C++ planner called from Python (plan_ms_median), the plain-numpy reference
+implementation of the same algorithm (bench/numpy_reference_planner.py) on every
+--numpy-stride-th target, side by side (numpy_plan_ms_median, speedup_vs_numpy = ratio of the
+medians over those same targets, numpy_max_abs_diff = largest difference of their outputs), the
+cost of one differential-kinematics step (step_us), the worst tracking errors (desired Cartesian
+path vs direct kinematics of the output joints), the highest joint speed between consecutive
+points, the median plan duration and the failures. Last line: one JSON object.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy_reference_planner as reference  # noqa: E402
+
+from ur5_block_sorter import block_classes, frames, ur5_motion, world  # noqa: E402
+from ur5_block_sorter.motion import planning  # noqa: E402
+from ur5_block_sorter.motion.request import block_target_from_world  # noqa: E402
+
+
+def random_poses(n: int, rng: np.random.Generator):
+    out = []
+    while len(out) < n:
+        x, y = rng.uniform(0.05, 0.95), rng.uniform(0.2, 0.75)
+        if math.hypot(x - 0.5, y - 0.35) <= 0.1:
+            continue
+        cls = block_classes.BLOCK_CLASSES[int(rng.integers(len(block_classes.BLOCK_CLASSES)))]
+        out.append(((x, y, cls.rest_centre_z_m), float(rng.uniform(-math.pi, math.pi)), cls.name))
+    return out
+
+
+def step_cost_us(n: int = 20000) -> float:
+    """One CLIK step (kinematics, Jacobian, damped solve, integration) along a 0.2 m line."""
+    q0 = np.array(world.HOME_Q_RAD)
+    p0, quat = ur5_motion.tool_pose(q0)
+    s = np.linspace(0, 1, n)[:, None]
+    pos = p0 + s * np.array([0.2, -0.1, 0.0])
+    quats = np.tile(quat, (n, 1))
+    best = math.inf
+    for _ in range(3):
+        t = time.perf_counter()
+        ur5_motion.track_path(q0, pos, quats)
+        best = min(best, time.perf_counter() - t)
+    return best / (n - 1) * 1e6
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--n", type=int, default=100, help="number of block poses (>= 100 for the figures)")
+    ap.add_argument("--numpy-stride", type=int, default=4,
+                    help="run the numpy reference on every k-th pose (1 = all)")
+    args = ap.parse_args()
+
+    rng = np.random.default_rng(args.seed)
+    poses = random_poses(args.n, rng)
+    q, fingers = np.array(world.HOME_Q_RAD), np.zeros(2)
+    ref = reference.Planner()
+    plan_ms, numpy_ms, paired_cpp_ms, durations = [], [], [], []
+    max_pos = max_rot = max_speed = max_diff = 0.0
+    failures = []
+    for i, (position, yaw, name) in enumerate(poses):
+        target = block_target_from_world(position, frames.yaw_to_quaternion(yaw), name)
+        t0 = time.perf_counter()
+        try:
+            path = planning.plan_for_target(q, fingers, target)
+        except (ValueError, ur5_motion.PlanningError) as exc:
+            failures.append(f"{i}: {name} at {position}: {exc}")
+            continue
+        ms = (time.perf_counter() - t0) * 1e3
+        plan_ms.append(ms)
+        metrics = planning.measure(path)
+        max_pos = max(max_pos, metrics.max_pos_err_m)
+        max_rot = max(max_rot, metrics.max_rot_err_rad)
+        max_speed = max(max_speed, metrics.max_joint_speed)
+        durations.append(metrics.duration_s)
+        if i % args.numpy_stride == 0:
+            t0 = time.perf_counter()
+            _, positions, times = ref.plan(q, fingers, target.position_base, target.yaw_base, name)
+            numpy_ms.append((time.perf_counter() - t0) * 1e3)
+            paired_cpp_ms.append(ms)
+            if positions.shape == path.positions.shape:
+                max_diff = max(max_diff, float(np.abs(positions - path.positions).max()),
+                               float(np.abs(times - path.times).max()))
+            else:
+                max_diff = math.inf
+        q, fingers = path.positions[-1, :6], path.positions[-1, 6:]
+
+    for line in failures:
+        print("failure:", line, file=sys.stderr)
+    result = {
+        "seed": args.seed,
+        "n_poses": len(poses),
+        "plan_ms_median": round(float(np.median(plan_ms)), 3),
+        "numpy_plan_ms_median": round(float(np.median(numpy_ms)), 1),
+        "numpy_plans": len(numpy_ms),
+        "speedup_vs_numpy": round(float(np.median(numpy_ms) / np.median(paired_cpp_ms)), 1),
+        "numpy_max_abs_diff": max_diff,
+        "step_us": round(step_cost_us(), 3),
+        "max_pos_err_mm": round(max_pos * 1e3, 4),
+        "max_rot_err_deg": round(math.degrees(max_rot), 4),
+        "max_joint_speed": round(max_speed, 4),
+        "plan_duration_s_median": round(float(np.median(durations)), 3),
+        "plan_duration_s_max": round(float(np.max(durations)), 3),
+        "failures": len(failures),
+    }
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
