@@ -179,3 +179,19 @@ def test_fit_of_a_square_block_reports_extents_of_its_sides():
 def test_fit_refuses_too_few_points():
     with pytest.raises(ValueError, match="at least 5 points"):
         footprint_fit.fit_footprint(np.zeros((3, 3)), 0.062, 0.031, 0.03)
+
+
+def test_fit_jacobian_matches_finite_differences():
+    rng = np.random.default_rng(8)
+    xy = rng.uniform(-0.05, 0.05, size=(200, 2))
+    is_side = rng.random(200) < 0.5
+    half = np.array([0.031, 0.0155])
+    params = np.array([0.004, -0.003, 0.3])
+    r, jac = footprint_fit._residuals_and_jacobian(params, xy, is_side, half)
+    for k, step in enumerate((1e-7, 1e-7, 1e-6)):
+        p = params.copy()
+        p[k] += step
+        r2, _ = footprint_fit._residuals_and_jacobian(p, xy, is_side, half)
+        numeric = (r2 - r) / step
+        close = np.abs(numeric - jac[:, k]) < 1e-3
+        assert close.mean() > 0.97  # all but points sitting on a kink of the distance

@@ -133,11 +133,17 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> Prep
     if median_px < 0:
         median_px = 3 if table_noise < AUTO_MEDIAN_NOISE_M else 5
     region = denoise_depth(region, median_px)
-    vv, uu = np.mgrid[v0:v1, u0:u1]
-    flat = region.reshape(-1, 3).astype(np.float64)
-    finite = np.isfinite(flat).all(axis=1)
-    pts = frames.camera_to_world(flat[finite])
-    pix = np.c_[uu.reshape(-1)[finite], vv.reshape(-1)[finite]]
+    flat = region.reshape(-1, 3)
+    # World z first (one row of R) and keep only what can belong to a block: the table's own
+    # points, most of the region, are never needed again.
+    r = frames.WORLD_R_CAMERA
+    with np.errstate(invalid="ignore"):
+        z_all = flat @ r[2].astype(np.float32) + np.float32(frames.WORLD_P_CAMERA[2])
+        keep = np.flatnonzero((z_all >= min(config.slice_z_lo_m, config.object_z_min_m))
+                              & (z_all <= max(config.slice_z_hi_m, config.object_z_max_m)))
+    pts = frames.camera_to_world(flat[keep].astype(np.float64))
+    region_w = u1 - u0
+    pix = np.c_[keep % region_w + u0, keep // region_w + v0]
     x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
     in_work = (x >= WORK_X_RANGE_M[0]) & (x <= WORK_X_RANGE_M[1]) & (y >= WORK_Y_MIN_M) & (y <= WORK_Y_MAX_M)
     pts, pix, z = pts[in_work], pix[in_work], z[in_work]

@@ -22,14 +22,16 @@ class ClusterConfig:
     eps_m: float = 0.009
     min_samples: int = 4
     min_points: int = 15
-    cell_m: float = 0.002  # points are binned in cells this size before DBSCAN (speed); 0 = off
+    cell_m: float = 0.003  # points are binned in cells this size before DBSCAN (speed); 0 = off
+    min_cells: int = 3     # DBSCAN's core count on the cells (a face seen edge-on is a line of cells)
 
 
 def _grid_dbscan(xy: np.ndarray, config: ClusterConfig) -> np.ndarray:
     """DBSCAN labels of the points, computed on the occupied cells of a `cell_m` grid (each cell
-    weighted by its point count, at its points' mean), then handed back to the points. With
-    cells 4x smaller than eps this changes the neighbourhoods by at most a cell's diagonal and
-    makes the clustering 5-10x faster on the 5-10 thousand points of a scene."""
+    at its points' mean; a cell is a core with `min_cells` occupied cells within eps), then
+    handed back to the points. With cells 3x smaller than eps this changes the neighbourhoods by
+    at most a cell's diagonal and makes the clustering 5-10x faster on the 5-10 thousand points
+    of a scene (sklearn's per-sample weights run a Python loop, so cells are not weighted)."""
     if config.cell_m <= 0:
         return DBSCAN(eps=config.eps_m, min_samples=config.min_samples).fit_predict(xy)
     keys = np.floor(xy / config.cell_m).astype(np.int64)
@@ -38,8 +40,8 @@ def _grid_dbscan(xy: np.ndarray, config: ClusterConfig) -> np.ndarray:
     centres = np.zeros((counts.size, 2))
     np.add.at(centres, inverse, xy)
     centres /= counts[:, None]
-    cell_labels = DBSCAN(eps=config.eps_m, min_samples=config.min_samples).fit_predict(
-        centres, sample_weight=counts)
+    cell_labels = DBSCAN(eps=config.eps_m, min_samples=config.min_cells,
+                         algorithm="kd_tree").fit_predict(centres)
     return cell_labels[inverse]
 
 

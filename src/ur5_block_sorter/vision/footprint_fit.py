@@ -8,7 +8,7 @@ points go straight into the centre. Here every point of the block takes part:
 - top points (top face, studs, chamfers/fillets) lie inside the footprint, so only their distance
   outside the rectangle counts.
 The rectangle (length x width of the class, world xy) has three unknowns: centre (x, y) and yaw.
-They minimise the sum of Huber-weighted squared residuals, by Gauss-Newton with a numerical
+They minimise the sum of Huber-weighted squared residuals, by Gauss-Newton with an analytic
 Jacobian (a few ms for a few hundred points), started from OpenCV's minimum-area rectangle of
 the points at its two orientations (one for a square) and the best end kept.
 """
@@ -22,6 +22,9 @@ import numpy as np
 
 from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.vision.vertices import wrap_half_pi
+
+
+MAX_TOP_POINTS: int = 400
 
 
 @dataclass(frozen=True)
@@ -43,29 +46,39 @@ class FootprintFit:
         return abs(self.extents_m[0] - length_m) <= tol_m and abs(self.extents_m[1] - width_m) <= tol_m
 
 
-def _residuals(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray) -> np.ndarray:
+def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray,
+                            half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Residuals (N,) of the points against the rectangle (cx, cy, yaw) and their analytic
+    Jacobian (N, 3): side points give their signed distance to the boundary, top points their
+    distance outside it (0 inside)."""
     cx, cy, yaw = params
     cs, sn = math.cos(yaw), math.sin(yaw)
     dx, dy = xy[:, 0] - cx, xy[:, 1] - cy
-    qx = np.abs(cs * dx + sn * dy) - half[0]
-    qy = np.abs(-sn * dx + cs * dy) - half[1]
-    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
-    signed = np.where((qx > 0) | (qy > 0), outside, np.maximum(qx, qy))
-    return np.where(is_side, signed, outside)
+    qx, qy = cs * dx + sn * dy, -sn * dx + cs * dy
+    ax, ay = np.abs(qx) - half[0], np.abs(qy) - half[1]
+    ox, oy = np.maximum(ax, 0.0), np.maximum(ay, 0.0)
+    outside_dist = np.hypot(ox, oy)
+    is_out = outside_dist > 0
+    safe = np.where(is_out, outside_dist, 1.0)
+    # d r / d ax and d r / d ay
+    gx = np.where(is_out, ox / safe, 0.0)
+    gy = np.where(is_out, oy / safe, 0.0)
+    inside_side = is_side & ~is_out
+    x_wins = ax >= ay
+    gx = np.where(inside_side & x_wins, 1.0, gx)
+    gy = np.where(inside_side & ~x_wins, 1.0, gy)
+    r = np.where(is_out, outside_dist, np.where(is_side, np.maximum(ax, ay), 0.0))
+    sx, sy = np.sign(qx) * gx, np.sign(qy) * gy
+    jac = np.column_stack([-cs * sx + sn * sy, -sn * sx - cs * sy, qy * sx - qx * sy])
+    return r, jac
 
 
 def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
-                  huber_m: float, iterations: int = 15) -> tuple[np.ndarray, float]:
-    steps = np.array([1e-4, 1e-4, 1e-3])
+                  huber_m: float, iterations: int = 20) -> tuple[np.ndarray, float]:
     for _ in range(iterations):
-        r = _residuals(params, xy, is_side, half)
+        r, jac = _residuals_and_jacobian(params, xy, is_side, half)
         a = np.abs(r)
         w = np.where(a <= huber_m, 1.0, huber_m / np.maximum(a, 1e-12))
-        jac = np.empty((len(r), 3))
-        for k in range(3):
-            p = params.copy()
-            p[k] += steps[k]
-            jac[:, k] = (_residuals(p, xy, is_side, half) - r) / steps[k]
         jw = jac * w[:, None]
         h = jw.T @ jac + 1e-9 * np.eye(3)
         g = jw.T @ r
@@ -75,7 +88,7 @@ def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half:
         params = params + delta
         if abs(delta[0]) < 1e-6 and abs(delta[1]) < 1e-6 and abs(delta[2]) < 1e-5:
             break
-    r = _residuals(params, xy, is_side, half)
+    r, _ = _residuals_and_jacobian(params, xy, is_side, half)
     a = np.abs(r)
     cost = float(np.sum(np.where(a <= huber_m, 0.5 * a ** 2, huber_m * (a - 0.5 * huber_m))))
     return params, cost
@@ -102,8 +115,15 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
         raise ValueError(f"need at least 5 points of shape (N, 3), got {pts.shape}")
     if not (length_m > 0 and width_m > 0 and length_m >= width_m):
         raise ValueError(f"bad footprint {length_m} x {width_m} m (length >= width > 0)")
-    xy = pts[:, :2]
-    is_side = pts[:, 2] < world.TABLE_TOP_Z_M + side_band_m
+    is_side_all = pts[:, 2] < world.TABLE_TOP_Z_M + side_band_m
+    # At most MAX_TOP_POINTS top points (an even stride through them) take part: the top face
+    # of a near block has thousands, which add time and nothing to the fit.
+    top_idx = np.flatnonzero(~is_side_all)
+    if top_idx.size > MAX_TOP_POINTS:
+        top_idx = top_idx[np.linspace(0, top_idx.size - 1, MAX_TOP_POINTS).astype(int)]
+    used = np.sort(np.r_[np.flatnonzero(is_side_all), top_idx])
+    xy = pts[used, :2]
+    is_side = is_side_all[used]
     half = np.array([length_m / 2, width_m / 2])
 
     (rcx, rcy), (rw, rh), rangle = cv2.minAreaRect(xy.astype(np.float32))
@@ -124,10 +144,10 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
         if best is None or cost < best[1]:
             best = (params, cost)
     params, _ = best
-    r = _residuals(params, xy, is_side, half)
+    r, _ = _residuals_and_jacobian(params, xy, is_side, half)
     cs, sn = math.cos(params[2]), math.sin(params[2])
-    local_x = (xy - params[:2]) @ np.array([cs, sn])
-    local_y = (xy - params[:2]) @ np.array([-sn, cs])
+    local_x = (pts[:, :2] - params[:2]) @ np.array([cs, sn])
+    local_y = (pts[:, :2] - params[:2]) @ np.array([-sn, cs])
     extents = (float(np.percentile(local_x, 99.5) - np.percentile(local_x, 0.5)),
                float(np.percentile(local_y, 99.5) - np.percentile(local_y, 0.5)))
     yaw = wrap_half_pi(float(params[2]))

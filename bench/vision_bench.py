@@ -1,0 +1,229 @@
+#!/usr/bin/env python3
+"""Vision benchmark: /vision against the simulation's ground truth, for both estimators.
+
+Starts its own private roscore (use_sim_time), scripts/sim_node and, for each method
+("fit" = the node's default, "report" = the report's vertex method), scripts/vision_node with
+~method. For scene i it resets the simulation through /sim/reset (seed = --seed + i, --blocks
+blocks), calls /vision once (the first round), reads /sim/ground_truth and matches every returned
+block to the nearest true block (within 20 mm in world xy).
+
+Figures per method: latency_ms_median (the /vision round trip from this process, which includes
+waiting for a camera frame stamped after the request), pipeline_ms_median (the node's own
+processing, from its log), center_err_mm_median / _p95 (world xy), yaw_err_deg_median / _p95
+(modulo the class's symmetry), class_accuracy (returned blocks whose class is the true one),
+first_round_recall (true blocks returned with the right class in the first call),
+false_positives (returned blocks with no true block within 20 mm; summed over the scenes).
+
+With --oracle (or when the node cannot serve because no detector weights are shipped) the same
+figures are also measured in-process on SimWorld frames with a perfect detector made from the
+segmentation image: the geometry alone, without the detector's errors.
+
+Last line: one JSON object, the figures of the node's default method ("fit"), plus "methods"
+with every method's figures (node and oracle runs), the noise, the scenes and the detector used.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from ur5_block_sorter import block_classes  # noqa: E402
+
+MATCH_RADIUS_M = 0.02
+METHODS = ("fit", "report")
+
+
+def _quat_yaw(q) -> float:
+    from ur5_block_sorter.frames import quaternion_to_yaw
+    return quaternion_to_yaw(q.x, q.y, q.z, q.w)
+
+
+class Scores:
+    """Accumulates the matches of one method over the scenes."""
+
+    def __init__(self) -> None:
+        self.latency_ms: list[float] = []
+        self.pipeline_ms: list[float] = []
+        self.centre_mm: list[float] = []
+        self.yaw_deg: list[float] = []
+        self.returned = 0
+        self.right_class = 0
+        self.recalled = 0
+        self.truths = 0
+        self.false_positives = 0
+        self.errors: list[str] = []
+
+    def add(self, returned: list[tuple[str, float, float, float]],
+            truth: list[tuple[str, float, float, float]]) -> None:
+        """returned / truth: (class, x, y, yaw) world frame, metres / radians."""
+        self.truths += len(truth)
+        taken: set[int] = set()
+        for name, x, y, yaw in returned:
+            self.returned += 1
+            d = [math.hypot(x - t[1], y - t[2]) for t in truth]
+            if not d or min(d) > MATCH_RADIUS_M:
+                self.false_positives += 1
+                continue
+            k = int(np.argmin(d))
+            t = truth[k]
+            self.centre_mm.append(1e3 * d[k])
+            sym = block_classes.block_class(t[0]).yaw_symmetry_rad
+            self.yaw_deg.append(math.degrees(block_classes.yaw_error_rad(yaw, t[3], sym)))
+            if name == t[0]:
+                self.right_class += 1
+                if k not in taken:
+                    self.recalled += 1
+                    taken.add(k)
+
+    def figures(self) -> dict:
+        def q(values, p):
+            return round(float(np.percentile(values, p)), 3) if values else None
+        return {
+            "latency_ms_median": q(self.latency_ms, 50),
+            "pipeline_ms_median": q(self.pipeline_ms, 50),
+            "center_err_mm_median": q(self.centre_mm, 50),
+            "center_err_mm_p95": q(self.centre_mm, 95),
+            "yaw_err_deg_median": q(self.yaw_deg, 50),
+            "yaw_err_deg_p95": q(self.yaw_deg, 95),
+            "class_accuracy": round(self.right_class / self.returned, 4) if self.returned else None,
+            "first_round_recall": round(self.recalled / self.truths, 4) if self.truths else None,
+            "false_positives": self.false_positives,
+            "blocks_returned": self.returned,
+            "blocks_true": self.truths,
+            **({"errors": self.errors[:5]} if self.errors else {}),
+        }
+
+
+def run_node_method(method: str, args, master, sim_env) -> Scores:
+    """One vision_node with ~method against the running sim_node, over the scenes."""
+    import rospy
+    from ros_harness import NodeProcess, python_node, script
+    from ur5_block_sorter.srv import GetBlocks, SimGroundTruth, SimReset
+
+    scores = Scores()
+    log_path = args.out / f"vision_node_{method}.log"
+    node = NodeProcess(python_node(script("vision_node"), f"_method:={method}", "_publish_debug:=false"),
+                       sim_env, log_path, name=f"vision_node_{method}").start()
+    try:
+        node.wait_for_service("/vision", 180)
+        reset = rospy.ServiceProxy("/sim/reset", SimReset)
+        truth_srv = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)
+        vision = rospy.ServiceProxy("/vision", GetBlocks, persistent=True)
+        for i in range(args.scenes):
+            res = reset(seed=args.seed + i, n_blocks=args.blocks, classes=[])
+            if not res.ok:
+                raise RuntimeError(f"/sim/reset failed: {res.message}")
+            gt = truth_srv()
+            truth = [(n, p.position.x, p.position.y, _quat_yaw(p.orientation))
+                     for n, p in zip(gt.class_names, gt.poses)]
+            t0 = time.perf_counter()
+            try:
+                answer = vision()
+            except rospy.ServiceException as exc:
+                scores.errors.append(str(exc))
+                scores.truths += len(truth)
+                continue
+            scores.latency_ms.append(1e3 * (time.perf_counter() - t0))
+            returned = [(n, p.position.x, p.position.y, _quat_yaw(p.orientation))
+                        for n, p in zip(answer.blocks_id, answer.poses)]
+            scores.add(returned, truth)
+        vision.close()
+    finally:
+        node.stop()
+    totals = [float(m) for m in re.findall(r"total_ms (\d+(?:\.\d+)?)", log_path.read_text(errors="replace"))]
+    scores.pipeline_ms = totals
+    return scores
+
+
+def run_oracle_method(method: str, args) -> Scores:
+    """The pipeline in-process on SimWorld frames with the segmentation oracle as detector."""
+    from ur5_block_sorter.sim import SimConfig, SimWorld
+    from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
+    from ur5_block_sorter.vision.synthetic import SegmentationOracle
+
+    scores = Scores()
+    world = SimWorld(SimConfig(depth_noise_sigma_m=args.noise, with_arm=False))
+    try:
+        for i in range(args.scenes):
+            world.reset(seed=args.seed + i, n_blocks=args.blocks)
+            frame = world.capture()
+            gt = world.ground_truth()
+            truth = [(g.class_name, float(g.position_m[0]), float(g.position_m[1]), float(g.yaw_rad)) for g in gt]
+            pipe = VisionPipeline(SegmentationOracle(frame.segmentation, [g.class_name for g in gt]),
+                                  PipelineConfig(method=method))
+            t0 = time.perf_counter()
+            result = pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+            scores.pipeline_ms.append(1e3 * (time.perf_counter() - t0))
+            pipe.close()
+            scores.add([(b.class_name, b.position_m[0], b.position_m[1], b.yaw_rad) for b in result.blocks], truth)
+    finally:
+        world.close()
+    return scores
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scenes", type=int, default=10)
+    p.add_argument("--blocks", type=int, default=8)
+    p.add_argument("--noise", type=float, default=0.002, help="depth noise sigma (m)")
+    p.add_argument("--camera-rate", type=float, default=5.0, help="sim camera rate (Hz, sim time)")
+    p.add_argument("--oracle", action="store_true", help="also measure with a perfect detector, in-process")
+    p.add_argument("--no-node", action="store_true", help="skip the ROS run (oracle figures only)")
+    p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "vision")
+    args = p.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    from ur5_block_sorter.detector import DEFAULT_WEIGHTS
+    weights = DEFAULT_WEIGHTS.exists()
+    methods: dict[str, dict] = {}
+    if not args.no_node:
+        import rosgraph
+        from ros_harness import NodeProcess, RosMaster, python_node, script
+        master = RosMaster(ros_home=args.out / "ros_home").start()
+        import os
+        os.environ.update(ROS_MASTER_URI=master.uri, ROS_HOME=str(master.ros_home), ROS_HOSTNAME="localhost")
+        rosgraph.Master("/vision_bench", master_uri=master.uri).setParam("/use_sim_time", True)
+        sim = None
+        try:
+            sim = NodeProcess(python_node(script("sim_node"), f"_blocks:={args.blocks}", f"_seed:={args.seed}",
+                                          f"_noise:={args.noise}", f"_camera_rate:={args.camera_rate}"),
+                              master.env, args.out / "sim_node.log", name="sim_node").start()
+            sim.wait_for_service("/sim/reset", 120)
+            import rospy
+            rospy.init_node("vision_bench", anonymous=True, disable_signals=True)
+            for method in METHODS:
+                scores = run_node_method(method, args, master, master.env)
+                methods[method] = scores.figures()
+                print(f"node {method}: {json.dumps(methods[method])}", flush=True)
+        finally:
+            if sim is not None:
+                sim.stop()
+            master.stop()
+    if args.oracle or args.no_node or not weights:
+        for method in METHODS:
+            scores = run_oracle_method(method, args)
+            methods[f"oracle_{method}"] = scores.figures()
+            print(f"oracle {method}: {json.dumps(methods[f'oracle_{method}'])}", flush=True)
+
+    default = methods.get("fit") if weights and "fit" in methods else methods.get("oracle_fit", methods.get("fit"))
+    summary = {k: default.get(k) for k in ("latency_ms_median", "center_err_mm_median", "center_err_mm_p95",
+                                           "yaw_err_deg_median", "yaw_err_deg_p95", "class_accuracy",
+                                           "first_round_recall", "false_positives")}
+    summary.update(method="fit", source="node" if default is methods.get("fit") else "oracle",
+                   detector="shipped weights" if weights else "no weights shipped: oracle figures",
+                   noise_m=args.noise, scenes=args.scenes, blocks=args.blocks, seed=args.seed, methods=methods)
+    print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
