@@ -241,3 +241,23 @@ def test_world_yaw_becomes_minus_yaw_about_the_base_z():
     t = block_target_from_world([0.3, 0.6, 0.9], frames.yaw_to_quaternion(0.7), "X1-Y2-Z2")
     assert t.yaw_base == pytest.approx(-0.7)
     assert t.position_base == pytest.approx(frames.world_to_base(np.array([0.3, 0.6, 0.9])))
+
+
+def test_near_the_base_axis_the_tool_leans_just_enough_and_reaches_the_block():
+    """A vertical tool keeps the wrist centre d4 = 0.133 m off the axis: a block 0.11 m from the
+    axis is grasped with the tool leaning asin((0.16 - 0.11) / (d6 + tool)) towards it."""
+    x, y = 0.5 + 0.11 * 0.6, 0.35 + 0.11 * 0.8
+    path = plan(x, y, 0.3, "X1-Y1-Z2")
+    i = rows(path, "down_to_block")[-1]
+    lean = math.acos(m.direct_kinematics(path.positions[i, :6])[2, 2])
+    expected = math.asin((PARAMS.near_axis_wrist_radius_m - 0.11) / (MODEL.d[5] + gripper.TOOL_LENGTH_M))
+    assert lean == pytest.approx(expected, abs=1e-3)
+    assert tcp_world(path, i)[:2] == pytest.approx([x, y], abs=5e-4)
+    far = plan(0.2, 0.6, 0.3, "X1-Y1-Z2")  # away from the axis the tool points straight down
+    j = rows(far, "down_to_block")[-1]
+    assert m.direct_kinematics(far.positions[j, :6])[2, 2] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_right_under_the_base_is_unreachable():
+    with pytest.raises(m.PlanningError, match="unreachable"):
+        plan(0.5 + 0.012, 0.35 + 0.016, 0.0, "X1-Y1-Z2")

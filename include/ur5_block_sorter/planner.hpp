@@ -59,7 +59,8 @@ struct PlannerParams {
   double release_above_slot_m = 0.005;     // TCP at slot centre z + this at the release
   double track_tolerance_m = 0.004;        // tracking error that makes a pose "unreachable"
   double track_tolerance_rad = 0.03;
-  double joint_limit_margin = 0.02;        // rad kept from each joint limit
+  double limit_margin_rad = 0.3;     // the arc direction and the wrist turn are chosen so that the
+                                     // predicted pan / wrist 3 stay this far inside their limits
   ClikParams clik;
 };
 

@@ -192,6 +192,7 @@ PYBIND11_MODULE(ur5_motion, m) {
       .def_readwrite("kp", &ur5::ClikParams::kp)
       .def_readwrite("ko", &ur5::ClikParams::ko)
       .def_readwrite("dt", &ur5::ClikParams::dt)
+      .def_readwrite("max_joint_step", &ur5::ClikParams::max_joint_step)
       .def_readwrite("tool_length_m", &ur5::ClikParams::tool_length_m)
       .def_readwrite("damping", &ur5::ClikParams::damping)
       .def_readwrite("joint_limit_task", &ur5::ClikParams::joint_limit_task);
@@ -286,6 +287,9 @@ PYBIND11_MODULE(ur5_motion, m) {
       .def_readwrite("std_height_m", &ur5::PlannerParams::std_height_m)
       .def_readwrite("circle_radius_m", &ur5::PlannerParams::circle_radius_m)
       .def_readwrite("circle_points", &ur5::PlannerParams::circle_points)
+      .def_readwrite("near_axis_wrist_radius_m", &ur5::PlannerParams::near_axis_wrist_radius_m)
+      .def_readwrite("max_tilt_rad", &ur5::PlannerParams::max_tilt_rad)
+      .def_readwrite("limit_margin_rad", &ur5::PlannerParams::limit_margin_rad)
       .def_readwrite("max_joint_speed", &ur5::PlannerParams::max_joint_speed)
       .def_readwrite("max_joint_accel", &ur5::PlannerParams::max_joint_accel)
       .def_readwrite("max_tcp_speed", &ur5::PlannerParams::max_tcp_speed)

@@ -359,7 +359,8 @@ class Planner {
     double dq1 = pan_change(steps);
     auto pan_inside = [&](double d) {
       const double q1 = q()(0) + d;
-      return q1 > model_.q_min(0) + 0.3 && q1 < model_.q_max(0) - 0.3;
+      return q1 > model_.q_min(0) + params_.limit_margin_rad &&
+             q1 < model_.q_max(0) - params_.limit_margin_rad;
     };
     if (!pan_inside(dq1) && steps != 0) {
       const int other = steps > 0 ? steps - n : steps + n;
@@ -384,7 +385,8 @@ class Planner {
       const double y = base + k * sym;
       const double turn = (y - yaw_from) - dq1;  // predicted change of wrist 3
       const double q6_end = q6 + turn;
-      const bool inside = q6_end > model_.q_min(5) + 0.3 && q6_end < model_.q_max(5) - 0.3;
+      const bool inside = q6_end > model_.q_min(5) + params_.limit_margin_rad &&
+                          q6_end < model_.q_max(5) - params_.limit_margin_rad;
       cands.push_back({y, std::abs(turn), inside});
     }
     std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
