@@ -84,3 +84,68 @@ def test_rendered_empty_table_is_finished(sim_frames):
     finally:
         pipe.close()
     assert result.finished and result.blocks == []
+
+
+def _weights_available() -> bool:
+    try:
+        from ur5_block_sorter.detector import DEFAULT_WEIGHTS
+    except Exception:
+        return False
+    return DEFAULT_WEIGHTS.exists()
+
+
+@pytest.fixture(scope="module")
+def sim_and_vision(ros_master, rospy_node, tmp_path_factory):
+    import rosgraph
+    from ros_harness import NodeProcess, python_node, script
+    rosgraph.Master("/pytest_vision_sim", master_uri=ros_master.uri).setParam("/use_sim_time", True)
+    log_dir = tmp_path_factory.mktemp("vision_sim_logs")
+    nodes = []
+    try:
+        nodes.append(NodeProcess(python_node(script("sim_node"), "_blocks:=4", "_seed:=5", "_camera_rate:=5"),
+                                 ros_master.env, log_dir / "sim_node.log", name="sim_node").start())
+        nodes[-1].wait_for_service("/sim/reset", 120)
+        nodes.append(NodeProcess(python_node(script("vision_node"), "_timeout_s:=20"), ros_master.env,
+                                 log_dir / "vision_node.log", name="vision_node").start())
+        nodes[-1].wait_for_service("/vision", 120)
+        yield nodes
+    finally:
+        for node in reversed(nodes):
+            node.stop()
+
+
+def _truth(rospy):
+    from ur5_block_sorter.frames import quaternion_to_yaw
+    from ur5_block_sorter.srv import SimGroundTruth
+    gt = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)()
+    return [(n, p.position.x, p.position.y, quaternion_to_yaw(p.orientation.x, p.orientation.y,
+                                                             p.orientation.z, p.orientation.w))
+            for n, p in zip(gt.class_names, gt.poses)]
+
+
+def test_node_answers_from_simulated_frames_from_rospy(rospy_node, sim_and_vision):
+    from ur5_block_sorter.srv import GetBlocks
+    vision = rospy_node.ServiceProxy("/vision", GetBlocks)
+    if not _weights_available():
+        # The frames arrive and parse (those checks come first); only the detector is missing.
+        with pytest.raises(rospy_node.ServiceException, match="detector not available"):
+            vision()
+        return
+    truth = _truth(rospy_node)
+    res = vision()
+    assert not res.finished and res.n_blocks == len(res.poses) >= 1
+    for pose, name in zip(res.poses, res.blocks_id):
+        d = [math.hypot(pose.position.x - t[1], pose.position.y - t[2]) for t in truth]
+        k = int(np.argmin(d))
+        assert d[k] < 0.005 and truth[k][0] == name
+        assert pose.position.z == pytest.approx(block_classes.block_class(name).rest_centre_z_m)
+
+
+def test_node_answers_from_the_shell(ros_master, sim_and_vision):
+    from ros_harness import rosservice_call
+    out = rosservice_call("/vision", "", ros_master.env, timeout_s=60)
+    if not _weights_available():
+        assert out.returncode != 0 and "detector not available" in out.stdout + out.stderr
+        return
+    assert out.returncode == 0, out.stderr
+    assert "n_blocks" in out.stdout and "blocks_id" in out.stdout and "finished: False" in out.stdout
