@@ -119,23 +119,26 @@ def test_episode_completes_when_the_vision_node_is_restarted(rospy_node, system,
 
 
 def test_a_block_knocked_out_of_the_gripper_is_placed_in_a_later_round(rospy_node, system, tmp_path):
-    from ur5_block_sorter.srv import SimKnockGrasped
+    from ur5_block_sorter.srv import SimGroundTruth, SimPushBlock
     reset_scene(rospy_node, seed=103, n_blocks=1)
     client, result_path = start_client(system, tmp_path)
-    knock = rospy_node.ServiceProxy("/sim/knock_grasped", SimKnockGrasped)
+    truth = rospy_node.ServiceProxy("/sim/ground_truth", SimGroundTruth)
+    push = rospy_node.ServiceProxy("/sim/push_block", SimPushBlock)
     deadline = time.monotonic() + EPISODE_TIMEOUT_S
-    while True:  # wait for the grasp, then knock the block away
+    while True:  # wait until the block is held and lifted, then knock it back onto the table
         assert client.running(), client.log()
         assert time.monotonic() < deadline, "the block was never grasped"
-        truth = ground_truth(rospy_node)[0]
-        if truth.position_m[2] > 0.95 and not judge_block(truth).on_strip:
-            res = knock()
-            if res.ok:
-                break
+        state = truth()
+        if state.grasped_index >= 0 and state.poses[state.grasped_index].position.z > 0.93:
+            res = push(index=state.grasped_index, mode="place", x=0.3, y=0.6, yaw=0.4)
+            assert res.ok, res.message
+            break
         time.sleep(0.05)
     assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
     result = json.loads(result_path.read_text())
-    assert result["rounds"] >= 3, "the knocked block must be found again in a later round"
+    attempts = [r for r in result["records"] if r["placed"]]
+    assert len(attempts) >= 2, "the knocked block must be moved again in a later round"
+    assert attempts[-1]["round_index"] > attempts[0]["round_index"]
     assert_all_in_slots(rospy_node, client)
 
 
