@@ -5,12 +5,14 @@
 
 1. step_us: one physics step (240 Hz) of SimWorld with 8 blocks while the arm follows a joint
    path (servo, grasp check), no camera.
-2. camera_ms_median: one camera frame at 1280x720 as sim_node makes it: render (the renderer
-   SimWorld picks), depth -> organised cloud, noise, and serialising the Image and PointCloud2
-   messages.
+2. camera_ms_median: one camera frame at 1280x720 as sim_node makes it, with the arm moving:
+   render (the renderer SimWorld picks), depth -> organised cloud, noise, and serialising the
+   Image and PointCloud2 messages. camera_static_scene_ms_median: the same for a still scene,
+   where SimWorld reuses the last render.
 3. real_time_factor: sim_node over a private roscore at its defaults (camera 1 Hz of sim time,
-   1280x720), with this process subscribed to the image and the cloud and commanding a joint
-   path back and forth (each arrival also triggers a frame): simulated / wall seconds.
+   1280x720), with this process subscribed to the image and the cloud (so every frame is
+   rendered, converted, published and received) while it streams a joint path (every joint
+   swinging, commands at 50 Hz of sim time): simulated / wall seconds.
 Last line: one JSON object.
 """
 from __future__ import annotations
@@ -48,27 +50,33 @@ def bench_step(seed: int, n_steps: int = 2400) -> float:
         return (time.perf_counter() - t0) / n_steps * 1e6
 
 
-def bench_camera(seed: int, frames: int) -> tuple[float, str]:
+def bench_camera(seed: int, frames: int) -> tuple[float, float, str]:
     from sensor_msgs.msg import Image, PointCloud2, PointField
     from ur5_block_sorter.sim import SimConfig, SimWorld
-    from ur5_block_sorter.sim.ros_convert import CLOUD_FIELDS, cloud_bytes
-    times = []
+    from ur5_block_sorter.sim.ros_convert import CLOUD_FIELDS
+    times, static = [], []
     with SimWorld(SimConfig()) as world:
         world.reset(seed=seed, n_blocks=8)
         world.capture()             # warm-up (EGL context, shaders)
-        for _ in range(frames):
+        for k in range(2 * frames):
+            moving = k < frames     # first with the arm moving (a fresh render every frame),
+            if moving:              # then with a still scene (render reused, fresh noise)
+                world.set_arm_command(PATH_A if k % 2 else PATH_B, [0.03, 0.03])
             t0 = time.perf_counter()
             f = world.capture()
             h, w, _ = f.rgb.shape
             img = Image(height=h, width=w, encoding="rgb8", step=3 * w, data=f.rgb.tobytes())
             cloud = PointCloud2(height=h, width=w, point_step=16, row_step=16 * w, is_dense=False,
                                 fields=[PointField(name=n, offset=o, datatype=7, count=1) for n, o in CLOUD_FIELDS],
-                                data=cloud_bytes(f.points_cam, f.rgb))
+                                data=f.cloud_xyzrgb.tobytes())
             for msg in (img, cloud):
                 msg.serialize(io.BytesIO())
-            times.append((time.perf_counter() - t0) * 1e3)
+            (times if moving else static).append((time.perf_counter() - t0) * 1e3)
             world.step(24)
-        return statistics.median(times), world.renderer_name
+            if k == frames - 1:
+                world.set_arm_command(world.arm_state()[0], [0.03, 0.03])
+                world.step(240)
+        return statistics.median(times), statistics.median(static), world.renderer_name
 
 
 def bench_node(seed: int, duration_s: float) -> dict:
@@ -99,8 +107,11 @@ def bench_node(seed: int, duration_s: float) -> dict:
         def on_img(_m):
             state["frames"] += 1
 
-        def on_cloud(_m):
+        cloud_stamps: list[float] = []
+
+        def on_cloud(m):
             state["clouds"] += 1
+            cloud_stamps.append(m.header.stamp.to_sec())
         rospy.Subscriber("/clock", Clock, on_clock, queue_size=1)
         rospy.Subscriber("/ur5/joint_states", JointState, on_js, queue_size=1)
         rospy.Subscriber("/ur5/zed_node/left/image_rect_color", Image, on_img, queue_size=1)
@@ -110,24 +121,32 @@ def bench_node(seed: int, duration_s: float) -> dict:
         while (pub.get_num_connections() == 0 or state["q"] is None or state["clouds"] == 0) \
                 and time.monotonic() < deadline:
             time.sleep(0.05)
-        targets = [PATH_A, PATH_B]
-        k = 0
-        pub.publish(Float64MultiArray(data=targets[0] + [0.03, 0.03]))
+        # The joint path: every joint swings sinusoidally (period 4 s of sim time, within the
+        # speed limit), streamed as position commands 50 times a second of sim time.
+        mid, amp = (np.array(PATH_A) + np.array(PATH_B)) / 2, (np.array(PATH_A) - np.array(PATH_B)) / 2
+        period = 4.0
+
+        def q_at(t: float) -> list[float]:
+            return (mid + amp * np.sin(2 * np.pi * t / period)).tolist() + [0.03, 0.03]
         with lock:
             sim0, wall0, frames0 = state["clock"], time.monotonic(), state["clouds"]
         moves = 0
+        last_sent = -1.0
         while time.monotonic() - wall0 < duration_s:
-            q = state["q"]
-            if q is not None and np.abs(q - targets[k % 2]).max() < 2e-3:
-                k += 1
+            t = state["clock"] - sim0
+            if t - last_sent >= 0.02:
+                pub.publish(Float64MultiArray(data=q_at(t + 0.02)))
+                last_sent = t
                 moves += 1
-                pub.publish(Float64MultiArray(data=targets[k % 2] + [0.03, 0.03]))
-            time.sleep(0.01)
+            time.sleep(0.002)
         sim1, wall1, frames1 = state["clock"], time.monotonic(), state["clouds"]
+        costs = [line for line in node.log().splitlines() if "per simulated second" in line]
         rospy.signal_shutdown("bench done")
         return {"real_time_factor": (sim1 - sim0) / (wall1 - wall0), "node_sim_s": sim1 - sim0,
                 "node_wall_s": wall1 - wall0, "node_clouds_received": frames1 - frames0,
-                "node_path_moves": moves}
+                "node_commands_sent": moves,
+                "node_camera_hz_sim": len(cloud_stamps) / max(sim1 - sim0, 1e-9),
+                "node_cost_report": costs[-1].split("sim_node: ")[-1] if costs else ""}
     finally:
         if node is not None:
             node.stop()
@@ -141,10 +160,11 @@ def main(argv: list[str]) -> int:
     p.add_argument("--frames", type=int, default=10)
     args = p.parse_args(argv)
     step_us = bench_step(args.seed)
-    camera_ms, renderer = bench_camera(args.seed, args.frames)
+    camera_ms, static_ms, renderer = bench_camera(args.seed, args.frames)
     node = bench_node(args.seed, args.duration)
     result = {"real_time_factor": round(node.pop("real_time_factor"), 3),
-              "camera_ms_median": round(camera_ms, 1), "step_us": round(step_us, 1),
+              "camera_ms_median": round(camera_ms, 1),
+              "camera_static_scene_ms_median": round(static_ms, 1), "step_us": round(step_us, 1),
               "renderer": renderer, "seed": args.seed, **{k: (round(v, 3) if isinstance(v, float) else v)
                                                           for k, v in node.items()}}
     print(json.dumps(result))

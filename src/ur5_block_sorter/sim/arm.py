@@ -173,6 +173,11 @@ class SimArm:
         states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
         return np.array([s[0] for s in states])
 
+    def positions_velocities(self) -> tuple[np.ndarray, np.ndarray]:
+        """((8,) positions, (8,) velocities) in one query (rad, m; rad/s, m/s)."""
+        states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
     def velocities(self) -> np.ndarray:
         states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
         return np.array([s[1] for s in states])

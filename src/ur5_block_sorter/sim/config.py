@@ -74,6 +74,8 @@ class CameraFrame:
     (u, v). segmentation: int32 (H, W), index into SimWorld.ground_truth() of the block seen at
     each pixel, -1 elsewhere. Pinhole: u = fx x / z + cx, v = fy y / z + cy with pixel (u, v)
     an integer index at the pixel's centre. stamp_s: simulation time (s).
+    cloud_xyzrgb: float32 (H, W, 4), the same points with the colour packed as PointCloud2's
+    rgb float (0x00RRGGBB); points_cam is a view of its first three channels (not contiguous).
     """
 
     rgb: np.ndarray
@@ -84,3 +86,4 @@ class CameraFrame:
     cx: float
     cy: float
     stamp_s: float
+    cloud_xyzrgb: np.ndarray | None = None

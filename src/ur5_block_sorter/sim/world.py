@@ -289,10 +289,19 @@ class SimWorld:
             z = z_clean + np.float32(sigma) * self._noise_field(rng if rng is not None else self._noise_rng)
         else:
             z = z_clean
-        points = self._rays.points(z)
+        # The organised cloud as PointCloud2 lays it out: x, y, z, rgb float32 per pixel, rgb
+        # = 0x00RRGGBB in the float's bits (little-endian bytes B, G, R, 0).
+        cloud = np.empty((h, w, 4), np.float32)
+        np.multiply(self._rays.xz, z, out=cloud[..., 0])
+        np.multiply(self._rays.yz, z, out=cloud[..., 1])
+        cloud[..., 2] = z
+        bgr0 = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGRA)
+        bgr0[..., 3] = 0
+        cloud[..., 3] = bgr0.view(np.float32)[..., 0]
+        points = cloud[..., :3]
         return CameraFrame(rgb=rgb, points_cam=points, segmentation=seg.copy(), fx=self.pinhole.fx,
                            fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
-                           stamp_s=self.time_s)
+                           stamp_s=self.time_s, cloud_xyzrgb=cloud)
 
     def _render_key(self, r: np.ndarray, t: np.ndarray, light: dict) -> tuple:
         """What a render depends on: (scene, camera pose and light exactly; block poses and arm
