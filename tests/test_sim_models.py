@@ -90,3 +90,29 @@ def test_urdf_joints_have_the_spec_names_limits_and_speeds():
             assert (info[name][8], info[name][9]) == pytest.approx((0.0, gripper.FINGER_MAX_M))
     finally:
         world.close()
+
+
+def test_finger_pads_stand_at_their_joint_positions_around_the_tcp():
+    import pybullet as pb
+    from ur5_block_sorter.sim import oracle
+    sim = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
+    try:
+        sim.reset(seed=0, n_blocks=0)
+        q = oracle.tool_down_ik(0.3, 0.5, 1.0, 0.0, np.asarray(sim.arm_state()[0]))
+        for s in (0.0, 0.02, 0.045):
+            sim.reset_arm(q, [s, s])
+            tcp = sim.tcp_pose_world()[:3, 3]
+            y_dir = sim.flange_pose_world()[:3, 1]      # tool down, yaw 0 or pi: +-world y
+            assert abs(y_dir[1]) == pytest.approx(1.0, abs=1e-6)
+            lo_l, hi_l = pb.getAABB(sim.arm.body, sim.arm.finger_joints[0], physicsClientId=sim.client)
+            lo_r, hi_r = pb.getAABB(sim.arm.body, sim.arm.finger_joints[1], physicsClientId=sim.client)
+            margin = 2e-3   # PyBullet's AABB includes a contact margin
+            # finger_left lies on flange +y, its inner face s from the tool axis; finger_right on -y.
+            left_inner = lo_l[1] if y_dir[1] > 0 else hi_l[1]
+            right_inner = hi_r[1] if y_dir[1] > 0 else lo_r[1]
+            assert left_inner == pytest.approx(tcp[1] + s * y_dir[1], abs=margin)
+            assert right_inner == pytest.approx(tcp[1] - s * y_dir[1], abs=margin)
+            assert lo_l[2] == pytest.approx(tcp[2] - gripper.PAD_HEIGHT_M / 2, abs=margin)
+            assert (lo_l[0] + hi_l[0]) / 2 == pytest.approx(tcp[0], abs=1e-3)
+    finally:
+        sim.close()

@@ -93,6 +93,10 @@ class SimWorld:
             # millimetres a minute. A touch (finger, arm, another block) wakes them.
             pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING,
                               physicsClientId=c)
+            if cls.top != "STUDS":
+                # Convex-hull meshes carry a ~1 mm collision margin that would float the block
+                # above the table; boxes keep theirs inside the shape.
+                pb.changeDynamics(body, -1, collisionMargin=0.0, physicsClientId=c)
             self._blocks.append((body, cls.name, p.colour_rgba))
         self._block_bodies = {b for b, _, _ in self._blocks}
         # Segmentation look-up: body id -> block index; the last entry (-1) serves id -1.
