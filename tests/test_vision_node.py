@@ -99,7 +99,9 @@ def camera_and_node(ros_master, rospy_node, tmp_path_factory):
     from ros_harness import NodeProcess
     camera = FakeCamera(rospy_node)
     log_dir = tmp_path_factory.mktemp("vision_node_logs")
-    node = NodeProcess(python_node(script("vision_node"), f"_image_topic:={IMAGE_TOPIC}",
+    # Its own node name, so that its private parameters (kept by the master) reach no other test.
+    node = NodeProcess(python_node(script("vision_node"), "__name:=vision_node_fed_by_test",
+                                   f"_image_topic:={IMAGE_TOPIC}",
                                    f"_cloud_topic:={CLOUD_TOPIC}", "_timeout_s:=1.5",
                                    f"_debug_dir:={log_dir / 'debug'}"),
                        ros_master.env, log_dir / "vision_node.log", name="vision_node").start()

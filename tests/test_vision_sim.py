@@ -105,7 +105,9 @@ def sim_and_vision(ros_master, rospy_node, tmp_path_factory):
         nodes.append(NodeProcess(python_node(script("sim_node"), "_blocks:=4", "_seed:=5", "_camera_rate:=5"),
                                  ros_master.env, log_dir / "sim_node.log", name="sim_node").start())
         nodes[-1].wait_for_service("/sim/reset", 120)
-        nodes.append(NodeProcess(python_node(script("vision_node"), "_timeout_s:=20"), ros_master.env,
+        nodes.append(NodeProcess(python_node(script("vision_node"), "__name:=vision_node_sim_test", "_timeout_s:=20",
+                                             "_image_topic:=/ur5/zed_node/left/image_rect_color",
+                                             "_cloud_topic:=/ur5/zed_node/point_cloud/cloud_registered"), ros_master.env,
                                  log_dir / "vision_node.log", name="vision_node").start())
         nodes[-1].wait_for_service("/vision", 120)
         yield nodes
