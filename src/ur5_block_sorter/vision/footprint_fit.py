@@ -25,15 +25,18 @@ from ur5_block_sorter.vision.vertices import wrap_half_pi
 
 
 MAX_TOP_POINTS: int = 400
+#: Points within this distance of the fitted rectangle are its inliers (metres).
+INLIER_M: float = 0.005
 
 
 @dataclass(frozen=True)
 class FootprintFit:
     """Fitted pose (world xy metres, yaw rad in [-pi/2, pi/2)) and how well the points agree.
 
-    rms_m: root mean square residual; extents_m: the points' extent along the fitted long and
-    short axes (what the block shows of its length and width); inside_share: share of the points
-    within 3 mm of the rectangle."""
+    rms_m: root mean square residual of the inliers (points within INLIER_M of the rectangle);
+    extents_m: the inliers' extent along the fitted long and short axes (what the block shows of
+    its length and width; stray points behind an edge do not count); inside_share: the inliers'
+    share of all the points (low when the rectangle is too small for the cluster)."""
 
     centre_xy: np.ndarray
     yaw_rad: float
@@ -41,9 +44,11 @@ class FootprintFit:
     extents_m: tuple[float, float]
     inside_share: float
 
-    def sides_match(self, length_m: float, width_m: float, tol_m: float) -> bool:
-        """True when the points span the class's length and width (within tol)."""
-        return abs(self.extents_m[0] - length_m) <= tol_m and abs(self.extents_m[1] - width_m) <= tol_m
+    def sides_match(self, length_m: float, width_m: float, tol_m: float, min_inside: float = 0.8) -> bool:
+        """True when the inliers span the class's length and width (within tol) and the rectangle
+        holds at least `min_inside` of the points."""
+        return (abs(self.extents_m[0] - length_m) <= tol_m and abs(self.extents_m[1] - width_m) <= tol_m
+                and self.inside_share >= min_inside)
 
 
 def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray,
@@ -144,12 +149,18 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
         if best is None or cost < best[1]:
             best = (params, cost)
     params, _ = best
-    r, _ = _residuals_and_jacobian(params, xy, is_side, half)
+    r_all, _ = _residuals_and_jacobian(params, pts[:, :2], is_side_all, half)
+    inliers = np.abs(r_all) <= INLIER_M
     cs, sn = math.cos(params[2]), math.sin(params[2])
-    local_x = (pts[:, :2] - params[:2]) @ np.array([cs, sn])
-    local_y = (pts[:, :2] - params[:2]) @ np.array([-sn, cs])
-    extents = (float(np.percentile(local_x, 99.5) - np.percentile(local_x, 0.5)),
-               float(np.percentile(local_y, 99.5) - np.percentile(local_y, 0.5)))
+    rel = pts[inliers, :2] - params[:2]
+    if len(rel) >= 5:
+        local_x, local_y = rel @ np.array([cs, sn]), rel @ np.array([-sn, cs])
+        extents = (float(np.percentile(local_x, 99.5) - np.percentile(local_x, 0.5)),
+                   float(np.percentile(local_y, 99.5) - np.percentile(local_y, 0.5)))
+    else:
+        extents = (0.0, 0.0)
     yaw = wrap_half_pi(float(params[2]))
-    return FootprintFit(np.array(params[:2]), yaw, float(np.sqrt(np.mean(r ** 2))), extents,
-                        float(np.mean(np.abs(r) <= 0.003)))
+    r_used = r_all[inliers]
+    return FootprintFit(np.array(params[:2]), yaw,
+                        float(np.sqrt(np.mean(r_used ** 2))) if r_used.size else float("inf"),
+                        extents, float(np.mean(inliers)))

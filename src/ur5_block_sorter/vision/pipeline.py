@@ -19,11 +19,13 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from ur5_block_sorter import block_classes
+from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.vision import cloud as cloud_mod
 from ur5_block_sorter.vision import clustering, footprint_fit, fusion, vertices
 
 METHODS: tuple[str, ...] = ("fit", "report")
+#: A cluster's points (95th percentile of z) must reach this share of its class's body height.
+MIN_HEIGHT_SHARE: float = 0.6
 
 
 class DetectorLike(Protocol):
@@ -37,6 +39,9 @@ class PipelineConfig:
     method: str = "fit"
     cloud: cloud_mod.CloudConfig = cloud_mod.CloudConfig()
     clusters: clustering.ClusterConfig = clustering.ClusterConfig()
+    #: the footprint fit clusters all object points: a block has hundreds, so small clusters
+    #: (edge artefacts of the depth median at 7 mm noise) are dropped from 40 points down.
+    object_clusters: clustering.ClusterConfig = clustering.ClusterConfig(min_points=40)
     fusion: fusion.FusionConfig = fusion.FusionConfig()
     line_tol_m: float = 0.006
 
@@ -115,7 +120,8 @@ class VisionPipeline:
         else:
             base = prepared.object_points
             base_in_slice = prepared.in_slice[prepared.is_object]
-        cluster_idx = clustering.cluster_xy(base, cfg.clusters)
+        cluster_cfg = cfg.clusters if cfg.method == "report" else cfg.object_clusters
+        cluster_idx = clustering.cluster_xy(base, cluster_cfg)
         infos: list[ClusterInfo] = []
         for idx in cluster_idx:
             pts = base[idx]
@@ -194,7 +200,12 @@ class VisionPipeline:
                 sides_ok = fit.sides_match(cls.length_m, cls.width_m, tol) or (
                     v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol))
                 plausible = (fit.extents_m[0] <= cls.length_m + tol and fit.extents_m[1] <= cls.width_m + tol
-                             and fit.rms_m <= 0.002 and fit.inside_share >= 0.8)
+                             and fit.rms_m <= 0.0025 and fit.inside_share >= 0.8)
+                # The cluster must stand as tall as its class: a patch of table points lifted by
+                # noise near a block's edge must not pass for it.
+                tall = (np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M
+                        >= MIN_HEIGHT_SHARE * cls.height_m)
+                sides_ok, plausible = sides_ok and tall, plausible and tall
         return fusion.Candidate(k, link, cls.name, float(det.confidence),
                                 None if centre is None else np.asarray(centre), yaw, sides_ok,
                                 one_side, vertex_x, plausible)
