@@ -114,16 +114,42 @@ def test_pipeline_returns_every_well_seen_block_with_z_from_its_class(scene_fram
                                                         truth.cls.yaw_symmetry_rad)) < 3.0
 
 
+def _loose_box(frame, name: str, conf: float = 0.7) -> SynthDetection:
+    """A box around blocks 0 and 3 together: both their centres lie inside two boxes."""
+    b0 = box_of_block(SCENE[0], frame.fx, frame.fy, frame.cx, frame.cy)
+    b3 = box_of_block(SCENE[3], frame.fx, frame.fy, frame.cx, frame.cy)
+    return SynthDetection(name, conf, (min(b0[0], b3[0]), min(b0[1], b3[1]), max(b0[2], b3[2]), max(b0[3], b3[3])))
+
+
 def test_block_under_two_boxes_waits_for_a_later_round(scene_frame):
-    # An extra loose box around blocks 0 and 3 puts both centres inside two boxes.
-    b0 = box_of_block(SCENE[0], scene_frame.fx, scene_frame.fy, scene_frame.cx, scene_frame.cy)
-    b3 = box_of_block(SCENE[3], scene_frame.fx, scene_frame.fy, scene_frame.cx, scene_frame.cy)
-    loose = SynthDetection("X1-Y4-Z2", 0.7, (min(b0[0], b3[0]), min(b0[1], b3[1]), max(b0[2], b3[2]), max(b0[3], b3[3])))
-    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[loose]))
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[_loose_box(scene_frame, "X1-Y4-Z2")]), "report")
     names = sorted(b.class_name for b in result.blocks)
     assert names == sorted([SCENE[1].class_name, SCENE[2].class_name])
     held = [c.candidate.link.status for c in result.clusters]
     assert held.count("ambiguous") == 2
+
+
+def test_fit_resolves_two_boxes_when_one_class_fits_the_footprint(scene_frame):
+    # The loose box says X1-Y4: it fits neither block, so each keeps the class of its own box.
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[_loose_box(scene_frame, "X1-Y4-Z2")]))
+    assert len(result.blocks) == 4
+    assert sorted(c.candidate.link.status for c in result.clusters).count("resolved") == 2
+    for est in result.blocks:
+        truth, dist = _nearest(est, SCENE)
+        assert est.class_name == truth.class_name and dist < 0.002
+
+
+def test_fit_holds_back_when_two_fitting_boxes_disagree_on_the_class(scene_frame):
+    # A CHAMFER box has the footprint of block 0 (X1-Y2-Z2) and covers it too: which is right?
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[_loose_box(scene_frame, "X1-Y2-Z2-CHAMFER")]))
+    statuses = {_nearest_cluster(c, SCENE): c.candidate.link.status for c in result.clusters}
+    assert statuses[0] == "ambiguous"
+    assert all(_nearest(b, SCENE)[0] is not SCENE[0] for b in result.blocks)
+
+
+def _nearest_cluster(info, blocks) -> int:
+    d = [math.hypot(info.reference_xy[0] - b.x_m, info.reference_xy[1] - b.y_m) for b in blocks]
+    return int(np.argmin(d))
 
 
 def test_wrong_class_with_mismatched_sides_is_not_returned(scene_frame):

@@ -8,6 +8,8 @@
    "centre inside the quadrilateral" is the report's "centre contained in the bounding box".
 2. A zed block links to a yolo block only when its centre lies inside exactly one box; inside
    two or more it is held back (it waits for a later round), inside none it has no class.
+   (The footprint-fit pipeline resolves a centre inside several boxes when the boxes whose
+   class fits the measured footprint all name one class; see pipeline.)
 3. The well-detected list: linked, confidence > 0.65 and measured sides matching the class.
 4. When that list is empty, the special cases, over the blocks nearest the camera (smallest
    vertex x) first: (1) one visible side whose length matches the class's length or width,
@@ -48,7 +50,8 @@ class Link:
     """The outcome of matching one zed block: the index of its box (or None) and why."""
 
     box_index: int | None
-    status: str  # "linked", "ambiguous" (centre in several boxes) or "no_box"
+    status: str  # "linked", "ambiguous" (centre in several boxes), "resolved" (several boxes,
+    #              one class fits: footprint fit only, see pipeline) or "no_box"
     boxes_containing: list[int] = field(default_factory=list)
 
 
@@ -126,7 +129,7 @@ def select_blocks(candidates: Sequence[Candidate], config: FusionConfig = Fusion
                   ) -> tuple[list[Candidate], str]:
     """The blocks to return and which rule chose them ("well_detected", "special_one_side",
     "special_low_confidence" or "none")."""
-    usable = [c for c in candidates if c.link.status == "linked" and c.centre_xy is not None]
+    usable = [c for c in candidates if c.link.status in ("linked", "resolved") and c.centre_xy is not None]
     well = [c for c in usable if c.confidence > config.confidence_threshold and c.sides_ok
             and not c.one_side]
     if well:

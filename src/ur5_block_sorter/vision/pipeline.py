@@ -168,6 +168,21 @@ class VisionPipeline:
                             clusters=infos, quads=quads, timings_ms=timings, prepared=prepared)
 
     def _candidate(self, k: int, info: ClusterInfo, link: fusion.Link, detections: Sequence) -> fusion.Candidate:
+        """The cluster measured with the class of its box. For the footprint fit, a centre inside
+        several boxes is resolved when exactly the boxes whose class fits the cluster's points
+        all name the same class (the pose comes from the cloud, so only the class must be sure);
+        otherwise, and always for the report's method, it is held back."""
+        if link.status == "ambiguous" and self.config.method == "fit":
+            fitting = []
+            for j in link.boxes_containing:
+                trial = self._candidate(k, info, fusion.Link(j, "linked", [j]), detections)
+                if trial.sides_ok:
+                    fitting.append(trial)
+            if fitting and len({c.class_name for c in fitting}) == 1:
+                best = max(fitting, key=lambda c: c.confidence)
+                best.link = fusion.Link(best.link.box_index, "linked", list(link.boxes_containing))
+                best.link.status = "resolved"
+                return best
         vertex_x = info.vertex.vertex_x_m if info.vertex is not None else float(info.points[:, 0].min())
         if link.box_index is None:
             return fusion.Candidate(k, link, None, 0.0, None, None, False, False, vertex_x)
