@@ -120,13 +120,16 @@ def test_commanded_configuration_is_reached_and_malformed_commands_are_refused(r
                [0.1, 0.4, -1.0, 0, 0, 0, 0.01, 0.01], [0.1, -1.0, -1.0, 0, 0, 0, 0.01, 0.5]]
         for values in bad:
             pub.publish(Float64MultiArray(data=values))
+        reasons = ("expected 8 values", "non-finite", "shoulder_lift_joint", "finger_right_joint")
+        deadline = time.monotonic() + 20
+        while not all(r in node.log() for r in reasons) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        missing = [r for r in reasons if r not in node.log()]
+        assert not missing, f"refusals not logged: {missing}"
         t_bad = states.wait().header.stamp.to_sec()
         js = states.wait(lambda m: m.header.stamp.to_sec() > t_bad + 1.0)
         q, _ = _arm(js)
         assert q == pytest.approx(world.HOME_Q_RAD, abs=1e-3), "a refused command moved the arm"
-        log = node.log()
-        for reason in ("expected 8 values", "non-finite", "shoulder_lift_joint", "finger_right_joint"):
-            assert reason in log
         target = [0.2, -1.3, -1.8, -1.5, -1.6, 2.9, 0.03, 0.02]
         pub.publish(Float64MultiArray(data=target))
         js = states.wait(lambda m: np.abs(np.array(m.position) - target).max() < 1e-3, timeout_s=30)
