@@ -44,6 +44,7 @@ class PipelineConfig:
     object_clusters: clustering.ClusterConfig = clustering.ClusterConfig(min_points=40)
     fusion: fusion.FusionConfig = fusion.FusionConfig()
     line_tol_m: float = 0.006
+    min_accuracy: float = 0.8  # report method: least vertex "accuracy" of a well-detected block
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -198,7 +199,10 @@ class VisionPipeline:
             v = info.vertex
             if v.n_sides == 2:
                 centre, yaw = v.centre_xy, v.yaw_rad
-                sides_ok = vertices.sides_match(v, cls.length_m, cls.width_m, tol)
+                # The report computes the "accuracy" (how square the corner is) without saying
+                # how it is used: here a corner more than 18 degrees off square is not trusted.
+                sides_ok = (vertices.sides_match(v, cls.length_m, cls.width_m, tol)
+                            and v.accuracy >= self.config.min_accuracy)
             else:
                 pose = vertices.one_side_pose(v, cls.length_m, cls.width_m, tol)
                 if pose is not None:
