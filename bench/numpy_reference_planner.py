@@ -25,7 +25,7 @@ S = {name: i for i, name in enumerate(SEGMENTS)}
 class Params:
     """The defaults of ur5_motion.PlannerParams / ClikParams."""
     std_height: float = 0.4
-    radius: float = 0.4
+    radius: float = 0.26
     n_circle: int = 40
     near_axis_wrist_radius: float = 0.16
     max_tilt: float = 0.35

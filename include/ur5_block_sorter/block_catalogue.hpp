@@ -19,6 +19,7 @@ constexpr double kStripTopZM = 1.025;     // world z of the elevated strip's top
 constexpr double kStripXMinM = 0.0, kStripXMaxM = 1.0;    // strip footprint, world x
 constexpr double kStripYMinM = 0.005, kStripYMaxM = 0.155;  // strip footprint, world y
 constexpr double kSlotYM = 0.075;         // world y of every slot centre
+constexpr double kBackWallYM = -0.02;     // world y of the back wall's front face
 constexpr double kSlotYawRad = M_PI / 2;  // slot yaw: long side along world y
 constexpr int kNumBlockClasses = 11;
 

@@ -8,7 +8,11 @@
 // height (the report's end effector carried no 0.13 m tool); the TCP travels tool_length lower.
 // With the tool vertical the wrist centre lies d4 = 0.133 m off the arm's plane, so a TCP closer
 // than about that to the base axis is out of reach: there the tool leans (at most max_tilt_rad)
-// so that the wrist centre stays near_axis_wrist_radius_m from the axis. The plan (report steps):
+// so that the wrist centre stays near_axis_wrist_radius_m from the axis, and further (wrist radius
+// 0.20, 0.23, 0.26 m) where the folded arm's elbow would otherwise swing into the back wall. A
+// block grasped with a leaning tool is held tilted in the gripper: the release leans the tool the
+// same way relative to the block so that the block stands upright in its slot, and the grasp is
+// raised so that the lower pad stays above the table. The plan (report steps):
 //   4 up to STD_HEIGHT above the start; 5-7 around the circle to above the block; 8 open;
 //   9 down to the grasp; 10 close; 11 up; 12-15 around the circle to above the slot; 16 down to
 //   the release; 17 open; 18 up.
@@ -40,8 +44,13 @@ struct PlannerParams {
                                      // z points down); the TCP travels tool_length lower
   double near_axis_wrist_radius_m = 0.16;  // the wrist centre (TCP - (d6 + tool) z_tool) kept at
                                      // least this far from the base axis by leaning the tool
-  double max_tilt_rad = 0.35;        // at most this lean from vertical (rad)
-  double circle_radius_m = 0.4;      // radius of the circle around the base axis (m)
+  double max_tilt_rad = 0.45;        // at most this lean from vertical (rad)
+  double wall_clearance_m = 0.065;    // the elbow and wrist 1 stay this far in front of the back
+                                     // wall (the forearm's collision radius is about 0.06 m); near
+                                     // the base axis the tool leans further until they do
+  double circle_radius_m = 0.26;     // radius of the circle around the base axis (m): the tool,
+                                     // a held block and the wrist stay clear of the back wall
+                                     // (base y = 0.37) at base y <= 0.33
   int circle_points = 40;
   double max_joint_speed = 3.0;      // rad/s used for time scaling (<= model.max_joint_speed)
   double max_joint_accel = 12.0;     // rad/s^2
@@ -90,6 +99,7 @@ struct JointPath {
   std::vector<int> segment;              // N, the Segment of each point
   double grasp_yaw = 0.0;                // chosen TCP yaw at the grasp (rad, base z)
   double release_yaw = 0.0;              // chosen TCP yaw at the release (rad, base z)
+  double grasp_tilt = 0.0;               // lean of the tool from vertical at the grasp (rad)
 };
 
 // Base z (m) of the TCP while travelling: std_height_m + the tool length.

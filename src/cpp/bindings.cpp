@@ -289,6 +289,7 @@ PYBIND11_MODULE(ur5_motion, m) {
       .def_readwrite("circle_points", &ur5::PlannerParams::circle_points)
       .def_readwrite("near_axis_wrist_radius_m", &ur5::PlannerParams::near_axis_wrist_radius_m)
       .def_readwrite("max_tilt_rad", &ur5::PlannerParams::max_tilt_rad)
+      .def_readwrite("wall_clearance_m", &ur5::PlannerParams::wall_clearance_m)
       .def_readwrite("limit_margin_rad", &ur5::PlannerParams::limit_margin_rad)
       .def_readwrite("max_joint_speed", &ur5::PlannerParams::max_joint_speed)
       .def_readwrite("max_joint_accel", &ur5::PlannerParams::max_joint_accel)
@@ -335,7 +336,8 @@ PYBIND11_MODULE(ur5_motion, m) {
                     "N x 7 desired TCP (m, quaternion x y z w), base frame")
       .def_readonly("segment", &ur5::JointPath::segment, "N segment indices (SEGMENT_NAMES)")
       .def_readonly("grasp_yaw", &ur5::JointPath::grasp_yaw, "TCP yaw at the grasp (rad, base)")
-      .def_readonly("release_yaw", &ur5::JointPath::release_yaw, "TCP yaw at the release");
+      .def_readonly("release_yaw", &ur5::JointPath::release_yaw, "TCP yaw at the release")
+      .def_readonly("grasp_tilt", &ur5::JointPath::grasp_tilt, "tool lean at the grasp (rad)");
   m.def(
       "plan_pick_and_place",
       [](const Eigen::VectorXd& q_start, const Eigen::VectorXd& fingers_start,

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <sstream>
 
 #include "ur5_block_sorter/block_catalogue.hpp"
+#include "ur5_block_sorter/kinematics.hpp"
 #include "ur5_block_sorter/quaternion.hpp"
 #include "ur5_block_sorter/tool.hpp"
 #include "ur5_block_sorter/world_frames.hpp"
@@ -194,7 +196,7 @@ class Planner {
     const double yaw0 = yawOf(start.orientation);
     const double open = fingerPositionOpen(cls_.widthM());
     const double closed = fingerPositionClosed(cls_.widthM());
-    Orient start_o = lean(start_std);
+    Orient start_o = lean(start_std, params_.near_axis_wrist_radius_m);
     start_o.yaw = yaw0;
 
     // 4: up (or down) to the travel height, the tool turned to point down keeping its yaw.
@@ -214,36 +216,132 @@ class Planner {
       }
       trackAndAppend(d, labels, "up to the travel height");
     }
-    // 5-7: around the circle to above the block, turning to the grasp yaw.
-    const Orient grasp_o = transfer(start_std, start_o, brick_std, req_.block_yaw,
-                                    Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
-                                    "the block");
-    out_.grasp_yaw = grasp_o.yaw;
-    gripper(open, Segment::kOpen);                                                 // 8
-    line(brick_std, grasp, grasp_o, Segment::kDownToBlock, "down to the block");   // 9
-    gripper(closed, Segment::kClose);                                              // 10
-    line(grasp, brick_std, grasp_o, Segment::kUpFromBlock, "up from the block");   // 11
-    // 12-15: around the circle to above the slot; the slot yaw is a world yaw (base: minus).
-    const Orient release_o = transfer(brick_std, grasp_o, slot_std, -kSlotYawRad,
-                                      Segment::kToCircle2, Segment::kCircle2, Segment::kToSlot,
-                                      "the slot");
-    out_.release_yaw = release_o.yaw;
-    line(slot_std, release, release_o, Segment::kDownToSlot, "down to the slot");  // 16
-    gripper(open, Segment::kRelease);                                              // 17
-    line(release, slot_std, release_o, Segment::kUpFromSlot, "up from the slot");  // 18
+    // 5-18. Near the base axis the tool leans; if the elbow or wrist 1 would come too close to
+    // the back wall anywhere on the way, the plan is made again with more lean.
+    const size_t mark = path_.q.size();
+    std::vector<double> radii{params_.near_axis_wrist_radius_m};
+    const double r_block = grasp.head<2>().norm();
+    for (double extra : {0.20, 0.23, 0.26}) {
+      if (extra > radii.back() && extra > r_block) radii.push_back(extra);
+    }
+    for (size_t attempt = 0; attempt < radii.size(); ++attempt) {
+      truncate(mark);
+      const bool last = attempt + 1 == radii.size();
+      try {
+        pickAndPlace(start_std, start_o, brick_std, grasp, slot_std, release, open, closed,
+                     radii[attempt]);
+      } catch (const PlanningError&) {
+        if (last) throw;
+        continue;
+      }
+      if (wallClear(mark)) break;
+      if (last) throw PlanningError(wallMessage());
+    }
     return output();
   }
 
  private:
+  // Steps 5-18 with the tool leaning (near the base axis) so that the wrist centre stays
+  // wrist_r from the axis.
+  void pickAndPlace(const Eigen::Vector3d& start_std, const Orient& start_o,
+                    const Eigen::Vector3d& brick_std, const Eigen::Vector3d& grasp,
+                    const Eigen::Vector3d& slot_std, const Eigen::Vector3d& release, double open,
+                    double closed, double wrist_r) {
+    // 5-7: around the circle to above the block, turning to the grasp yaw.
+    const Orient grasp_o = transfer(start_std, start_o, brick_std, req_.block_yaw,
+                                    Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
+                                    "the block", [&](double yaw) {
+                                      Orient o = lean(brick_std, wrist_r);
+                                      o.yaw = yaw;
+                                      return o;
+                                    });
+    const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
+    gripper(open, Segment::kOpen);                                                  // 8
+    line(brick_std, g, grasp_o, Segment::kDownToBlock, "down to the block");        // 9
+    gripper(closed, Segment::kClose);                                               // 10
+    line(g, brick_std, grasp_o, Segment::kUpFromBlock, "up from the block");        // 11
+    // 12-15: around the circle to above the slot; the slot yaw is a world yaw (base: minus). The
+    // block keeps the tilt it was grasped with: lean the tool alike so that it stands upright.
+    const Orient release_o = transfer(brick_std, grasp_o, slot_std, -kSlotYawRad,
+                                      Segment::kToCircle2, Segment::kCircle2, Segment::kToSlot,
+                                      "the slot", [&](double yaw) {
+                                        Orient o;
+                                        o.yaw = yaw;
+                                        o.tilt = grasp_o.tilt;
+                                        o.axis = Eigen::AngleAxisd(yaw - grasp_o.yaw,
+                                                                   Eigen::Vector3d::UnitZ()) *
+                                                 grasp_o.axis;
+                                        return o;
+                                      });
+    line(slot_std, release, release_o, Segment::kDownToSlot, "down to the slot");   // 16
+    gripper(open, Segment::kRelease);                                               // 17
+    line(release, slot_std, release_o, Segment::kUpFromSlot, "up from the slot");   // 18
+    out_.grasp_yaw = grasp_o.yaw;
+    out_.release_yaw = release_o.yaw;
+    out_.grasp_tilt = grasp_o.tilt;
+  }
+
   const Ur5Model& model_;
   const PickPlaceRequest& req_;
   const PlannerParams& params_;
   const BlockClassInfo& cls_;
   FinePath path_;
   JointPath out_;
+  double worst_forearm_y_ = 0.0;
 
   const Vector6d& q() const { return path_.q.back(); }
   const Eigen::Vector2d& fingers() const { return path_.fingers.back(); }
+
+  // Drops the fine path back to its first n samples.
+  void truncate(size_t n) {
+    path_.q.resize(n);
+    path_.fingers.resize(n);
+    path_.desired.resize(n);
+    path_.dt.resize(n);
+    path_.segment.resize(n);
+  }
+
+  // Base y (m) of the elbow and of wrist 1 (DH frames 2 and 3); the wall lies at larger base y.
+  double forearmMaxBaseY(const Vector6d& q) const {
+    Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
+    double y = -std::numeric_limits<double>::infinity();
+    for (int i = 0; i < 3; ++i) {
+      t = t * dhTransform(q(i), model_.d(i), model_.a(i), model_.alpha(i));
+      if (i >= 1) y = std::max(y, t(1, 3));
+    }
+    return y;
+  }
+
+  double wallBaseY() const { return worldToBase(Eigen::Vector3d(0.5, kBackWallYM, 1.0)).y(); }
+
+  // True when every sample from `from` on keeps the forearm wall_clearance_m off the wall.
+  bool wallClear(size_t from) {
+    worst_forearm_y_ = -std::numeric_limits<double>::infinity();
+    for (size_t k = from; k < path_.q.size(); ++k) {
+      worst_forearm_y_ = std::max(worst_forearm_y_, forearmMaxBaseY(path_.q[k]));
+    }
+    return worst_forearm_y_ <= wallBaseY() - params_.wall_clearance_m;
+  }
+
+  std::string wallMessage() const {
+    std::ostringstream msg;
+    msg << "unreachable: the forearm would come within "
+        << (wallBaseY() - worst_forearm_y_) * 1000 << " mm of the back wall"
+        << " (block at base (" << req_.block_position.transpose() << ") m)";
+    return msg.str();
+  }
+
+  // Lowest TCP (largest base z) at the grasp that keeps the lower finger pad, open to
+  // `finger_open`, 2 mm above the table top, for the grasp orientation o.
+  double graspZLimit(const Orient& o, double finger_open) const {
+    const Eigen::Matrix3d r = o.quat().toRotationMatrix();
+    const Eigen::Vector3d down = Eigen::Vector3d::UnitZ();  // world -z in the base frame
+    const double drop = (finger_open + kPadThicknessM) * std::abs(r.col(1).dot(down)) +
+                        kPadWidthM / 2 * std::abs(r.col(0).dot(down)) +
+                        kPadHeightM / 2 * std::abs(r.col(2).dot(down));
+    const double table_z = worldToBase(Eigen::Vector3d(0.5, 0.35, kTableTopZM)).z();
+    return table_z - std::max(params_.grasp_min_above_table_m, drop + 0.002);
+  }
 
   // Tracks desired[0..] (desired[0] = where the path stands now) and checks it; returns false
   // (appending nothing) if it leaves the joint limits and allow_limit_failure.
@@ -295,16 +393,16 @@ class Planner {
   // The lean a TCP at p (base frame) needs: none unless the wrist centre of a vertical tool
   // would come closer than near_axis_wrist_radius_m to the base axis; then the tool tip leans
   // towards the axis (about r x z) so that the wrist centre moves out to that radius.
-  Orient lean(const Eigen::Vector3d& p) const {
+  Orient lean(const Eigen::Vector3d& p, double wrist_radius) const {
     Orient o;
     const double r = p.head<2>().norm();
     const double reach = model_.d(5) + params_.clik.tool_length_m;  // wrist centre -> TCP
-    if (r >= params_.near_axis_wrist_radius_m) return o;
+    if (r >= wrist_radius) return o;
     const Eigen::Vector3d radial =
         r > 1e-9 ? Eigen::Vector3d(p.x() / r, p.y() / r, 0.0) : Eigen::Vector3d::UnitX();
     o.axis = radial.cross(Eigen::Vector3d::UnitZ());
     o.tilt = std::min(params_.max_tilt_rad,
-                      std::asin(std::min(1.0, (params_.near_axis_wrist_radius_m - r) / reach)));
+                      std::asin(std::min(1.0, (wrist_radius - r) / reach)));
     return o;
   }
 
@@ -342,7 +440,7 @@ class Planner {
   // yaw_target modulo the block's symmetry. Returns the orientation reached.
   Orient transfer(const Eigen::Vector3d& from, const Orient& o_from, const Eigen::Vector3d& to,
                   double yaw_target, Segment s_in, Segment s_arc, Segment s_out,
-                  const std::string& goal) {
+                  const std::string& goal, const std::function<Orient(double)>& final_orient) {
     const int n = params_.circle_points;
     const auto pts = circlePoints(params_);
     const int ka = nearestCirclePoint(from, params_), kb = nearestCirclePoint(to, params_);
@@ -378,7 +476,14 @@ class Planner {
     // those whose predicted wrist 3 stays inside its limits (with a margin) before the others.
     const double sym = cls_.yawSymmetryRad();
     const double q6 = q()(5), yaw_from = o_from.yaw;
-    struct Candidate { double yaw, turn; bool inside; };
+    // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after one
+    // that leans the other way (the two symmetric grasps lean opposite ways at the release).
+    const double reach = model_.d(5) + params_.clik.tool_length_m;
+    auto towards_wall = [&](double yaw) {
+      const Eigen::Vector3d z_tool = final_orient(yaw).quat() * Eigen::Vector3d::UnitZ();
+      return -reach * z_tool.y() > 1e-6;
+    };
+    struct Candidate { double yaw, turn; bool inside, wall; };
     std::vector<Candidate> cands;
     const double base = yaw_from + wrapPi(yaw_target - yaw_from);
     for (int k = -8; k <= 8; ++k) {
@@ -387,16 +492,16 @@ class Planner {
       const double q6_end = q6 + turn;
       const bool inside = q6_end > model_.q_min(5) + params_.limit_margin_rad &&
                           q6_end < model_.q_max(5) - params_.limit_margin_rad;
-      cands.push_back({y, std::abs(turn), inside});
+      cands.push_back({y, std::abs(turn), inside, towards_wall(y)});
     }
     std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
       if (a.inside != b.inside) return a.inside;
+      if (a.wall != b.wall) return !a.wall;
       return a.turn < b.turn;
     });
     const int tries = 3;
     for (int t = 0; t < tries; ++t) {
-      Orient o_to = lean(to);
-      o_to.yaw = cands[t].yaw;
+      const Orient o_to = final_orient(cands[t].yaw);
       const Orient o1{yaw_from + (o_to.yaw - yaw_from) * len_in / len, 0.0, o_from.axis};
       const Orient o2{yaw_from + (o_to.yaw - yaw_from) * (len_in + len_arc) / len, 0.0, o_to.axis};
       std::vector<Pose> d{path_.desired.back()};
@@ -476,7 +581,12 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
     throw std::invalid_argument("max_joint_speed of the planner exceeds the robot's");
   }
   blockClass(request.block_class);  // throws for an unknown class
-  return Planner(model, request, params).plan();
+  // Measured joints may stand a hair outside their ranges: the path starts from the clamped
+  // values, so that every point of it is a valid command.
+  PickPlaceRequest clamped = request;
+  clamped.q_start = request.q_start.cwiseMax(model.q_min).cwiseMin(model.q_max);
+  clamped.fingers_start = request.fingers_start.cwiseMax(0.0).cwiseMin(kFingerMaxM);
+  return Planner(model, clamped, params).plan();
 }
 
 }  // namespace ur5

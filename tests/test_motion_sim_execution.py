@@ -1,0 +1,65 @@
+"""Planned paths executed in the PyBullet simulation (ur5_block_sorter.sim, driven directly as
+the client would: each point's 8 positions commanded at its time_from_start): the arm follows
+them, grasps each block and stands it in the slot of its class, long side along world y."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ur5_block_sorter import block_classes, frames
+from ur5_block_sorter.motion import planning
+
+sim_world = pytest.importorskip("ur5_block_sorter.sim.world")
+
+
+@pytest.fixture(scope="module")
+def sim():
+    world = sim_world.SimWorld()
+    yield world
+    world.close()
+
+
+def execute(sim, path) -> float:
+    """Stream the path to the simulated arm; return the largest joint lag (rad) seen."""
+    start, lag = sim.time_s, 0.0
+    for row, t in zip(path.positions, path.times):
+        sim.set_arm_command(row[:6], row[6:])
+        while sim.time_s - start < t:
+            sim.step()
+        lag = max(lag, float(np.abs(sim.arm_state()[0] - row[:6]).max()))
+    sim.step(48)  # let the released block settle
+    return lag
+
+
+def sort_block(sim, index):
+    block = sim.ground_truth()[index]
+    q, fingers = sim.arm_state()
+    path = planning.plan_for_world_pose(q, fingers, block.position_m,
+                                        frames.yaw_to_quaternion(block.yaw_rad), block.class_name)
+    lag = execute(sim, path)
+    after = sim.ground_truth()[index]
+    cls = block_classes.block_class(block.class_name)
+    slot_err = float(np.linalg.norm(after.position_m - np.array(cls.slot_position_m())))
+    yaw_err = block_classes.yaw_error_rad(after.yaw_rad, block_classes.SLOT_YAW_RAD, cls.yaw_symmetry_rad)
+    return lag, slot_err, yaw_err, after.tilt_rad
+
+
+def test_a_scene_is_sorted_into_the_slots(sim):
+    sim.reset(seed=3, n_blocks=4)
+    for i in range(sim.n_blocks):
+        lag, slot_err, yaw_err, tilt = sort_block(sim, i)
+        assert lag < 0.05, f"block {i}: the arm lagged {lag:.3f} rad behind the path"
+        # (a block grasped by a leaning tool near the base axis may turn a few degrees in the grasp)
+        assert slot_err < 0.005 and yaw_err < math.radians(5) and tilt < math.radians(3), \
+            f"block {i}: {slot_err * 1000:.1f} mm, {math.degrees(yaw_err):.1f} deg from its slot"
+        assert sim.grasped_block() is None
+
+
+def test_a_block_near_the_base_axis_is_grasped_with_the_leaning_tool(sim):
+    sim.reset(seed=11, n_blocks=1, classes=["X1-Y2-Z2"])
+    sim.place_block(0, 0.5 + 0.115, 0.35 + 0.01, yaw_rad=0.7)
+    sim.step(24)
+    lag, slot_err, yaw_err, tilt = sort_block(sim, 0)
+    assert lag < 0.05 and slot_err < 0.005 and yaw_err < math.radians(5) and tilt < math.radians(3)
