@@ -63,7 +63,7 @@ def bench_camera(seed: int, frames: int) -> tuple[float, float, str]:
             if moving:              # then with a still scene (render reused, fresh noise)
                 world.set_arm_command(PATH_A if k % 2 else PATH_B, [0.03, 0.03])
             t0 = time.perf_counter()
-            f = world.capture()
+            f = world.capture(segmentation=False)
             h, w, _ = f.rgb.shape
             img = Image(height=h, width=w, encoding="rgb8", step=3 * w, data=f.rgb.tobytes())
             cloud = PointCloud2(height=h, width=w, point_step=16, row_step=16 * w, is_dense=False,

@@ -199,3 +199,13 @@ def test_push_and_place_move_a_block(sim):
     with pytest.raises(ValueError, match="out of range"):
         sim.push_block(7, [0, 0, 0])
     assert len(states) == 3
+
+
+def test_capture_without_segmentation_gives_the_same_cloud_and_image(sim):
+    sim.reset(seed=8, n_blocks=5)
+    a = sim.capture()
+    b = sim.capture(segmentation=False)
+    assert b.segmentation is None
+    assert np.array_equal(a.rgb, b.rgb)
+    same = np.isnan(a.points_cam[..., 2]) == np.isnan(b.points_cam[..., 2])
+    assert same.mean() > 0.999

@@ -72,15 +72,16 @@ class CameraFrame:
     rgb: uint8 (H, W, 3). points_cam: float32 (H, W, 3) in the camera optical frame (x right,
     y down, z forward, metres), NaN where nothing is seen; points_cam[v, u] belongs to pixel
     (u, v). segmentation: int32 (H, W), index into SimWorld.ground_truth() of the block seen at
-    each pixel, -1 elsewhere. Pinhole: u = fx x / z + cx, v = fy y / z + cy with pixel (u, v)
-    an integer index at the pixel's centre. stamp_s: simulation time (s).
+    each pixel, -1 elsewhere (None from capture(segmentation=False)). Pinhole:
+    u = fx x / z + cx, v = fy y / z + cy with pixel (u, v) an integer index at the pixel's
+    centre. stamp_s: simulation time (s).
     cloud_xyzrgb: float32 (H, W, 4), the same points with the colour packed as PointCloud2's
     rgb float (0x00RRGGBB); points_cam is a view of its first three channels (not contiguous).
     """
 
     rgb: np.ndarray
     points_cam: np.ndarray
-    segmentation: np.ndarray
+    segmentation: np.ndarray | None
     fx: float
     fy: float
     cx: float

@@ -249,7 +249,7 @@ class SimWorld:
             t = t + dt
         return r, t
 
-    def capture(self, rng: np.random.Generator | None = None) -> CameraFrame:
+    def capture(self, rng: np.random.Generator | None = None, segmentation: bool = True) -> CameraFrame:
         """Render the ZED left camera now (see CameraFrame). Without rng: the nominal camera
         and light; with rng: random light direction/colour/ambient and a small pose jitter
         (dataset making). The EGL renderer ignores PyBullet's light arguments, so there the
@@ -257,7 +257,9 @@ class SimWorld:
         gradient); the tiny renderer takes them as they are. Depth noise
         (cfg.depth_noise_sigma_m on camera z) is always applied, drawn from rng when given,
         else from the world's own seeded generator. A scene that has not changed since the
-        last capture is not rendered again (same image, fresh noise)."""
+        last capture is not rendered again (same image, fresh noise). segmentation=False skips
+        the segmentation pass (about 20 % of the render; sim_node does not need it): the
+        frame's segmentation is then None."""
         self._check_open()
         r, t = self.camera_pose(rng)
         view = cam.view_matrix(r, t)
@@ -272,16 +274,21 @@ class SimWorld:
                          lightAmbientCoeff=float(rng.uniform(0.35, 0.7)),
                          lightDiffuseCoeff=float(rng.uniform(0.3, 0.7)),
                          lightSpecularCoeff=float(rng.uniform(0.0, 0.2)))
-        key = self._render_key(r, t, light)
+        key = self._render_key(r, t, light, segmentation)
         if not self._same_render(key):
-            out = pb.getCameraImage(w, h, view, self._proj, shadow=int(self.cfg.shadows),
+            flags = 0 if segmentation else pb.ER_NO_SEGMENTATION_MASK
+            out = pb.getCameraImage(w, h, view, self._proj, shadow=int(self.cfg.shadows), flags=flags,
                                     renderer=self.renderer.flag, physicsClientId=self.client, **light)
             rgb = cv2.cvtColor(np.asarray(out[2], np.uint8).reshape(h, w, 4), cv2.COLOR_RGBA2RGB)
             depth = np.asarray(out[3], np.float32).reshape(h, w)
             seg_raw = np.asarray(out[4], np.int32).reshape(h, w)
             z = cam.depth_buffer_to_z(depth, self.cfg.near_m, self.cfg.far_m)
-            z[(seg_raw < 0) | (depth >= 1.0 - 1e-7)] = np.nan
-            seg = self._seg_lut[np.clip(seg_raw, -1, len(self._seg_lut) - 1)]
+            if segmentation:
+                z[(seg_raw < 0) | (depth >= 1.0 - 1e-7)] = np.nan
+                seg = self._seg_lut[np.clip(seg_raw, -1, len(self._seg_lut) - 1)]
+            else:
+                z[depth >= 1.0 - 1e-7] = np.nan
+                seg = None
             self._render_cache_key, self._render_cache = key, (rgb, z, seg)
         rgb, z_clean, seg = self._render_cache
         if rng is not None and self.renderer.name == "egl":
@@ -303,16 +310,16 @@ class SimWorld:
         bgr0[..., 3] = 0
         cloud[..., 3] = bgr0.view(np.float32)[..., 0]
         points = cloud[..., :3]
-        return CameraFrame(rgb=rgb, points_cam=points, segmentation=seg.copy(), fx=self.pinhole.fx,
+        return CameraFrame(rgb=rgb, points_cam=points, segmentation=None if seg is None else seg.copy(), fx=self.pinhole.fx,
                            fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
                            stamp_s=self.time_s, cloud_xyzrgb=cloud)
 
-    def _render_key(self, r: np.ndarray, t: np.ndarray, light: dict) -> tuple:
+    def _render_key(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool) -> tuple:
         """What a render depends on: (scene, camera pose and light exactly; block poses and arm
         joints as a vector compared within RENDER_REUSE_TOL). Renders of equal keys would not
         differ visibly (0.1 mm is a fifth of a pixel at the near table edge), so a static scene
         is rendered once and re-published with fresh depth noise."""
-        exact = (self._scene_serial, r.tobytes(), t.tobytes(), repr(sorted(light.items())))
+        exact = (self._scene_serial, segmentation, r.tobytes(), t.tobytes(), repr(sorted(light.items())))
         parts = [np.concatenate(pb.getBasePositionAndOrientation(body, physicsClientId=self.client))
                  for body, _, _ in self._blocks]
         if self.arm is not None:
