@@ -170,7 +170,10 @@ def test_node_keeps_serving_a_good_frame_after_bad_calls(rospy_node, camera_and_
     for pose, name in zip(res.poses, res.blocks_id):
         d = [np.hypot(pose.position.x - b.x_m, pose.position.y - b.y_m) for b in BLOCKS]
         assert min(d) < 0.005 and name == BLOCKS[int(np.argmin(d))].class_name
-    assert any(p.name.endswith("_slice.png") for p in (log_dir / "debug").iterdir())
+    deadline = time.monotonic() + 20.0  # the debug pictures are drawn after the answer
+    while not any(p.name.endswith("_slice.png") for p in (log_dir / "debug").iterdir()):
+        assert time.monotonic() < deadline, "no slice plot saved in ~debug_dir"
+        time.sleep(0.2)
 
 
 def test_rosservice_call_from_the_shell_reports_the_failure(ros_master, camera_and_node):
