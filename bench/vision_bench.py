@@ -111,7 +111,10 @@ def run_node_method(method: str, args, master, sim_env) -> Scores:
 
     scores = Scores()
     log_path = args.out / f"vision_node_{method}.log"
-    node = NodeProcess(python_node(script("vision_node"), f"_method:={method}", "_publish_debug:=false"),
+    params = [f"_method:={method}", "_publish_debug:=false"]
+    if args.weights:
+        params.append(f"_weights:={args.weights}")
+    node = NodeProcess(python_node(script("vision_node"), *params),
                        sim_env, log_path, name=f"vision_node_{method}").start()
     try:
         node.wait_for_service("/vision", 180)
@@ -179,12 +182,13 @@ def main() -> None:
     p.add_argument("--camera-rate", type=float, default=5.0, help="sim camera rate (Hz, sim time)")
     p.add_argument("--oracle", action="store_true", help="also measure with a perfect detector, in-process")
     p.add_argument("--no-node", action="store_true", help="skip the ROS run (oracle figures only)")
+    p.add_argument("--weights", type=Path, default=None, help="detector weights (default: the shipped ones)")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "vision")
     args = p.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
 
     from ur5_block_sorter.detector import DEFAULT_WEIGHTS
-    weights = DEFAULT_WEIGHTS.exists()
+    weights = (args.weights or DEFAULT_WEIGHTS).exists()
     methods: dict[str, dict] = {}
     if not args.no_node:
         import rosgraph
@@ -220,7 +224,8 @@ def main() -> None:
                                            "yaw_err_deg_median", "yaw_err_deg_p95", "class_accuracy",
                                            "first_round_recall", "false_positives")}
     summary.update(method="fit", source="node" if default is methods.get("fit") else "oracle",
-                   detector="shipped weights" if weights else "no weights shipped: oracle figures",
+                   detector=(str(args.weights or "shipped weights") if weights
+                             else "no weights shipped: oracle figures"),
                    noise_m=args.noise, scenes=args.scenes, blocks=args.blocks, seed=args.seed, methods=methods)
     print(json.dumps(summary))
 
