@@ -28,7 +28,8 @@ class Params:
     radius: float = 0.26
     n_circle: int = 40
     near_axis_wrist_radius: float = 0.16
-    max_tilt: float = 0.35
+    max_tilt: float = 0.45
+    wall_clearance: float = 0.065
     v_joint: float = 3.0
     a_joint: float = 12.0
     v_tcp: float = 1.5
@@ -246,36 +247,98 @@ class Planner:
         yaw0 = math.atan2(r0[1, 0], r0[0, 0])
         w = cls.width_m
         open_, closed = gripper.finger_position_open(w), gripper.finger_position_closed(w)
-        so = self.lean(start_std)
+        so = self.lean(start_std, prm.near_axis_wrist_radius)
         so.yaw = yaw0
         goal = so.quat()
         n = max(1, math.ceil(max(np.linalg.norm(start_std - p0) / prm.fine_m, angle_between(quat0, goal) / prm.fine_rad)))
         ps = [p0] + [p0 + (i / n) * (start_std - p0) for i in range(1, n + 1)]
         qs = [quat0] + [slerp(quat0, goal, i / n) for i in range(1, n + 1)]
         self.track_append(ps, qs, [0] * (n + 1), "up to the travel height")
-        go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls)
+        mark = len(self.Q)
+        radii = [prm.near_axis_wrist_radius]
+        r_block = math.hypot(grasp[0], grasp[1])
+        for extra in (0.20, 0.23, 0.26):
+            if extra > radii[-1] and extra > r_block:
+                radii.append(extra)
+        for attempt, wrist_r in enumerate(radii):
+            self.truncate(mark)
+            last = attempt + 1 == len(radii)
+            try:
+                self.pick_and_place(start_std, so, brick_std, grasp, slot_std, release, open_, closed,
+                                    wrist_r, block_yaw, cls)
+            except PlanningError:
+                if last:
+                    raise
+                continue
+            if self.wall_clear(mark):
+                break
+            if last:
+                raise PlanningError("unreachable: the forearm would come too close to the back wall")
+        return self.output()
+
+    def pick_and_place(self, start_std, so, brick_std, grasp, slot_std, release, open_, closed,
+                       wrist_r, block_yaw, cls):
+        def at_block(yaw):
+            o = self.lean(brick_std, wrist_r)
+            o.yaw = yaw
+            return o
+        go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block)
+        g = np.array([grasp[0], grasp[1], min(grasp[2], self.grasp_z_limit(go, open_))])
         self.gripper(open_, S["open"])
-        self.line(brick_std, grasp, go, S["down_to_block"])
+        self.line(brick_std, g, go, S["down_to_block"])
         self.gripper(closed, S["close"])
-        self.line(grasp, brick_std, go, S["up_from_block"])
-        ro = self.transfer(brick_std, go, slot_std, -block_classes.SLOT_YAW_RAD, (8, 9, 10), "the slot", cls)
+        self.line(g, brick_std, go, S["up_from_block"])
+
+        def at_slot(yaw):
+            c, s_ = math.cos(yaw - go.yaw), math.sin(yaw - go.yaw)
+            axis = np.array([c * go.axis[0] - s_ * go.axis[1], s_ * go.axis[0] + c * go.axis[1], go.axis[2]])
+            return Orient(yaw, go.tilt, axis)
+        ro = self.transfer(brick_std, go, slot_std, -block_classes.SLOT_YAW_RAD, (8, 9, 10), "the slot", cls, at_slot)
         self.line(slot_std, release, ro, S["down_to_slot"])
         self.gripper(open_, S["release"])
         self.line(release, slot_std, ro, S["up_from_slot"])
-        return self.output()
+
+    def truncate(self, n):
+        for lst in (self.Q, self.F, self.P, self.R, self.DT, self.SEG):
+            del lst[n:]
+
+    def forearm_max_base_y(self, q):
+        t = np.eye(4)
+        y = -math.inf
+        for i in range(3):
+            ct, st = math.cos(q[i]), math.sin(q[i])
+            ca, sa = math.cos(self.model.alpha[i]), math.sin(self.model.alpha[i])
+            t = t @ np.array([[ct, -st * ca, st * sa, self.model.a[i] * ct],
+                              [st, ct * ca, -ct * sa, self.model.a[i] * st],
+                              [0, sa, ca, self.model.d[i]], [0, 0, 0, 1.0]])
+            if i >= 1:
+                y = max(y, t[1, 3])
+        return y
+
+    def wall_clear(self, start):
+        wall_base_y = frames.world_to_base(np.array([0.5, block_classes.world.BACK_WALL_Y_M, 1.0]))[1]
+        worst = max(self.forearm_max_base_y(q) for q in self.Q[start:])
+        return worst <= wall_base_y - self.prm.wall_clearance
+
+    def grasp_z_limit(self, o, finger_open):
+        r = _matrix(o.quat())
+        drop = ((finger_open + gripper.PAD_THICKNESS_M) * abs(r[2, 1]) + gripper.PAD_WIDTH_M / 2 * abs(r[2, 0])
+                + gripper.PAD_HEIGHT_M / 2 * abs(r[2, 2]))
+        table_z = frames.world_to_base(np.array([0.5, 0.35, block_classes.world.TABLE_TOP_Z_M]))[2]
+        return table_z - max(self.prm.grasp_above_table, drop + 0.002)
 
     def push(self, q, f, p, quat, dt, seg):
         self.Q.append(q), self.F.append(f), self.P.append(p), self.R.append(quat)
         self.DT.append(dt), self.SEG.append(seg)
 
-    def lean(self, p):
+    def lean(self, p, wrist_r):
         o = Orient()
         r = math.hypot(p[0], p[1])
-        if r >= self.prm.near_axis_wrist_radius:
+        if r >= wrist_r:
             return o
         radial = np.array([p[0] / r, p[1] / r, 0.0]) if r > 1e-9 else np.array([1.0, 0, 0])
         o.axis = np.cross(radial, [0, 0, 1.0])
-        o.tilt = min(self.prm.max_tilt, math.asin(min(1.0, (self.prm.near_axis_wrist_radius - r) / (self.d6 + self.prm.tool))))
+        o.tilt = min(self.prm.max_tilt, math.asin(min(1.0, (wrist_r - r) / (self.d6 + self.prm.tool))))
         return o
 
     def fine_count(self, length, a, b):
@@ -379,7 +442,7 @@ class Planner:
     def nearest(self, p):
         return int(np.argmin(np.sum((self.circle[:, :2] - p[:2]) ** 2, axis=1)))
 
-    def transfer(self, a, oa, b, yaw_target, segs, goal, cls):
+    def transfer(self, a, oa, b, yaw_target, segs, goal, cls, final_orient):
         n = self.prm.n_circle
         ka, kb = self.nearest(a), self.nearest(b)
         phi_a = 2 * math.pi * ka / n
@@ -408,16 +471,20 @@ class Planner:
         sym = cls.yaw_symmetry_rad
         q6 = self.Q[-1][5]
         base = oa.yaw + wrap(yaw_target - oa.yaw)
+        reach = self.d6 + self.prm.tool
+
+        def towards_wall(yaw):
+            z_tool = _matrix(final_orient(yaw).quat())[:, 2]
+            return -reach * z_tool[1] > 1e-6
         cands = []
         for k in range(-8, 9):
             y = base + k * sym
             turn = (y - oa.yaw) - dq1
             inside = self.model.q_min[5] + 0.3 < q6 + turn < self.model.q_max[5] - 0.3
-            cands.append((not inside, abs(turn), y))
-        cands.sort(key=lambda c: (c[0], c[1]))
+            cands.append((not inside, towards_wall(y), abs(turn), y))
+        cands.sort(key=lambda c: (c[0], c[1], c[2]))
         for t in range(3):
-            ob = self.lean(b)
-            ob.yaw = cands[t][2]
+            ob = final_orient(cands[t][3])
             o1 = Orient(oa.yaw + (ob.yaw - oa.yaw) * l_in / length, 0.0, oa.axis)
             o2 = Orient(oa.yaw + (ob.yaw - oa.yaw) * (l_in + l_arc) / length, 0.0, ob.axis)
             ps, qs, labels = [self.P[-1]], [self.R[-1]], [segs[0]]
