@@ -67,7 +67,8 @@ def bench_camera(seed: int, frames: int) -> tuple[float, float, str]:
             h, w, _ = f.rgb.shape
             img = Image(height=h, width=w, encoding="rgb8", step=3 * w, data=f.rgb.tobytes())
             cloud = PointCloud2(height=h, width=w, point_step=16, row_step=16 * w, is_dense=False,
-                                fields=[PointField(name=n, offset=o, datatype=7, count=1) for n, o in CLOUD_FIELDS],
+                                fields=[PointField(name=n, offset=o, datatype=PointField.FLOAT32, count=1)
+                                        for n, o in CLOUD_FIELDS],
                                 data=f.cloud_xyzrgb.tobytes())
             for msg in (img, cloud):
                 msg.serialize(io.BytesIO())

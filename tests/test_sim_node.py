@@ -1,7 +1,6 @@
 """scripts/sim_node over a private roscore: topics, the command interface, the /sim services."""
 from __future__ import annotations
 
-import math
 import threading
 import time
 

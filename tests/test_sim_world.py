@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from ur5_block_sorter import block_classes, frames, gripper, world
+from ur5_block_sorter import block_classes, frames, world
 from ur5_block_sorter.sim import CommandError, SimConfig, SimWorld, spawner
 from ur5_block_sorter.sim import camera as cam
 
@@ -158,7 +158,8 @@ def test_cloud_in_the_world_puts_the_table_at_its_height_and_blocks_at_their_pos
             c, si = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
             local = pts @ np.array([[c, -si, 0], [si, c, 0], [0, 0, 1]])
             tol = 0.008
-            inside = ((np.abs(local[:, 0]) < cls.length_m / 2 + tol) & (np.abs(local[:, 1]) < cls.width_m / 2 + tol)
+            inside = ((np.abs(local[:, 0]) < cls.length_m / 2 + tol)
+                      & (np.abs(local[:, 1]) < cls.width_m / 2 + tol)
                       & (local[:, 2] > -cls.height_m / 2 - tol)
                       & (local[:, 2] < cls.height_m / 2 + block_classes.STUD_HEIGHT_M + tol))
             assert inside.mean() > 0.99, f"block {i} ({s.class_name}): points off its pose"

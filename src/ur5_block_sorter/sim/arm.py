@@ -42,7 +42,8 @@ class SimArm:
         if model_name != "course":
             urdf = urdf.with_name(f"ur5_gripper_{model_name}.urdf")
         if not urdf.is_file():
-            raise FileNotFoundError(f"robot model {urdf} missing: run python -m ur5_block_sorter.sim.ur5_urdf")
+            raise FileNotFoundError(f"robot model {urdf} missing: "
+                                    "run python -m ur5_block_sorter.sim.ur5_urdf")
         wtb = np.array(ur5_motion.world_T_base())
         quat = _matrix_to_quaternion(wtb[:3, :3])
         self.body = pb.loadURDF(str(urdf), basePosition=wtb[:3, 3].tolist(), baseOrientation=quat,

@@ -5,6 +5,13 @@ OpenGL camera looks along its -z with y up, so its frame is the optical frame tu
 about x. With a symmetric frustum the rendered image is the pinhole
 u = fx x / z + cx, v = fy y / z + cy with cx = W/2 - 1/2, cy = H/2 - 1/2 when (u, v) are the
 integer indices of pixel centres (row 0 at the top); fx = fy = frames.camera_focal_px(W).
+
+Renderers measured here (2 cores, 1280x720, the table scene with 8 blocks and the arm, machine
+otherwise loaded): the EGL plugin on Mesa llvmpipe 50-80 ms per getCameraImage (about 20 %
+less without the segmentation pass), ER_TINY_RENDERER 500-660 ms (its cost grows with covered
+pixels; the floor and table cover most of the image). So "auto" takes EGL and falls back to
+the tiny renderer when the plugin does not load. The EGL plugin draws only bodies loaded
+after it and ignores the light arguments of getCameraImage.
 """
 from __future__ import annotations
 

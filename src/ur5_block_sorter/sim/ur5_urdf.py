@@ -83,7 +83,7 @@ def urdf_text(model: "ur5_motion.Ur5Model | None" = None) -> str:
              f'ur5_block_sorter.sim.ur5_urdf from ur5_motion.Ur5Model; do not edit. -->',
              f'<robot name="ur5_gripper_{model.name}">']
     # Base: a mounting disc around the first joint axis (joint 1 rotates shoulder_link about z).
-    base_shapes = [s for s in [_cylinder_between(np.array([0, 0, -0.02]), np.array([0, 0, 0.04]), 0.075)] if s]
+    base_shapes = [_cylinder_between(np.array([0, 0, -0.02]), np.array([0, 0, 0.04]), 0.075)]
     parts.append('  <link name="base_link">')
     parts.append('    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="4.0"/>'
                  '<inertia ixx="0.0072" ixy="0" ixz="0" iyy="0.0072" iyz="0" izz="0.0072"/></inertial>')

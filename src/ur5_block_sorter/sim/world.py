@@ -310,8 +310,8 @@ class SimWorld:
         bgr0[..., 3] = 0
         cloud[..., 3] = bgr0.view(np.float32)[..., 0]
         points = cloud[..., :3]
-        return CameraFrame(rgb=rgb, points_cam=points, segmentation=None if seg is None else seg.copy(), fx=self.pinhole.fx,
-                           fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
+        return CameraFrame(rgb=rgb, points_cam=points, segmentation=None if seg is None else seg.copy(),
+                           fx=self.pinhole.fx, fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
                            stamp_s=self.time_s, cloud_xyzrgb=cloud)
 
     def _render_key(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool) -> tuple:
