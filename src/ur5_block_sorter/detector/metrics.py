@@ -108,3 +108,25 @@ class DetectionEvaluator:
             "ap50_95_per_class": [None if np.isnan(r[0]) else float(r.mean()) for r in table],
             "n_gt_per_class": [int(n) for n in self._n_gt],
         }
+
+    def precision_confidence(self, thresholds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Precision at IoU 0.5 of the detections with confidence >= each threshold:
+        per class (num_classes, T) (NaN where a class has no detection left) and over all
+        classes (T,)."""
+        thresholds = np.asarray(thresholds, float)
+        per_class = np.full((self.num_classes, len(thresholds)), np.nan)
+        all_tp = np.zeros(len(thresholds))
+        all_n = np.zeros(len(thresholds))
+        for c in range(self.num_classes):
+            if not self._scores[c]:
+                continue
+            s = np.concatenate(self._scores[c])
+            tp = np.concatenate(self._tp[c])[:, 0]
+            for k, t in enumerate(thresholds):
+                sel = s >= t
+                n = int(sel.sum())
+                if n:
+                    per_class[c, k] = tp[sel].mean()
+                    all_tp[k] += tp[sel].sum()
+                    all_n[k] += n
+        return per_class, np.where(all_n > 0, all_tp / np.maximum(all_n, 1), np.nan)

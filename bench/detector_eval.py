@@ -1,0 +1,186 @@
+#!/usr/bin/env python3
+"""detector_eval: the shipped detector on freshly rendered scenes.
+
+    python bench/detector_eval.py --seed 1 --images 100 [--weights PATH] [--threads 2]
+
+Scene i has seed S * 100000 + i (S in 0..9, i < 100000: never a data set seed, which start at
+1,000,000), 1 to 11 random blocks, the default spawner (as an episode starts), randomised light
+and camera jitter, rendered at 1280 x 720. Ground truth: the boxes of the visible pixels of the
+blocks that are not mostly hidden (the data set's rule). Predictions: Detector.predict on the
+full image (boxes in full-image pixels).
+
+Figures: COCO-style mAP@0.5 and mAP@0.5:0.95 (101-point interpolation), AP per class; class
+accuracy of the detections with confidence >= 0.65 (the report's threshold) matched to a
+ground-truth box at IoU >= 0.5 (class-agnostic, best confidence first); recall at that
+threshold; median time of one predict() call (crop, network, NMS) at the default confidence.
+Writes confusion_matrix.png (rows: true class, normalised) and precision_confidence.png to
+--out (default bench/out/). Last line: one JSON object.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from ur5_block_sorter.block_classes import CLASS_NAMES  # noqa: E402
+from ur5_block_sorter.detector import Detector  # noqa: E402
+from ur5_block_sorter.detector.metrics import DetectionEvaluator, iou_matrix  # noqa: E402
+from ur5_block_sorter.detector.scenes import render_scene  # noqa: E402
+
+CONF_REPORT = 0.65
+FIRST_DATASET_SEED = 1_000_000
+
+
+def bench_seeds(seed: int, images: int) -> list[int]:
+    """The scene seeds of a run; ValueError where they could reach the data set's seeds."""
+    if seed < 0 or images < 1 or images > 100_000:
+        raise ValueError("need --seed >= 0 and 1 <= --images <= 100000")
+    seeds = [seed * 100_000 + i for i in range(images)]
+    if seeds[-1] >= FIRST_DATASET_SEED:
+        raise ValueError(f"--seed {seed} reaches the data set's seeds (>= {FIRST_DATASET_SEED}); use 0..9")
+    return seeds
+
+
+def match_agnostic(pred_boxes: np.ndarray, gt_boxes: np.ndarray, iou_thr: float = 0.5) -> list[tuple[int, int]]:
+    """Greedy one-to-one matching of predictions (sorted by confidence) to ground truth, any class."""
+    if len(pred_boxes) == 0 or len(gt_boxes) == 0:
+        return []
+    ious = iou_matrix(pred_boxes, gt_boxes)
+    taken = np.zeros(len(gt_boxes), bool)
+    pairs = []
+    for i in range(len(pred_boxes)):
+        cand = np.where(taken, -1.0, ious[i])
+        j = int(cand.argmax())
+        if cand[j] >= iou_thr:
+            taken[j] = True
+            pairs.append((i, j))
+    return pairs
+
+
+def plot(conf: np.ndarray, pc_thr: np.ndarray, pc_class: np.ndarray, pc_all: np.ndarray, out: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(CLASS_NAMES) + ["background"]
+    norm = conf / np.maximum(conf.sum(1, keepdims=True), 1)
+    fig, ax = plt.subplots(figsize=(10, 8.5))
+    im = ax.imshow(norm, cmap="Blues", vmin=0, vmax=1)
+    for r in range(norm.shape[0]):
+        for c in range(norm.shape[1]):
+            if norm[r, c] >= 0.005:
+                ax.text(c, r, f"{norm[r, c]:.2f}", ha="center", va="center", fontsize=6,
+                        color="white" if norm[r, c] > 0.5 else "black")
+    ax.set_xticks(range(len(labels)), labels, rotation=90, fontsize=7)
+    ax.set_yticks(range(len(labels)), labels, fontsize=7)
+    ax.set_xlabel("predicted (background = missed)")
+    ax.set_ylabel("true (background = false detection)")
+    ax.set_title(f"Confusion matrix at confidence {CONF_REPORT}, IoU 0.5 (rows normalised)")
+    fig.colorbar(im)
+    fig.tight_layout()
+    fig.savefig(out / "confusion_matrix.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 6))
+    for c, name in enumerate(CLASS_NAMES):
+        ax.plot(pc_thr, pc_class[c], lw=0.8, label=name)
+    ax.plot(pc_thr, pc_all, lw=3, color="blue", label="all classes")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("confidence")
+    ax.set_ylabel("precision")
+    ax.set_title("Precision-confidence curve (IoU 0.5)")
+    ax.legend(fontsize=6, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out / "precision_confidence.png", dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--images", type=int, default=100)
+    ap.add_argument("--weights", default=None, help="weights file (default: the shipped weights)")
+    ap.add_argument("--threads", type=int, default=2, help="torch CPU threads")
+    ap.add_argument("--out", default="bench/out")
+    a = ap.parse_args(argv)
+    try:
+        seeds = bench_seeds(a.seed, a.images)
+    except ValueError as exc:
+        ap.error(str(exc))
+    torch.set_num_threads(a.threads)
+    from ur5_block_sorter.sim import SimConfig, SimWorld
+
+    det = Detector(a.weights)
+    world = SimWorld(SimConfig(image_width=1280, image_height=720))
+    ev = DetectionEvaluator(len(CLASS_NAMES))
+    nc = len(CLASS_NAMES)
+    conf = np.zeros((nc + 1, nc + 1), np.int64)
+    times = []
+    n_gt = n_matched = n_correct = 0
+    try:
+        for k, s in enumerate(seeds):
+            scene = render_scene(world, s)
+            gt_b, gt_c = scene.labels.boxes, scene.labels.classes
+            dets = det.predict(scene.rgb, conf_threshold=0.001)
+            pb = np.array([d.box_xyxy for d in dets]).reshape(-1, 4)
+            ps = np.array([d.confidence for d in dets])
+            pcl = np.array([CLASS_NAMES.index(d.class_name) for d in dets], int)
+            ev.add(pb, ps, pcl, gt_b, gt_c)
+            t0 = time.perf_counter()
+            det.predict(scene.rgb)
+            times.append(1000 * (time.perf_counter() - t0))
+            hi = ps >= CONF_REPORT
+            pairs = match_agnostic(pb[hi], gt_b)
+            n_gt += len(gt_b)
+            n_matched += len(pairs)
+            hi_cls = pcl[hi]
+            matched_gt = set()
+            for i, j in pairs:
+                conf[gt_c[j], hi_cls[i]] += 1
+                n_correct += int(hi_cls[i] == gt_c[j])
+                matched_gt.add(j)
+            for j in range(len(gt_b)):
+                if j not in matched_gt:
+                    conf[gt_c[j], nc] += 1
+            matched_pred = {i for i, _ in pairs}
+            for i in range(int(hi.sum())):
+                if i not in matched_pred:
+                    conf[nc, hi_cls[i]] += 1
+            if (k + 1) % 25 == 0:
+                print(f"{k + 1}/{len(seeds)} scenes", file=sys.stderr, flush=True)
+    finally:
+        world.close()
+    summary = ev.summary()
+    thr = np.linspace(0, 1, 101)
+    pc_class, pc_all = ev.precision_confidence(thr)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    plot(conf, thr, pc_class, pc_all, out)
+    for name, ap50, ap5095, n in zip(CLASS_NAMES, summary["ap50_per_class"], summary["ap50_95_per_class"],
+                                     summary["n_gt_per_class"]):
+        print(f"{name:22s} n {n:4d}  AP50 {ap50 if ap50 is None else round(ap50, 3)}  "
+              f"AP50-95 {ap5095 if ap5095 is None else round(ap5095, 3)}")
+    result = {
+        "map50": round(summary["map50"], 4), "map50_95": round(summary["map50_95"], 4),
+        "class_accuracy": round(n_correct / max(n_matched, 1), 4),
+        "infer_ms_median": round(float(np.median(times)), 1), "images": len(seeds),
+        "recall_at_065": round(n_matched / max(n_gt, 1), 4), "boxes": n_gt, "seed": a.seed,
+        "threads": a.threads, "weights": str(det.weights_path),
+        "ap50_per_class": dict(zip(CLASS_NAMES, summary["ap50_per_class"])),
+        "ap50_95_per_class": dict(zip(CLASS_NAMES, summary["ap50_95_per_class"])),
+    }
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
