@@ -186,6 +186,8 @@ def test_tool_and_finger_numbers_agree_with_the_python_gripper():
     assert m.FINGER_MAX_M == gripper.FINGER_MAX_M
     assert m.FINGER_SPEED_M_S == gripper.FINGER_SPEED_M_S
     assert m.OPEN_MARGIN_M == gripper.OPEN_MARGIN_M and m.SQUEEZE_M == gripper.SQUEEZE_M
+    assert m.PAD_HEIGHT_M == gripper.PAD_HEIGHT_M and m.PAD_WIDTH_M == gripper.PAD_WIDTH_M
+    assert m.PAD_THICKNESS_M == gripper.PAD_THICKNESS_M
     assert tuple(m.FINGER_JOINT_NAMES) == gripper.FINGER_JOINT_NAMES
     for cls in block_classes.BLOCK_CLASSES:
         assert m.finger_position_open(cls.width_m) == pytest.approx(gripper.finger_position_open(cls.width_m))
@@ -203,6 +205,7 @@ def test_block_table_agrees_with_the_python_catalogue():
         assert c["yaw_symmetry_rad"] == pytest.approx(py.yaw_symmetry_rad)
         assert c["slot_position_m"] == pytest.approx(py.slot_position_m())
     assert m.TABLE_TOP_Z_M == world.TABLE_TOP_Z_M and m.STRIP_TOP_Z_M == world.STRIP_TOP_Z_M
+    assert m.BACK_WALL_Y_M == world.BACK_WALL_Y_M
     assert m.SLOT_Y_M == block_classes.SLOT_Y_M and m.SLOT_YAW_RAD == block_classes.SLOT_YAW_RAD
 
 

@@ -261,3 +261,41 @@ def test_near_the_base_axis_the_tool_leans_just_enough_and_reaches_the_block():
 def test_right_under_the_base_is_unreachable():
     with pytest.raises(m.PlanningError, match="unreachable"):
         plan(0.5 + 0.012, 0.35 + 0.016, 0.0, "X1-Y1-Z2")
+
+
+def forearm_world_y(q):
+    """World y of the elbow and wrist 1 (DH frames 2 and 3), the forearm's two ends."""
+    t, ys = np.eye(4), []
+    for i in range(3):
+        t = t @ m.dh_transform(q[i], MODEL.d[i], MODEL.a[i], MODEL.alpha[i])
+        if i >= 1:
+            ys.append(frames.base_to_world(t[:3, 3])[1])
+    return min(ys)
+
+
+def test_the_forearm_keeps_clear_of_the_back_wall_near_the_base_axis():
+    """In front of the base axis the folded arm's elbow swings back towards the wall: the
+    planner leans the tool further there, so the forearm stays wall_clearance_m off the wall."""
+    x, y = 0.5 + 0.15 * math.cos(math.radians(140)), 0.35 + 0.15 * math.sin(math.radians(140))
+    path = plan(x, y, 0.3, "X1-Y2-Z2")
+    worst = min(forearm_world_y(row[:6]) for row in path.positions)
+    assert worst >= world.BACK_WALL_Y_M + PARAMS.wall_clearance_m - 1e-9
+    assert path.grasp_tilt > 0.1  # more than the reach alone needs (0.15 m > the 0.133 offset)
+    loose = m.PlannerParams()
+    loose.wall_clearance_m = -1.0  # without the check the same block brings it closer
+    unchecked = planning.plan_for_world_pose(HOME, [0, 0], [x, y, 0.908], frames.yaw_to_quaternion(0.3),
+                                             "X1-Y2-Z2", params=loose)
+    assert min(forearm_world_y(row[:6]) for row in unchecked.positions) < worst - 0.02
+
+
+def test_a_leaning_grasp_is_released_leaning_alike_so_the_block_stands_upright():
+    x, y = 0.5 + 0.15 * math.cos(math.radians(140)), 0.35 + 0.15 * math.sin(math.radians(140))
+    path = plan(x, y, 0.3, "X1-Y2-Z2")
+    g = m.direct_kinematics(path.positions[rows(path, "down_to_block")[-1], :6])[:3, :3]
+    r = m.direct_kinematics(path.positions[rows(path, "down_to_slot")[-1], :6])[:3, :3]
+    # block upright at both: the tool's tilt from vertical is the same at grasp and release
+    assert math.acos(g[2, 2]) == pytest.approx(path.grasp_tilt, abs=1e-3)
+    assert math.acos(r[2, 2]) == pytest.approx(path.grasp_tilt, abs=1e-3)
+    # and the block (fixed in the tool) turns only about the vertical between them
+    turn = r @ g.T
+    assert turn[2, 2] == pytest.approx(1.0, abs=1e-6)

@@ -132,6 +132,9 @@ PYBIND11_MODULE(ur5_motion, m) {
   m.attr("FINGER_SPEED_M_S") = ur5::kFingerSpeedMS;
   m.attr("OPEN_MARGIN_M") = ur5::kOpenMarginM;
   m.attr("SQUEEZE_M") = ur5::kSqueezeM;
+  m.attr("PAD_HEIGHT_M") = ur5::kPadHeightM;
+  m.attr("PAD_WIDTH_M") = ur5::kPadWidthM;
+  m.attr("PAD_THICKNESS_M") = ur5::kPadThicknessM;
   m.attr("FINGER_JOINT_NAMES") = py::cast(std::vector<std::string>(
       ur5::kFingerJointNames, ur5::kFingerJointNames + ur5::kNumFingerJoints));
   m.def("finger_position_open", &ur5::fingerPositionOpen, py::arg("block_width_m"),
@@ -263,6 +266,7 @@ PYBIND11_MODULE(ur5_motion, m) {
   m.attr("TABLE_TOP_Z_M") = ur5::kTableTopZM;
   m.attr("STRIP_TOP_Z_M") = ur5::kStripTopZM;
   m.attr("SLOT_Y_M") = ur5::kSlotYM;
+  m.attr("BACK_WALL_Y_M") = ur5::kBackWallYM;
   m.attr("SLOT_YAW_RAD") = ur5::kSlotYawRad;
   m.def("block_classes", []() {
     py::list out;
