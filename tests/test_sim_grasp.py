@@ -77,3 +77,41 @@ def test_a_block_knocked_out_of_the_gripper_is_let_go(sim):
     assert sim.ground_truth()[0].position_m[:2] == pytest.approx([0.25, 0.7], abs=2e-3)
     # The fingers close on the empty air: a client sees the gripper narrower than the block.
     assert np.all(sim.arm_state()[1] < cls.width_m / 2 - 0.002)
+
+
+@pytest.mark.parametrize("yaw_error, offset_m", [(0.15, 0.0), (-0.2, -0.005), (0.0, 0.006)])
+def test_a_misaligned_grasp_squares_the_block_and_holds_it_firmly(sim, yaw_error, offset_m):
+    sim.reset(seed=4, classes=["X1-Y2-Z2"])
+    s = sim.ground_truth()[0]
+    cls = block_classes.block_class("X1-Y2-Z2")
+    x, y, z = s.position_m
+    zg = oracle.grasp_tcp_z(cls, z)
+    yaw = s.yaw_rad + yaw_error
+    gx, gy = x - np.sin(s.yaw_rad) * offset_m, y + np.cos(s.yaw_rad) * offset_m
+    q, _ = sim.arm_state()
+    open_f = np.full(2, gripper.finger_position_open(cls.width_m))
+    closed_f = np.full(2, gripper.finger_position_closed(cls.width_m))
+    above = oracle.tool_down_ik(gx, gy, zg + 0.1, yaw, q)
+    oracle.move_to(sim, above, open_f)
+    down = oracle.tool_down_ik(gx, gy, zg, yaw, above)
+    oracle.move_to(sim, down, open_f)
+    oracle.move_to(sim, down, closed_f, settle_steps=48)
+    oracle.move_to(sim, above, closed_f)
+    held = sim.ground_truth()[0]
+    tcp = sim.tcp_pose_world()
+    # The squeeze turned the block square to the pads (long side along flange x).
+    tool_yaw = np.arctan2(tcp[1, 0], tcp[0, 0])
+    assert block_classes.yaw_error_rad(held.yaw_rad, tool_yaw, np.pi) < 0.05
+    assert held.tilt_rad < 0.02
+    rel_before = np.linalg.inv(tcp) @ np.append(held.position_m, 1.0)
+    # Swing the arm fast (full joint speed) and come back: the block must not slip or spin.
+    swing = above.copy()
+    swing[0] += 1.0
+    oracle.move_to(sim, swing, closed_f)
+    oracle.move_to(sim, above, closed_f)
+    after = sim.ground_truth()[0]
+    rel_after = np.linalg.inv(sim.tcp_pose_world()) @ np.append(after.position_m, 1.0)
+    assert sim.grasped_block() == 0
+    assert np.abs(rel_after - rel_before).max() < 1e-3
+    assert block_classes.yaw_error_rad(after.yaw_rad, held.yaw_rad, 2 * np.pi) < 0.01
+    assert after.position_m[2] > z + 0.09

@@ -62,14 +62,14 @@
   </link>
   <joint name="finger_left_joint" type="prismatic"><parent link="flange"/><child link="finger_left"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="0" upper="0.06" effort="40.0" velocity="0.2"/></joint>
   <link name="finger_left">
-    <contact><lateral_friction value="1.5"/><spinning_friction value="0.01"/></contact>
+    <contact><lateral_friction value="0.3"/><spinning_friction value="0.01"/></contact>
     <inertial><origin xyz="0 0.004 0.085" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="5e-5" ixy="0" ixz="0" iyy="5e-5" iyz="0" izz="5e-6"/></inertial>
     <visual><origin xyz="0 0.004 0.085" rpy="0 0 0"/><geometry><box size="0.02 0.008 0.11"/></geometry><material name="pad_black"><color rgba="0.15 0.15 0.15 1"/></material></visual>
     <collision><origin xyz="0 0.004 0.085" rpy="0 0 0"/><geometry><box size="0.02 0.008 0.11"/></geometry></collision>
   </link>
   <joint name="finger_right_joint" type="prismatic"><parent link="flange"/><child link="finger_right"/><origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.06" effort="40.0" velocity="0.2"/></joint>
   <link name="finger_right">
-    <contact><lateral_friction value="1.5"/><spinning_friction value="0.01"/></contact>
+    <contact><lateral_friction value="0.3"/><spinning_friction value="0.01"/></contact>
     <inertial><origin xyz="0 -0.004 0.085" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="5e-5" ixy="0" ixz="0" iyy="5e-5" iyz="0" izz="5e-6"/></inertial>
     <visual><origin xyz="0 -0.004 0.085" rpy="0 0 0"/><geometry><box size="0.02 0.008 0.11"/></geometry><material name="pad_black"><color rgba="0.15 0.15 0.15 1"/></material></visual>
     <collision><origin xyz="0 -0.004 0.085" rpy="0 0 0"/><geometry><box size="0.02 0.008 0.11"/></geometry></collision>

@@ -24,6 +24,9 @@ from ur5_block_sorter.sim import paths
 ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits (stiff tracking)
 FINGER_FORCE_N = 25.0
 GRASP_MAX_FORCE_N = 300.0
+SQUEEZE_STEPS = 24             # physics steps (0.1 s) of two-pad contact before the constraint forms
+GRASP_ERP = 0.8                # error reduction of the grasp constraint (stiff hold)
+RECOLLIDE_GAP_M = 0.003        # pads this far open past their grasp position collide again
 OPEN_RELEASE_M = 0.001          # a finger target this much beyond its grasp position releases
 
 
@@ -68,6 +71,9 @@ class SimArm:
         self.grasp_constraint: int | None = None
         self.grasped_body: int | None = None
         self._grasp_fingers = np.zeros(2)
+        self._squeeze_steps = 0
+        self._uncollided_body: int | None = None
+        self._gripper_links = [self.flange_link] + self.finger_joints
         self.reset(np.asarray(world.HOME_Q_RAD), np.full(2, gripper.FINGER_MAX_M))
 
     # --- commands -------------------------------------------------------------------------
@@ -96,7 +102,7 @@ class SimArm:
 
     def reset(self, q_arm: np.ndarray, fingers: np.ndarray) -> None:
         """Teleport the arm and fingers (no motion), targets = that configuration."""
-        self.release()
+        self.release(collide_now=True)
         q = self.validate(q_arm, fingers)
         for j, v in zip(self.joints, q):
             pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.client)
@@ -126,6 +132,8 @@ class SimArm:
 
     def after_step(self, block_bodies: set[int], use_constraint: bool) -> None:
         """Create or remove the grasp constraint."""
+        if self._uncollided_body is not None and self.grasp_constraint is None:
+            self._restore_collisions()
         if self.grasp_constraint is not None:
             opening = self.target[6:] > self._grasp_fingers + OPEN_RELEASE_M
             if np.any(opening):
@@ -133,16 +141,25 @@ class SimArm:
             return
         if not use_constraint:
             return
-        closing = np.all(self.target[6:] <= self.positions()[6:] + 1e-4)
+        pos = self.positions()
+        closing = np.all(self.target[6:] <= pos[6:] + 1e-4)
         if not closing:
+            self._squeeze_steps = 0
             return
         touching = []
         for link in self.finger_joints:
             pts = pb.getContactPoints(bodyA=self.body, linkIndexA=link, physicsClientId=self.client)
             touching.append({p[2] for p in pts if p[2] in block_bodies})
         both = touching[0] & touching[1]
+        # Attach once both pads have touched the block for a moment, so that the squeeze has
+        # turned it square to the pads first.
         if both:
-            self._attach(min(both))
+            self._squeeze_steps += 1
+            if self._squeeze_steps >= SQUEEZE_STEPS:
+                self._attach(min(both))
+                self._squeeze_steps = 0
+        else:
+            self._squeeze_steps = 0
 
     def _attach(self, body: int) -> None:
         c = self.client
@@ -156,17 +173,38 @@ class SimArm:
                                   parentFramePosition=rel_pos, childFramePosition=[0, 0, 0],
                                   parentFrameOrientation=rel_orn, childFrameOrientation=[0, 0, 0, 1],
                                   physicsClientId=c)
-        pb.changeConstraint(cid, maxForce=GRASP_MAX_FORCE_N, physicsClientId=c)
+        pb.changeConstraint(cid, maxForce=GRASP_MAX_FORCE_N, erp=GRASP_ERP, physicsClientId=c)
+        # While the constraint holds the block, the pads' contacts would fight it (and let the
+        # block creep in the grasp when the arm swings): the gripper stops colliding with it.
+        for link in self._gripper_links:
+            pb.setCollisionFilterPair(self.body, body, link, -1, 0, physicsClientId=c)
+        self._uncollided_body = body
         self.grasp_constraint = cid
         self.grasped_body = body
         self._grasp_fingers = self.positions()[6:].copy()
 
-    def release(self) -> None:
-        """Remove the grasp constraint, if any (the block keeps only contact and friction)."""
+    def release(self, collide_now: bool = False) -> None:
+        """Remove the grasp constraint, if any. The gripper collides with the block again once
+        the pads have opened away from it, or at once with collide_now."""
         if self.grasp_constraint is not None:
             pb.removeConstraint(self.grasp_constraint, physicsClientId=self.client)
         self.grasp_constraint = None
         self.grasped_body = None
+        if collide_now:
+            self._restore_collisions(force=True)
+
+    def _restore_collisions(self, force: bool = False) -> None:
+        body = self._uncollided_body
+        if body is None:
+            return
+        if not force and np.any(self.positions()[6:] < self._grasp_fingers + RECOLLIDE_GAP_M):
+            return
+        for link in self._gripper_links:
+            try:
+                pb.setCollisionFilterPair(self.body, body, link, -1, 1, physicsClientId=self.client)
+            except pb.error:   # the block was removed meanwhile
+                break
+        self._uncollided_body = None
 
     # --- state ------------------------------------------------------------------------------
     def positions(self) -> np.ndarray:

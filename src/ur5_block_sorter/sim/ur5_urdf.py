@@ -35,7 +35,8 @@ HOUSING_HEIGHT_M = 0.03       # gripper housing below the flange, along flange z
 HOUSING_SIZE_XY_M = (0.05, 2 * (gripper.FINGER_MAX_M + gripper.PAD_THICKNESS_M) + 0.01)
 FINGER_MASS_KG = 0.05
 FINGER_EFFORT_N = 40.0
-PAD_FRICTION = 1.5
+PAD_FRICTION = 0.3     # smooth hard pads: a squeeze turns a block square to them (the grasp
+                       # constraint, not friction, carries it)
 
 
 def _fmt(v) -> str:

@@ -79,7 +79,7 @@ class SimWorld:
         placements = spawner.layout(rng, int(n_blocks), classes, self.cfg)
         c = self.client
         if self.arm is not None:
-            self.arm.release()
+            self.arm.release(collide_now=True)
         for body, _, _ in self._blocks:
             pb.removeBody(body, physicsClientId=c)
         self._blocks = []
@@ -137,7 +137,7 @@ class SimWorld:
         if v.size != 3 or not np.all(np.isfinite(v)):
             raise ValueError(f"velocity must be 3 finite numbers (m/s), got {velocity_m_s!r}")
         if self.arm is not None and self.arm.grasped_body == body:
-            self.arm.release()
+            self.arm.release(collide_now=True)
         pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
         pb.resetBaseVelocity(body, v.tolist(), [0, 0, 0], physicsClientId=self.client)
 
@@ -150,7 +150,7 @@ class SimWorld:
         if not all(math.isfinite(float(v)) for v in vals):
             raise ValueError("place_block needs finite coordinates")
         if self.arm is not None and self.arm.grasped_body == body:
-            self.arm.release()
+            self.arm.release(collide_now=True)
         cls = block_classes.block_class(self._blocks[index][1])
         z = cls.rest_centre_z_m + 1e-4 if z_m is None else float(z_m)
         pb.resetBasePositionAndOrientation(body, [float(x_m), float(y_m), z],
