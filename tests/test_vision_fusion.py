@@ -202,3 +202,10 @@ def test_plausible_fit_is_the_last_special_case_and_needs_confidence():
     assert rule == "special_plausible_fit" and chosen == [partial]
     partial.confidence = 0.5
     assert fusion.select_blocks([partial]) == ([], "none")
+
+
+def test_class_of_another_height_is_not_returned(scene_frame):
+    # The detector calls the X1-Y2-Z2 (38 mm tall) an X1-Y2-Z1 (19 mm): same footprint, wrong height.
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, overrides={0: ("X1-Y2-Z1", 0.9)}))
+    assert all(_nearest(b, SCENE)[0] is not SCENE[0] for b in result.blocks)
+    assert len(result.blocks) == 3

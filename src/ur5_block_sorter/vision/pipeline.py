@@ -24,8 +24,10 @@ from ur5_block_sorter.vision import cloud as cloud_mod
 from ur5_block_sorter.vision import clustering, footprint_fit, fusion, vertices
 
 METHODS: tuple[str, ...] = ("fit", "report")
-#: A cluster's points (95th percentile of z) must reach this share of its class's body height.
-MIN_HEIGHT_SHARE: float = 0.6
+#: The 95th percentile of a cluster's z minus (table + the class's body height) must lie in this
+#: range (metres). Measured on rendered scenes: -1.2 to +4.9 mm (studs 4 mm; TWINFILLET has no
+#: studs) at depth noise 2 and 7 mm; Z1 and Z2 differ by 19 mm.
+HEIGHT_TOL_M: tuple[float, float] = (-0.007, 0.010)
 
 
 class DetectorLike(Protocol):
@@ -220,10 +222,12 @@ class VisionPipeline:
                     v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol))
                 plausible = (fit.extents_m[0] <= cls.length_m + tol and fit.extents_m[1] <= cls.width_m + tol
                              and fit.rms_m <= 0.0025 and fit.inside_share >= 0.8)
-                # The cluster must stand as tall as its class: a patch of table points lifted by
-                # noise near a block's edge must not pass for it.
-                tall = (np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M
-                        >= MIN_HEIGHT_SHARE * cls.height_m)
+                # The height is a dimension of the class too: the cluster's top (95th percentile
+                # of z; studs included) must stand at the class's body height. This rejects a
+                # patch of table points lifted by noise near a block's edge, and a Z1 block
+                # called Z2 (or the reverse) by the detector.
+                top = np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M - cls.height_m
+                tall = HEIGHT_TOL_M[0] <= top <= HEIGHT_TOL_M[1]
                 sides_ok, plausible = sides_ok and tall, plausible and tall
         return fusion.Candidate(k, link, cls.name, float(det.confidence),
                                 None if centre is None else np.asarray(centre), yaw, sides_ok,
