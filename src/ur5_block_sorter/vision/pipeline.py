@@ -110,6 +110,7 @@ class VisionPipeline:
             raise ValueError(f"the image must be H x W x 3 RGB, got shape {getattr(image_rgb, 'shape', None)}")
         cloud_mod.check_cloud(points_cam, image_rgb.shape[1], image_rgb.shape[0])
         t0 = time.perf_counter()
+        cpu0 = time.thread_time()
         future = self._executor.submit(self.detector.predict, image_rgb)
         cfg = self.config
         timings: dict[str, float] = {}
@@ -167,6 +168,9 @@ class VisionPipeline:
         t4 = time.perf_counter()
         timings["fusion_ms"] = 1e3 * (t4 - t3)
         timings["total_ms"] = 1e3 * (t4 - t0)
+        # CPU time of this thread alone (the cloud and the fusion, not the detector): far below
+        # total_ms when other processes or the detector's thread hold the cores.
+        timings["cloud_cpu_ms"] = 1e3 * (time.thread_time() - cpu0)
         return VisionResult(blocks, finished=not infos, rule=rule, detections=detections,
                             clusters=infos, quads=quads, timings_ms=timings, prepared=prepared)
 
