@@ -9,7 +9,8 @@ block to the nearest true block (within 20 mm in world xy).
 
 Figures per method: latency_ms_median (the /vision round trip from this process, which includes
 waiting for a camera frame stamped after the request), pipeline_ms_median (the node's own
-processing, from its log), center_err_mm_median / _p95 (world xy), yaw_err_deg_median / _p95
+processing, from its log), cloud_cpu_ms_median (CPU time of the node's cloud thread alone: the
+processing without the waits for the cores that other processes hold), center_err_mm_median / _p95 (world xy), yaw_err_deg_median / _p95
 (modulo the class's symmetry), class_accuracy (returned blocks whose class is the true one),
 first_round_recall (true blocks returned with the right class in the first call),
 false_positives (returned blocks with no true block within 20 mm; summed over the scenes).
@@ -53,6 +54,7 @@ class Scores:
     def __init__(self) -> None:
         self.latency_ms: list[float] = []
         self.pipeline_ms: list[float] = []
+        self.cloud_cpu_ms: list[float] = []
         self.centre_mm: list[float] = []
         self.yaw_deg: list[float] = []
         self.returned = 0
@@ -90,6 +92,7 @@ class Scores:
         return {
             "latency_ms_median": q(self.latency_ms, 50),
             "pipeline_ms_median": q(self.pipeline_ms, 50),
+            "cloud_cpu_ms_median": q(self.cloud_cpu_ms, 50),
             "center_err_mm_median": q(self.centre_mm, 50),
             "center_err_mm_p95": q(self.centre_mm, 95),
             "yaw_err_deg_median": q(self.yaw_deg, 50),
@@ -142,8 +145,9 @@ def run_node_method(method: str, args, master, sim_env) -> Scores:
         vision.close()
     finally:
         node.stop()
-    totals = [float(m) for m in re.findall(r"total_ms (\d+(?:\.\d+)?)", log_path.read_text(errors="replace"))]
-    scores.pipeline_ms = totals
+    log = log_path.read_text(errors="replace")
+    scores.pipeline_ms = [float(m) for m in re.findall(r"total_ms (\d+(?:\.\d+)?)", log)]
+    scores.cloud_cpu_ms = [float(m) for m in re.findall(r"cloud_cpu_ms (\d+(?:\.\d+)?)", log)]
     return scores
 
 
@@ -166,6 +170,7 @@ def run_oracle_method(method: str, args) -> Scores:
             t0 = time.perf_counter()
             result = pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
             scores.pipeline_ms.append(1e3 * (time.perf_counter() - t0))
+            scores.cloud_cpu_ms.append(result.timings_ms["cloud_cpu_ms"])
             pipe.close()
             scores.add([(b.class_name, b.position_m[0], b.position_m[1], b.yaw_rad) for b in result.blocks], truth)
     finally:
