@@ -163,6 +163,7 @@ class SimArm:
 
     def _attach(self, body: int) -> None:
         c = self.client
+        self._restore_collisions(force=True)    # a block released earlier collides again
         pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=c)
         ls = pb.getLinkState(self.body, self.flange_link, computeForwardKinematics=True, physicsClientId=c)
         parent_pos, parent_orn = ls[0], ls[1]          # flange inertial frame in the world

@@ -2,8 +2,12 @@
 benchmarks only (the real system plans with the motion library from what vision sees).
 
 `tool_down_ik` is a plain damped-least-squares IK on `ur5_motion` (flange pose, tool pointing
-down); `pick_and_place` drives a SimWorld through open -> above -> down -> close -> lift ->
-carry -> down -> open -> up, stepping the physics until each set-point is reached.
+down); `pick_and_place` drives a SimWorld through open -> up -> over -> down -> close -> up ->
+over -> down -> open -> up, stepping the physics until each set-point is reached.
+
+Not a planner: the moves between heights are straight lines in joint space and nothing checks
+collisions, so a long carry can swing the arm into the back wall or over the strip (the
+simulation then stops the arm there, as it should). Tests use it for one block at a time.
 """
 from __future__ import annotations
 
@@ -105,11 +109,24 @@ def grasp_tcp_z(cls: block_classes.BlockClass, centre_z: float) -> float:
     return max(centre_z, world.TABLE_TOP_Z_M + gripper.PAD_HEIGHT_M / 2 + 0.002)
 
 
+TRAVEL_TCP_Z_M = 1.2     # world z of the TCP while carrying (well above blocks and strip)
+
+
+def travel(sim, q: np.ndarray, end_xy, z: float, yaw: float, fingers: np.ndarray) -> np.ndarray:
+    """From a tool-down configuration at height z, a joint-space move to the tool-down
+    configuration above end_xy at the same height (the TCP dips a little on the way, far
+    above the table at TRAVEL_TCP_Z_M); returns the final joint angles."""
+    q_end = tool_down_ik(end_xy[0], end_xy[1], z, yaw, q)
+    move_to(sim, q_end, fingers)
+    return q_end
+
+
 def pick_and_place(sim, index: int, place_xy: tuple[float, float], place_yaw: float,
                    place_surface_z: float = world.TABLE_TOP_Z_M, approach_m: float = 0.1,
                    release_gap_m: float = 0.003) -> PickResult:
     """Pick block `index` by the ground truth and put it down at place_xy (world), yaw
-    place_yaw, on a surface at place_surface_z, released release_gap_m above it."""
+    place_yaw, on a surface at place_surface_z, released release_gap_m above it. The TCP goes
+    straight up to TRAVEL_TCP_Z_M and travels there, so the arm sweeps nothing off the table."""
     state = sim.ground_truth()[index]
     cls = block_classes.block_class(state.class_name)
     q, _ = sim.arm_state()
@@ -117,13 +134,17 @@ def pick_and_place(sim, index: int, place_xy: tuple[float, float], place_yaw: fl
     closed_f = np.full(2, gripper.finger_position_closed(cls.width_m))
     x, y, zc = state.position_m
     z_grasp = grasp_tcp_z(cls, zc)
-    above = tool_down_ik(x, y, z_grasp + approach_m, state.yaw_rad, q)
-    move_to(sim, above, open_f)
-    down = tool_down_ik(x, y, z_grasp, state.yaw_rad, above)
+    tcp = sim.tcp_pose_world()
+    start_xy = tcp[:2, 3]
+    start_yaw = math.atan2(tcp[1, 0], tcp[0, 0])
+    q = tool_down_ik(start_xy[0], start_xy[1], TRAVEL_TCP_Z_M, start_yaw, q)
+    move_to(sim, q, open_f)
+    q = travel(sim, q, (x, y), TRAVEL_TCP_Z_M, state.yaw_rad, open_f)
+    down = tool_down_ik(x, y, z_grasp, state.yaw_rad, q)
     move_to(sim, down, open_f)
     move_to(sim, down, closed_f, settle_steps=48)
     grasped = sim.grasped_block() == index
-    lift = tool_down_ik(x, y, z_grasp + approach_m, state.yaw_rad, down)
+    lift = tool_down_ik(x, y, TRAVEL_TCP_Z_M, state.yaw_rad, down)
     move_to(sim, lift, closed_f)
     lifted = float(sim.ground_truth()[index].position_m[2] - zc)
     grasped = grasped and sim.grasped_block() == index
@@ -131,12 +152,10 @@ def pick_and_place(sim, index: int, place_xy: tuple[float, float], place_yaw: fl
     offset_z = z_grasp - zc
     px, py = place_xy
     z_place = place_surface_z + cls.height_m / 2 + offset_z + release_gap_m
-    yaw_turn = place_yaw - state.yaw_rad
-    over = tool_down_ik(px, py, z_place + approach_m, state.yaw_rad + yaw_turn, lift)
-    move_to(sim, over, closed_f)
-    put = tool_down_ik(px, py, z_place, state.yaw_rad + yaw_turn, over)
+    q = travel(sim, lift, (px, py), TRAVEL_TCP_Z_M, place_yaw, closed_f)
+    put = tool_down_ik(px, py, z_place, place_yaw, q)
     move_to(sim, put, closed_f)
     move_to(sim, put, open_f, settle_steps=48)
-    up = tool_down_ik(px, py, z_place + approach_m, state.yaw_rad + yaw_turn, put)
+    up = tool_down_ik(px, py, z_place + approach_m, place_yaw, put)
     move_to(sim, up, open_f, settle_steps=120)
     return PickResult(grasped, lifted, sim.ground_truth()[index].position_m)
