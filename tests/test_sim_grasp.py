@@ -115,3 +115,12 @@ def test_a_misaligned_grasp_squares_the_block_and_holds_it_firmly(sim, yaw_error
     assert np.abs(rel_after - rel_before).max() < 1e-3
     assert block_classes.yaw_error_rad(after.yaw_rad, held.yaw_rad, 2 * np.pi) < 0.01
     assert after.position_m[2] > z + 0.09
+
+
+def test_a_released_block_can_be_grasped_again(sim):
+    sim.reset(seed=5, classes=["X1-Y3-Z2"])
+    oracle.pick_and_place(sim, 0, (0.3, 0.55), place_yaw=0.0)
+    assert sim.grasped_block() is None
+    result = oracle.pick_and_place(sim, 0, (0.7, 0.6), place_yaw=1.0)
+    assert result.grasped and result.lifted_m > 0.09
+    assert sim.ground_truth()[0].position_m[:2] == pytest.approx((0.7, 0.6), abs=0.004)
