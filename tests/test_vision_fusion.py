@@ -209,3 +209,11 @@ def test_class_of_another_height_is_not_returned(scene_frame):
     result = _run(scene_frame, OracleDetector(SCENE, W, H, overrides={0: ("X1-Y2-Z1", 0.9)}))
     assert all(_nearest(b, SCENE)[0] is not SCENE[0] for b in result.blocks)
     assert len(result.blocks) == 3
+
+
+def test_box_reaching_above_the_horizon_holds_no_block_and_fails_nothing(scene_frame):
+    sky = SynthDetection("X1-Y1-Z2", 0.9, (600.0, 0.0, 700.0, 40.0))
+    assert fusion.box_quad_world(sky.box_xyxy, scene_frame.points_cam, 0.879, scene_frame.fx,
+                                 scene_frame.fy, scene_frame.cx, scene_frame.cy) is None
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[sky]))
+    assert len(result.blocks) == 4

@@ -88,6 +88,8 @@ def save_slice_plot(result: VisionResult, path: str | Path) -> None:
             ax.plot(pts[:, 0], pts[:, 1], "k-", lw=0.8)
             ax.plot(*v.middle, "ko", ms=3)
     for quad in result.quads:
+        if quad is None:
+            continue
         q = np.vstack([quad, quad[:1]])
         ax.plot(q[:, 0], q[:, 1], "-", color="orange", lw=0.6)
     for block in result.blocks:

@@ -56,8 +56,10 @@ class Link:
 
 
 def box_quad_world(box_xyxy: Sequence[float], points_cam: np.ndarray, z_plane_m: float,
-                   fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
-    """(4, 2) world xy of the box's corners (u0v0, u1v0, u1v1, u0v1) on the plane z = z_plane_m."""
+                   fx: float, fy: float, cx: float, cy: float) -> np.ndarray | None:
+    """(4, 2) world xy of the box's corners (u0v0, u1v0, u1v1, u0v1) on the plane z = z_plane_m;
+    None when a corner's ray never comes down to that plane (a box reaching above the horizon
+    holds no block of the table: no zed centre can link to it)."""
     height, width = points_cam.shape[:2]
     u0, v0, u1, v1 = (float(b) for b in box_xyxy)
     corners = [(u0, v0), (u1, v0), (u1, v1), (u0, v1)]
@@ -71,7 +73,7 @@ def box_quad_world(box_xyxy: Sequence[float], points_cam: np.ndarray, z_plane_m:
             p = np.array([(u - cx) / fx, (v - cy) / fy, 1.0])
         direction = frames.WORLD_R_CAMERA @ p
         if direction[2] >= -1e-9:
-            raise ValueError(f"box corner ({u:.0f}, {v:.0f}) looks above the horizon")
+            return None
         t = (z_plane_m - origin[2]) / direction[2]
         quad[i] = (origin + t * direction)[:2]
     return quad
@@ -88,11 +90,13 @@ def point_in_quad(point_xy: np.ndarray, quad: np.ndarray) -> bool:
     return bool(np.all(signs >= -1e-12) or np.all(signs <= 1e-12))
 
 
-def link_blocks(centres_xy: Sequence[np.ndarray], quads: Sequence[np.ndarray]) -> list[Link]:
-    """The report's matching rule for each zed centre against every box's world quadrilateral."""
+def link_blocks(centres_xy: Sequence[np.ndarray], quads: Sequence[np.ndarray | None]) -> list[Link]:
+    """The report's matching rule for each zed centre against every box's world quadrilateral
+    (None quads, boxes above the horizon, contain nothing)."""
     links = []
     for centre in centres_xy:
-        inside = [j for j, quad in enumerate(quads) if point_in_quad(np.asarray(centre), quad)]
+        inside = [j for j, quad in enumerate(quads)
+                  if quad is not None and point_in_quad(np.asarray(centre), quad)]
         if len(inside) == 1:
             links.append(Link(inside[0], "linked", inside))
         elif len(inside) > 1:

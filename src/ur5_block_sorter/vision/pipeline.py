@@ -85,7 +85,7 @@ class VisionResult:
     rule: str
     detections: list
     clusters: list[ClusterInfo] = field(default_factory=list)
-    quads: list[np.ndarray] = field(default_factory=list)
+    quads: list[np.ndarray | None] = field(default_factory=list)  # None: box above the horizon
     timings_ms: dict[str, float] = field(default_factory=dict)
     prepared: cloud_mod.PreparedCloud | None = None
 
@@ -171,7 +171,7 @@ class VisionPipeline:
         # CPU time of this thread alone (the cloud and the fusion, not the detector): far below
         # total_ms when other processes or the detector's thread hold the cores.
         timings["cloud_cpu_ms"] = 1e3 * (time.thread_time() - cpu0)
-        return VisionResult(blocks, finished=not infos, rule=rule, detections=detections,
+        return VisionResult(blocks, finished=not cluster_idx, rule=rule, detections=detections,
                             clusters=infos, quads=quads, timings_ms=timings, prepared=prepared)
 
     def _candidate(self, k: int, info: ClusterInfo, link: fusion.Link, detections: Sequence) -> fusion.Candidate:
