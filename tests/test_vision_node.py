@@ -182,3 +182,18 @@ def test_rosservice_call_from_the_shell_reports_the_failure(ros_master, camera_a
     out = rosservice_call("/vision", "", ros_master.env, timeout_s=60)
     assert out.returncode != 0
     assert "no camera image" in (out.stdout + out.stderr)
+
+
+def test_unknown_method_parameter_stops_the_node_with_the_reason(ros_master, tmp_path):
+    from ros_harness import NodeProcess
+    node = NodeProcess(python_node(script("vision_node"), "__name:=vision_node_bad_param", "_method:=bogus"),
+                       ros_master.env, tmp_path / "bad.log", name="vision_node_bad").start()
+    try:
+        deadline = time.monotonic() + 60
+        while node.running():
+            assert time.monotonic() < deadline, "vision_node kept running with ~method:=bogus"
+            time.sleep(0.2)
+        assert node.returncode == 2
+        assert "unknown method 'bogus'" in node.log()
+    finally:
+        node.stop()
