@@ -127,6 +127,17 @@ class Model:
         self.a, self.d, self.alpha = np.array(model.a), np.array(model.d), np.array(model.alpha)
         self.q_min, self.q_max = np.array(model.q_min), np.array(model.q_max)
 
+    def flange(self, q):
+        """4x4 base -> flange."""
+        t = np.eye(4)
+        for i in range(6):
+            ct, st = math.cos(q[i]), math.sin(q[i])
+            ca, sa = math.cos(self.alpha[i]), math.sin(self.alpha[i])
+            t = t @ np.array([[ct, -st * ca, st * sa, self.a[i] * ct],
+                              [st, ct * ca, -ct * sa, self.a[i] * st],
+                              [0, sa, ca, self.d[i]], [0, 0, 0, 1.0]])
+        return t
+
     def tcp(self, q, tool):
         """TCP position, quaternion and 6x6 tool Jacobian (base frame)."""
         t = np.eye(4)
@@ -210,6 +221,19 @@ class Orient:
         return qmul(qaxis(self.axis, self.tilt), tool_down(self.yaw))
 
 
+def with_strip_lean(o, strip_tilt):
+    """o leaned further by strip_tilt about base -x (flange away from the strip)."""
+    if strip_tilt == 0.0:
+        return o
+    q = qmul(qaxis(np.array([-1.0, 0, 0]), strip_tilt), qaxis(o.axis, o.tilt))
+    if q[3] < 0:
+        q = -q
+    s = np.linalg.norm(q[:3])
+    angle = 2 * math.atan2(s, q[3])
+    axis = q[:3] / s if s > 1e-12 else np.array([1.0, 0, 0])
+    return Orient(o.yaw, angle, axis)
+
+
 def blend(a, b, s):
     return Orient(a.yaw + s * (b.yaw - a.yaw), a.tilt + s * (b.tilt - a.tilt),
                   b.axis if b.tilt != 0 else a.axis)
@@ -231,6 +255,7 @@ class Planner:
     # fine path: lists of q, fingers, desired p, desired quat, dt, segment
     def plan(self, q_start, fingers_start, block_p, block_yaw, class_name):
         prm = self.prm
+        self.block_p = block_p
         cls = block_classes.block_class(class_name)
         self.Q, self.F, self.P, self.R, self.DT, self.SEG = [], [], [], [], [], []
         p0, quat0, _ = self.model.tcp(np.asarray(q_start, float), prm.tool)
@@ -260,28 +285,37 @@ class Planner:
         for extra in (0.20, 0.23, 0.26):
             if extra > radii[-1] and extra > r_block:
                 radii.append(extra)
-        for attempt, wrist_r in enumerate(radii):
+        levels = 4  # strip leans 0, 0.15, 0.3, 0.45 rad
+        n_attempts = len(radii) * levels
+        attempt = 0
+        while attempt < n_attempts:
+            wrist_r, strip_tilt = radii[attempt // levels], 0.15 * (attempt % levels)
+            last = attempt + 1 == n_attempts
             self.truncate(mark)
-            last = attempt + 1 == len(radii)
             try:
                 self.pick_and_place(start_std, so, brick_std, grasp, slot_std, release, open_, closed,
-                                    wrist_r, block_yaw, cls)
+                                    wrist_r, strip_tilt, block_yaw, cls)
             except PlanningError:
                 if last:
                     raise
+                attempt += 1
                 continue
-            if self.wall_clear(mark):
+            gripper_ok = self.gripper_clear(mark)
+            if gripper_ok and self.wall_clear(mark):
                 break
-            if last:
-                raise PlanningError("unreachable: the forearm would come too close to the back wall")
+            if gripper_ok:
+                attempt = (attempt // levels) * levels + levels - 1
+            if attempt + 1 >= n_attempts:
+                raise PlanningError("unreachable: the gripper or the forearm would hit the strip or the wall")
+            attempt += 1
         return self.output()
 
     def pick_and_place(self, start_std, so, brick_std, grasp, slot_std, release, open_, closed,
-                       wrist_r, block_yaw, cls):
+                       wrist_r, strip_tilt, block_yaw, cls):
         def at_block(yaw):
             o = self.lean(brick_std, wrist_r)
             o.yaw = yaw
-            return o
+            return with_strip_lean(o, strip_tilt)
         go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block)
         g = np.array([grasp[0], grasp[1], min(grasp[2], self.grasp_z_limit(go, open_))])
         self.gripper(open_, S["open"])
@@ -294,9 +328,30 @@ class Planner:
             axis = np.array([c * go.axis[0] - s_ * go.axis[1], s_ * go.axis[0] + c * go.axis[1], go.axis[2]])
             return Orient(yaw, go.tilt, axis)
         ro = self.transfer(brick_std, go, slot_std, -block_classes.SLOT_YAW_RAD, (8, 9, 10), "the slot", cls, at_slot)
-        self.line(slot_std, release, ro, S["down_to_slot"])
+        offset = np.asarray(self.block_p, float) - g
+        held = _matrix(ro.quat()) @ (_matrix(go.quat()).T @ offset)
+        rel = release - held
+        self.line(slot_std, rel, ro, S["down_to_slot"])
         self.gripper(open_, S["release"])
-        self.line(release, slot_std, ro, S["up_from_slot"])
+        self.line(rel, slot_std, ro, S["up_from_slot"])
+
+    def gripper_clear(self, start):
+        m = 0.003
+        hx, hy, hz = 0.025, (2 * (gripper.FINGER_MAX_M + 0.008) + 0.01) / 2, 0.03
+        z_pad = self.prm.tool + gripper.PAD_HEIGHT_M / 2
+        sy0 = block_classes.world.STRIP_CENTRE_M[1] - block_classes.world.STRIP_SIZE_M[1] / 2
+        sy1 = block_classes.world.STRIP_CENTRE_M[1] + block_classes.world.STRIP_SIZE_M[1] / 2
+        for k in range(start, len(self.Q)):
+            t = frames.WORLD_T_BASE @ self.model.flange(self.Q[k])
+            f = max(self.F[k]) + gripper.PAD_THICKNESS_M
+            pts = np.array([[sx * hx, sy * hy, z] for z in (0.0, hz) for sx in (1, -1) for sy in (1, -1)]
+                           + [[sx * gripper.PAD_WIDTH_M / 2, sy * f, z_pad] for sx in (1, -1) for sy in (1, -1)])
+            w = pts @ t[:3, :3].T + t[:3, 3]
+            in_strip = ((w[:, 0] > -m) & (w[:, 0] < 1 + m) & (w[:, 1] > sy0 - m) & (w[:, 1] < sy1 + m)
+                        & (w[:, 2] < block_classes.world.STRIP_TOP_Z_M + m))
+            if in_strip.any() or (w[:, 1] < block_classes.world.BACK_WALL_Y_M + m).any():
+                return False
+        return True
 
     def truncate(self, n):
         for lst in (self.Q, self.F, self.P, self.R, self.DT, self.SEG):

@@ -12,7 +12,10 @@
 // 0.20, 0.23, 0.26 m) where the folded arm's elbow would otherwise swing into the back wall. A
 // block grasped with a leaning tool is held tilted in the gripper: the release leans the tool the
 // same way relative to the block so that the block stands upright in its slot, and the grasp is
-// raised so that the lower pad stays above the table. The plan (report steps):
+// raised so that the lower pad stays above the table. Next to the strip the gripper housing
+// (0.146 m across the fingers' direction, its lower face 0.10 m above the TCP) would reach over
+// the strip below its top: there the tool leans about the strip's edge (base x), housing away
+// from the strip (0.15, 0.3, 0.45 rad), as little as clears it. The plan (report steps):
 //   4 up to STD_HEIGHT above the start; 5-7 around the circle to above the block; 8 open;
 //   9 down to the grasp; 10 close; 11 up; 12-15 around the circle to above the slot; 16 down to
 //   the release; 17 open; 18 up.
@@ -45,6 +48,7 @@ struct PlannerParams {
   double near_axis_wrist_radius_m = 0.16;  // the wrist centre (TCP - (d6 + tool) z_tool) kept at
                                      // least this far from the base axis by leaning the tool
   double max_tilt_rad = 0.45;        // at most this lean from vertical (rad)
+  double gripper_clearance_m = 0.003;  // housing and fingers stay this far off the strip/wall
   double wall_clearance_m = 0.065;    // the elbow and wrist 1 stay this far in front of the back
                                      // wall (the forearm's collision radius is about 0.06 m); near
                                      // the base axis the tool leans further until they do

@@ -21,6 +21,11 @@ constexpr double kPadWidthM = 0.02;        // pad extent along flange x (m)
 constexpr double kPadThicknessM = 0.008;   // pad extent along flange y (m)
 constexpr double kOpenMarginM = 0.015;     // each side: pad stand-off before closing (m)
 constexpr double kSqueezeM = 0.003;        // each side: closure past the block face (m)
+// The gripper housing of the simulation's robot model (ur5_block_sorter.sim.ur5_urdf): a box on
+// the flange, centred on its axis, from the flange face to kHousingHeightM along flange z.
+constexpr double kHousingSizeXM = 0.05;
+constexpr double kHousingSizeYM = 2 * (kFingerMaxM + 0.008) + 0.01;
+constexpr double kHousingHeightM = 0.03;
 constexpr int kNumFingerJoints = 2;
 extern const char* const kFingerJointNames[kNumFingerJoints];
 

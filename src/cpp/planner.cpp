@@ -224,18 +224,30 @@ class Planner {
     for (double extra : {0.20, 0.23, 0.26}) {
       if (extra > radii.back() && extra > r_block) radii.push_back(extra);
     }
-    for (size_t attempt = 0; attempt < radii.size(); ++attempt) {
+    constexpr int kStripLevels = 4;  // strip leans 0, 0.15, 0.3, 0.45 rad
+    const int n_attempts = static_cast<int>(radii.size()) * kStripLevels;
+    for (int attempt = 0; attempt < n_attempts; ++attempt) {
+      const double wrist_r = radii[attempt / kStripLevels];
+      const double strip_tilt = 0.15 * (attempt % kStripLevels);
+      const bool last = attempt + 1 == n_attempts;
       truncate(mark);
-      const bool last = attempt + 1 == radii.size();
       try {
         pickAndPlace(start_std, start_o, brick_std, grasp, slot_std, release, open, closed,
-                     radii[attempt]);
+                     wrist_r, strip_tilt);
       } catch (const PlanningError&) {
         if (last) throw;
         continue;
       }
-      if (wallClear(mark)) break;
-      if (last) throw PlanningError(wallMessage());
+      const bool gripper_ok = gripperClear(mark);
+      if (gripper_ok && wallClear(mark)) break;
+      if (gripper_ok) {  // more strip lean would not help
+        attempt = (attempt / kStripLevels) * kStripLevels + kStripLevels - 1;
+      }
+      if (attempt + 1 >= n_attempts) {
+        throw PlanningError(gripper_ok ? wallMessage()
+                                       : "unreachable: the gripper would hit the strip or the "
+                                         "back wall next to the block");
+      }
     }
     return output();
   }
@@ -246,14 +258,14 @@ class Planner {
   void pickAndPlace(const Eigen::Vector3d& start_std, const Orient& start_o,
                     const Eigen::Vector3d& brick_std, const Eigen::Vector3d& grasp,
                     const Eigen::Vector3d& slot_std, const Eigen::Vector3d& release, double open,
-                    double closed, double wrist_r) {
+                    double closed, double wrist_r, double strip_tilt) {
     // 5-7: around the circle to above the block, turning to the grasp yaw.
     const Orient grasp_o = transfer(start_std, start_o, brick_std, req_.block_yaw,
                                     Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
                                     "the block", [&](double yaw) {
                                       Orient o = lean(brick_std, wrist_r);
                                       o.yaw = yaw;
-                                      return o;
+                                      return withStripLean(o, strip_tilt);
                                     });
     const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
     gripper(open, Segment::kOpen);                                                  // 8
@@ -273,9 +285,14 @@ class Planner {
                                                  grasp_o.axis;
                                         return o;
                                       });
-    line(slot_std, release, release_o, Segment::kDownToSlot, "down to the slot");   // 16
+    // The block centre, held where it was at the grasp relative to the tool, goes to the slot
+    // centre + release_above_slot_m (`release` is the TCP there for a TCP grasping the centre).
+    const Eigen::Vector3d centre_offset = req_.block_position - g;  // block centre - TCP, base
+    const Eigen::Vector3d held = release_o.quat() * (grasp_o.quat().conjugate() * centre_offset);
+    const Eigen::Vector3d rel = release - held;
+    line(slot_std, rel, release_o, Segment::kDownToSlot, "down to the slot");       // 16
     gripper(open, Segment::kRelease);                                               // 17
-    line(release, slot_std, release_o, Segment::kUpFromSlot, "up from the slot");   // 18
+    line(rel, slot_std, release_o, Segment::kUpFromSlot, "up from the slot");       // 18
     out_.grasp_yaw = grasp_o.yaw;
     out_.release_yaw = release_o.yaw;
     out_.grasp_tilt = grasp_o.tilt;
@@ -291,6 +308,43 @@ class Planner {
 
   const Vector6d& q() const { return path_.q.back(); }
   const Eigen::Vector2d& fingers() const { return path_.fingers.back(); }
+
+  // o leaned further by strip_tilt (rad) about base -x (the strip's edge), which moves the
+  // flange towards base -y (world +y, away from the strip and the wall); the two leans make one
+  // rotation.
+  static Orient withStripLean(Orient o, double strip_tilt) {
+    if (strip_tilt == 0.0) return o;
+    const Eigen::Vector3d a(-1.0, 0.0, 0.0);
+    const Eigen::AngleAxisd both(Eigen::AngleAxisd(strip_tilt, a) * Eigen::AngleAxisd(o.tilt, o.axis));
+    o.tilt = both.angle();
+    o.axis = both.axis();
+    return o;
+  }
+
+  // True when, at every sample from `from` on, the gripper housing and the finger plates stay
+  // gripper_clearance_m off the strip and the back wall.
+  bool gripperClear(size_t from) const {
+    const double m = params_.gripper_clearance_m;
+    const double hx = kHousingSizeXM / 2, hy = kHousingSizeYM / 2, hz = kHousingHeightM;
+    const double z_pad = params_.clik.tool_length_m + kPadHeightM / 2;
+    for (size_t k = from; k < path_.q.size(); ++k) {
+      const Eigen::Matrix4d t = worldTBase() * directKinematics(model_, path_.q[k]);
+      const double f = path_.fingers[k].maxCoeff() + kPadThicknessM;
+      const Eigen::Vector3d pts[] = {
+          {hx, hy, 0}, {-hx, hy, 0}, {hx, -hy, 0}, {-hx, -hy, 0},
+          {hx, hy, hz}, {-hx, hy, hz}, {hx, -hy, hz}, {-hx, -hy, hz},
+          {kPadWidthM / 2, f, z_pad}, {-kPadWidthM / 2, f, z_pad},
+          {kPadWidthM / 2, -f, z_pad}, {-kPadWidthM / 2, -f, z_pad}};
+      for (const auto& p_flange : pts) {
+        const Eigen::Vector3d w = (t * p_flange.homogeneous()).head<3>();
+        const bool in_strip = w.x() > kStripXMinM - m && w.x() < kStripXMaxM + m &&
+                              w.y() > kStripYMinM - m && w.y() < kStripYMaxM + m &&
+                              w.z() < kStripTopZM + m;
+        if (in_strip || w.y() < kBackWallYM + m) return false;
+      }
+    }
+    return true;
+  }
 
   // Drops the fine path back to its first n samples.
   void truncate(size_t n) {
