@@ -221,7 +221,7 @@ class Orient:
         return qmul(qaxis(self.axis, self.tilt), tool_down(self.yaw))
 
 
-def with_strip_lean(o, strip_tilt):
+def with_strip_lean(o, strip_tilt, max_tilt):
     """o leaned further by strip_tilt about base -x (flange away from the strip)."""
     if strip_tilt == 0.0:
         return o
@@ -231,6 +231,8 @@ def with_strip_lean(o, strip_tilt):
     s = np.linalg.norm(q[:3])
     angle = 2 * math.atan2(s, q[3])
     axis = q[:3] / s if s > 1e-12 else np.array([1.0, 0, 0])
+    if angle > max_tilt + 1e-9:
+        raise PlanningError("unreachable: the tool would lean more than max_tilt")
     return Orient(o.yaw, angle, axis)
 
 
@@ -315,7 +317,7 @@ class Planner:
         def at_block(yaw):
             o = self.lean(brick_std, wrist_r)
             o.yaw = yaw
-            return with_strip_lean(o, strip_tilt)
+            return with_strip_lean(o, strip_tilt, self.prm.max_tilt)
         go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block)
         g = np.array([grasp[0], grasp[1], min(grasp[2], self.grasp_z_limit(go, open_))])
         self.gripper(open_, S["open"])

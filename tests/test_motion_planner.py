@@ -299,3 +299,31 @@ def test_a_leaning_grasp_is_released_leaning_alike_so_the_block_stands_upright()
     # and the block (fixed in the tool) turns only about the vertical between them
     turn = r @ g.T
     assert turn[2, 2] == pytest.approx(1.0, abs=1e-6)
+
+
+def gripper_points_world(q, finger):
+    """World corners of the simulation's gripper housing and the finger pads' outer bottoms."""
+    hx, hy, hz = 0.025, (2 * (gripper.FINGER_MAX_M + gripper.PAD_THICKNESS_M) + 0.01) / 2, 0.03
+    f, z_pad = finger + gripper.PAD_THICKNESS_M, gripper.TOOL_LENGTH_M + gripper.PAD_HEIGHT_M / 2
+    pts = [[sx * hx, sy * hy, z] for z in (0, hz) for sx in (1, -1) for sy in (1, -1)]
+    pts += [[sx * gripper.PAD_WIDTH_M / 2, sy * f, z_pad] for sx in (1, -1) for sy in (1, -1)]
+    t = frames.WORLD_T_BASE @ m.direct_kinematics(q)
+    return np.array(pts) @ t[:3, :3].T + t[:3, 3]
+
+
+def test_next_to_the_strip_the_gripper_leans_clear_of_it():
+    """A block 0.2 m from the table's back edge, long side along world x: the housing (0.146 m
+    across) would reach over the strip below its top; the tool leans until it does not."""
+    path = plan(0.8, 0.2, 0.0, "X1-Y2-Z2")
+    assert path.grasp_tilt > 0.1
+    for row in path.positions:
+        w = gripper_points_world(row[:6], row[6])
+        inside = (w[:, 1] < 0.155 + 0.003) & (w[:, 2] < world.STRIP_TOP_Z_M + 0.003)
+        assert not inside.any()
+    # the same block turned across the strip needs no lean
+    assert plan(0.8, 0.2, math.pi / 2, "X1-Y2-Z2").grasp_tilt == pytest.approx(0.0)
+
+
+def test_a_block_the_gripper_cannot_reach_past_the_strip_is_refused_with_a_reason():
+    with pytest.raises(m.PlanningError, match="gripper would hit the strip"):
+        plan(0.3, 0.16, 0.0, "X1-Y2-Z1")

@@ -312,10 +312,13 @@ class Planner {
   // o leaned further by strip_tilt (rad) about base -x (the strip's edge), which moves the
   // flange towards base -y (world +y, away from the strip and the wall); the two leans make one
   // rotation.
-  static Orient withStripLean(Orient o, double strip_tilt) {
+  Orient withStripLean(Orient o, double strip_tilt) const {
     if (strip_tilt == 0.0) return o;
     const Eigen::Vector3d a(-1.0, 0.0, 0.0);
     const Eigen::AngleAxisd both(Eigen::AngleAxisd(strip_tilt, a) * Eigen::AngleAxisd(o.tilt, o.axis));
+    if (both.angle() > params_.max_tilt_rad + 1e-9) {
+      throw PlanningError("unreachable: the tool would lean more than max_tilt_rad");
+    }
     o.tilt = both.angle();
     o.axis = both.axis();
     return o;
