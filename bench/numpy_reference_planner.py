@@ -320,6 +320,8 @@ class Planner:
             return with_strip_lean(o, strip_tilt, self.prm.max_tilt)
         go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block)
         g = np.array([grasp[0], grasp[1], min(grasp[2], self.grasp_z_limit(go, open_))])
+        if g[2] < self.block_p[2] - cls.height_m / 2 + 0.004:
+            raise PlanningError("unreachable: leaning this far, the pads would pass above the block")
         self.gripper(open_, S["open"])
         self.line(brick_std, g, go, S["down_to_block"])
         self.gripper(closed, S["close"])
@@ -516,40 +518,46 @@ class Planner:
         d = ((kb - ka) % n + n) % n
         steps = d - n if d > n // 2 else d
         dq1 = pan_change(steps)
-        if not pan_inside(dq1) and steps != 0:
+        directions = [steps]
+        if steps != 0:
             other = steps - n if steps > 0 else steps + n
-            if pan_inside(pan_change(other)):
-                steps, dq1 = other, pan_change(other)
-        d_arc = 2 * math.pi * steps / n
-        l_in = float(np.linalg.norm(self.circle[ka] - a))
-        l_out = float(np.linalg.norm(b - self.circle[kb]))
-        l_arc = abs(d_arc) * self.prm.radius
-        length = max(l_in + l_arc + l_out, 1e-9)
-        sym = cls.yaw_symmetry_rad
-        q6 = self.Q[-1][5]
-        base = oa.yaw + wrap(yaw_target - oa.yaw)
+            if not pan_inside(dq1) and pan_inside(pan_change(other)):
+                directions.insert(0, other)
+            else:
+                directions.append(other)
         reach = self.d6 + self.prm.tool
 
         def towards_wall(yaw):
             z_tool = _matrix(final_orient(yaw).quat())[:, 2]
             return -reach * z_tool[1] > 1e-6
-        cands = []
-        for k in range(-8, 9):
-            y = base + k * sym
-            turn = (y - oa.yaw) - dq1
-            inside = self.model.q_min[5] + 0.3 < q6 + turn < self.model.q_max[5] - 0.3
-            cands.append((not inside, towards_wall(y), abs(turn), y))
-        cands.sort(key=lambda c: (c[0], c[1], c[2]))
-        for t in range(3):
-            ob = final_orient(cands[t][3])
-            o1 = Orient(oa.yaw + (ob.yaw - oa.yaw) * l_in / length, 0.0, oa.axis)
-            o2 = Orient(oa.yaw + (ob.yaw - oa.yaw) * (l_in + l_arc) / length, 0.0, ob.axis)
-            ps, qs, labels = [self.P[-1]], [self.R[-1]], [segs[0]]
-            self.line_samples(ps, qs, labels, segs[0], a, self.circle[ka], oa, o1)
-            self.arc_samples(ps, qs, labels, segs[1], phi_a, d_arc, o1, o2)
-            self.line_samples(ps, qs, labels, segs[2], self.circle[kb], b, o2, ob)
-            if self.track_append(ps, qs, labels, "to above " + goal, t + 1 < 3):
-                return ob
+        for di, steps in enumerate(directions):
+            dq1 = pan_change(steps)
+            last_dir = di + 1 == len(directions)
+            d_arc = 2 * math.pi * steps / n
+            l_in = float(np.linalg.norm(self.circle[ka] - a))
+            l_out = float(np.linalg.norm(b - self.circle[kb]))
+            l_arc = abs(d_arc) * self.prm.radius
+            length = max(l_in + l_arc + l_out, 1e-9)
+            sym = cls.yaw_symmetry_rad
+            q6 = self.Q[-1][5]
+            base = oa.yaw + wrap(yaw_target - oa.yaw)
+            cands = []
+            for k in range(-8, 9):
+                y = base + k * sym
+                turn = (y - oa.yaw) - dq1
+                inside = self.model.q_min[5] + 0.3 < q6 + turn < self.model.q_max[5] - 0.3
+                cands.append((not inside, towards_wall(y), abs(turn), y))
+            cands.sort(key=lambda c: (c[0], c[1], c[2]))
+            for t in range(3):
+                ob = final_orient(cands[t][3])
+                o1 = Orient(oa.yaw + (ob.yaw - oa.yaw) * l_in / length, 0.0, oa.axis)
+                o2 = Orient(oa.yaw + (ob.yaw - oa.yaw) * (l_in + l_arc) / length, 0.0, ob.axis)
+                ps, qs, labels = [self.P[-1]], [self.R[-1]], [segs[0]]
+                self.line_samples(ps, qs, labels, segs[0], a, self.circle[ka], oa, o1)
+                self.arc_samples(ps, qs, labels, segs[1], phi_a, d_arc, o1, o2)
+                self.line_samples(ps, qs, labels, segs[2], self.circle[kb], b, o2, ob)
+                if self.track_append(ps, qs, labels, "to above " + goal, not (last_dir and t == 2)):
+                    return ob
         raise PlanningError("unreachable within the joint limits: no wrist turn reaches above " + goal)
 
     def output(self):

@@ -48,6 +48,7 @@ struct PlannerParams {
   double near_axis_wrist_radius_m = 0.16;  // the wrist centre (TCP - (d6 + tool) z_tool) kept at
                                      // least this far from the base axis by leaning the tool
   double max_tilt_rad = 0.45;        // at most this lean from vertical (rad)
+  double min_pad_overlap_m = 0.004;  // the grasp TCP at least this far below the block's top
   double gripper_clearance_m = 0.003;  // housing and fingers stay this far off the strip/wall
   double wall_clearance_m = 0.065;    // the elbow and wrist 1 stay this far in front of the back
                                      // wall (the forearm's collision radius is about 0.06 m); near

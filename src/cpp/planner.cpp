@@ -226,29 +226,33 @@ class Planner {
     }
     constexpr int kStripLevels = 4;  // strip leans 0, 0.15, 0.3, 0.45 rad
     const int n_attempts = static_cast<int>(radii.size()) * kStripLevels;
+    std::string reason;  // why the last attempt without a strip lean failed: the one to report
     for (int attempt = 0; attempt < n_attempts; ++attempt) {
       const double wrist_r = radii[attempt / kStripLevels];
       const double strip_tilt = 0.15 * (attempt % kStripLevels);
-      const bool last = attempt + 1 == n_attempts;
       truncate(mark);
+      std::string failure;
+      bool gripper_ok = true;
       try {
         pickAndPlace(start_std, start_o, brick_std, grasp, slot_std, release, open, closed,
                      wrist_r, strip_tilt);
-      } catch (const PlanningError&) {
-        if (last) throw;
-        continue;
+        gripper_ok = gripperClear(mark);
+        if (gripper_ok && wallClear(mark)) {
+          reason.clear();
+          break;
+        }
+        failure = gripper_ok ? wallMessage()
+                             : "unreachable: the gripper would hit the strip or the back wall "
+                               "next to the block";
+      } catch (const PlanningError& e) {
+        failure = e.what();
       }
-      const bool gripper_ok = gripperClear(mark);
-      if (gripper_ok && wallClear(mark)) break;
-      if (gripper_ok) {  // more strip lean would not help
-        attempt = (attempt / kStripLevels) * kStripLevels + kStripLevels - 1;
-      }
-      if (attempt + 1 >= n_attempts) {
-        throw PlanningError(gripper_ok ? wallMessage()
-                                       : "unreachable: the gripper would hit the strip or the "
-                                         "back wall next to the block");
+      if (strip_tilt == 0.0 || reason.empty()) reason = failure;
+      if (gripper_ok && failure.find("gripper") == std::string::npos) {
+        attempt = (attempt / kStripLevels) * kStripLevels + kStripLevels - 1;  // no strip issue
       }
     }
+    if (!reason.empty()) throw PlanningError(reason);
     return output();
   }
 
@@ -268,6 +272,11 @@ class Planner {
                                       return withStripLean(o, strip_tilt);
                                     });
     const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
+    // The pads (centred on the TCP) must still close on the body: TCP below the block's top.
+    const double top_base_z = req_.block_position.z() - cls_.heightM() / 2;  // base z points down
+    if (g.z() < top_base_z + params_.min_pad_overlap_m) {
+      throw PlanningError("unreachable: leaning this far, the pads would pass above the block");
+    }
     gripper(open, Segment::kOpen);                                                  // 8
     line(brick_std, g, grasp_o, Segment::kDownToBlock, "down to the block");        // 9
     gripper(closed, Segment::kClose);                                               // 10
@@ -517,56 +526,66 @@ class Planner {
       return q1 > model_.q_min(0) + params_.limit_margin_rad &&
              q1 < model_.q_max(0) - params_.limit_margin_rad;
     };
-    if (!pan_inside(dq1) && steps != 0) {
+    std::vector<int> directions{steps};
+    if (steps != 0) {
       const int other = steps > 0 ? steps - n : steps + n;
-      if (pan_inside(pan_change(other))) {
-        steps = other;
-        dq1 = pan_change(other);
+      if (!pan_inside(dq1) && pan_inside(pan_change(other))) {
+        directions.insert(directions.begin(), other);
+      } else {
+        directions.push_back(other);  // the longer way round: only if the shorter one fails
       }
     }
-    const double dphi_arc = 2.0 * M_PI * steps / n;
-    const double len_in = (pts[ka] - from).norm(), len_out = (to - pts[kb]).norm();
-    const double len_arc = std::abs(dphi_arc) * params_.circle_radius_m;
-    const double len = std::max(len_in + len_arc + len_out, 1e-9);
+    for (size_t dir = 0; dir < directions.size(); ++dir) {
+      steps = directions[dir];
+      dq1 = pan_change(steps);
+      const bool last_dir = dir + 1 == directions.size();
+      const double dphi_arc = 2.0 * M_PI * steps / n;
+      const double len_in = (pts[ka] - from).norm(), len_out = (to - pts[kb]).norm();
+      const double len_arc = std::abs(dphi_arc) * params_.circle_radius_m;
+      const double len = std::max(len_in + len_arc + len_out, 1e-9);
 
-    // Candidate final yaws: the target modulo the block's symmetry, smallest wrist turn first,
-    // those whose predicted wrist 3 stays inside its limits (with a margin) before the others.
-    const double sym = cls_.yawSymmetryRad();
-    const double q6 = q()(5), yaw_from = o_from.yaw;
-    // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after one
-    // that leans the other way (the two symmetric grasps lean opposite ways at the release).
-    const double reach = model_.d(5) + params_.clik.tool_length_m;
-    auto towards_wall = [&](double yaw) {
-      const Eigen::Vector3d z_tool = final_orient(yaw).quat() * Eigen::Vector3d::UnitZ();
-      return -reach * z_tool.y() > 1e-6;
-    };
-    struct Candidate { double yaw, turn; bool inside, wall; };
-    std::vector<Candidate> cands;
-    const double base = yaw_from + wrapPi(yaw_target - yaw_from);
-    for (int k = -8; k <= 8; ++k) {
-      const double y = base + k * sym;
-      const double turn = (y - yaw_from) - dq1;  // predicted change of wrist 3
-      const double q6_end = q6 + turn;
-      const bool inside = q6_end > model_.q_min(5) + params_.limit_margin_rad &&
-                          q6_end < model_.q_max(5) - params_.limit_margin_rad;
-      cands.push_back({y, std::abs(turn), inside, towards_wall(y)});
-    }
-    std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
-      if (a.inside != b.inside) return a.inside;
-      if (a.wall != b.wall) return !a.wall;
-      return a.turn < b.turn;
-    });
-    const int tries = 3;
-    for (int t = 0; t < tries; ++t) {
-      const Orient o_to = final_orient(cands[t].yaw);
-      const Orient o1{yaw_from + (o_to.yaw - yaw_from) * len_in / len, 0.0, o_from.axis};
-      const Orient o2{yaw_from + (o_to.yaw - yaw_from) * (len_in + len_arc) / len, 0.0, o_to.axis};
-      std::vector<Pose> d{path_.desired.back()};
-      std::vector<int> labels{static_cast<int>(s_in)};
-      appendLine(d, labels, s_in, from, pts[ka], o_from, o1, params_);
-      appendArc(d, labels, s_arc, phi_a, dphi_arc, o1, o2, params_);
-      appendLine(d, labels, s_out, pts[kb], to, o2, o_to, params_);
-      if (trackAndAppend(d, labels, "to above " + goal, t + 1 < tries)) return o_to;
+      // Candidate final yaws: the target modulo the block's symmetry, smallest wrist turn
+      // first, those whose predicted wrist 3 stays inside its limits (with a margin) first.
+      const double sym = cls_.yawSymmetryRad();
+      const double q6 = q()(5), yaw_from = o_from.yaw;
+      // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after
+      // one that leans the other way (the two symmetric grasps lean opposite ways at release).
+      const double reach = model_.d(5) + params_.clik.tool_length_m;
+      auto towards_wall = [&](double yaw) {
+        const Eigen::Vector3d z_tool = final_orient(yaw).quat() * Eigen::Vector3d::UnitZ();
+        return -reach * z_tool.y() > 1e-6;
+      };
+      struct Candidate { double yaw, turn; bool inside, wall; };
+      std::vector<Candidate> cands;
+      const double base = yaw_from + wrapPi(yaw_target - yaw_from);
+      for (int k = -8; k <= 8; ++k) {
+        const double y = base + k * sym;
+        const double turn = (y - yaw_from) - dq1;  // predicted change of wrist 3
+        const double q6_end = q6 + turn;
+        const bool inside = q6_end > model_.q_min(5) + params_.limit_margin_rad &&
+                            q6_end < model_.q_max(5) - params_.limit_margin_rad;
+        cands.push_back({y, std::abs(turn), inside, towards_wall(y)});
+      }
+      std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
+        if (a.inside != b.inside) return a.inside;
+        if (a.wall != b.wall) return !a.wall;
+        return a.turn < b.turn;
+      });
+      const int tries = 3;
+      for (int t = 0; t < tries; ++t) {
+        const Orient o_to = final_orient(cands[t].yaw);
+        const Orient o1{yaw_from + (o_to.yaw - yaw_from) * len_in / len, 0.0, o_from.axis};
+        const Orient o2{yaw_from + (o_to.yaw - yaw_from) * (len_in + len_arc) / len, 0.0,
+                        o_to.axis};
+        std::vector<Pose> d{path_.desired.back()};
+        std::vector<int> labels{static_cast<int>(s_in)};
+        appendLine(d, labels, s_in, from, pts[ka], o_from, o1, params_);
+        appendArc(d, labels, s_arc, phi_a, dphi_arc, o1, o2, params_);
+        appendLine(d, labels, s_out, pts[kb], to, o2, o_to, params_);
+        if (trackAndAppend(d, labels, "to above " + goal, !(last_dir && t + 1 == tries))) {
+          return o_to;
+        }
+      }
     }
     throw PlanningError("unreachable within the joint limits: no wrist turn reaches above " + goal);
   }
