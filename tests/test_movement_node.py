@@ -107,3 +107,20 @@ def test_no_joint_states_fails_within_the_timeout(rospy_node, start_node, moveme
         request(rospy_node, 0.3, 0.6, 0.9, (0, 0, 0, 1), "X1-Y2-Z2", "/silent/movement_handler")
     assert 1.5 < time.monotonic() - t0 < 6.0
     assert node.running()
+
+
+def test_serves_under_use_sim_time_without_a_clock(ros_master, rospy_node, start_node, movement):
+    """With /use_sim_time set and nobody on /clock, ROS time stands at zero: the node's waits are
+    wall-clock and the plan's times durations, so it still answers."""
+    import rosgraph
+
+    master = rosgraph.Master("/pytest_sim_time", master_uri=ros_master.uri)
+    master.setParam("/use_sim_time", True)
+    try:
+        node = start_node(python_node(script("movement_node"), "__ns:=/simtime"), name="movement_simtime")
+        node.wait_for_service("/simtime/movement_handler")
+        res = request(rospy_node, 0.3, 0.6, 0.9, (0, 0, 0, 1), "X1-Y2-Z2", "/simtime/movement_handler")
+        assert len(res.path.points) > 50
+        assert res.path.points[-1].time_from_start.to_sec() > 2.0
+    finally:
+        master.deleteParam("/use_sim_time")
