@@ -9,7 +9,10 @@ implementation of the same algorithm (bench/numpy_reference_planner.py) on every
 medians over those same targets, numpy_max_abs_diff = largest difference of their outputs), the
 cost of one differential-kinematics step (step_us), the worst tracking errors (desired Cartesian
 path vs direct kinematics of the output joints), the highest joint speed between consecutive
-points, the median plan duration and the failures. Last line: one JSON object.
+points, the median plan duration and the failures (failure_reasons counts them by cause;
+failures_without_collision_checks repeats the C++ run with the back-wall and gripper-vs-strip
+checks switched off, i.e. what reach, joint limits and grasp geometry alone refuse). Last line:
+one JSON object.
 """
 from __future__ import annotations
 
@@ -57,6 +60,24 @@ def step_cost_us(n: int = 20000) -> float:
     return best / (n - 1) * 1e6
 
 
+def kinematic_only_failures(poses) -> int:
+    """Failures of the same chained run with the wall and gripper collision checks switched off
+    (what reach, joint limits and tracking alone refuse)."""
+    params = ur5_motion.PlannerParams()
+    params.wall_clearance_m = -1.0
+    params.gripper_clearance_m = -1.0
+    q, fingers, failures = np.array(world.HOME_Q_RAD), np.zeros(2), 0
+    for position, yaw, name in poses:
+        target = block_target_from_world(position, frames.yaw_to_quaternion(yaw), name)
+        try:
+            path = planning.plan_for_target(q, fingers, target, params=params)
+        except (ValueError, ur5_motion.PlanningError):
+            failures += 1
+            continue
+        q, fingers = path.positions[-1, :6], path.positions[-1, 6:]
+    return failures
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seed", type=int, default=0)
@@ -101,6 +122,17 @@ def main() -> None:
 
     for line in failures:
         print("failure:", line, file=sys.stderr)
+    reasons: dict[str, int] = {}
+    for line in failures:
+        text = line.split(": ", 2)[-1]
+        key = ("gripper vs strip/wall" if "gripper would hit" in text else
+               "forearm vs back wall" if "forearm" in text else
+               "pads above a thin block" if "pads would pass" in text else
+               "lean limit" if "lean more" in text else
+               "joint limits" if "joint limits" in text else
+               "tracking" if "cannot follow" in text else "other")
+        reasons[key] = reasons.get(key, 0) + 1
+    kinematic_failures = kinematic_only_failures(poses)
     result = {
         "seed": args.seed,
         "n_poses": len(poses),
@@ -116,6 +148,8 @@ def main() -> None:
         "plan_duration_s_median": round(float(np.median(durations)), 3),
         "plan_duration_s_max": round(float(np.max(durations)), 3),
         "failures": len(failures),
+        "failure_reasons": reasons,
+        "failures_without_collision_checks": kinematic_failures,
     }
     print(json.dumps(result))
 

@@ -50,9 +50,11 @@ struct PlannerParams {
   double max_tilt_rad = 0.45;        // at most this lean from vertical (rad)
   double min_pad_overlap_m = 0.004;  // the grasp TCP at least this far below the block's top
   double gripper_clearance_m = 0.003;  // housing and fingers stay this far off the strip/wall
+                                       // (< 0: no collision check of the gripper)
   double wall_clearance_m = 0.065;    // the elbow and wrist 1 stay this far in front of the back
                                      // wall (the forearm's collision radius is about 0.06 m); near
                                      // the base axis the tool leans further until they do
+                                     // (< 0: no wall check)
   double circle_radius_m = 0.26;     // radius of the circle around the base axis (m): the tool,
                                      // a held block and the wrist stay clear of the back wall
                                      // (base y = 0.37) at base y <= 0.33

@@ -294,6 +294,8 @@ PYBIND11_MODULE(ur5_motion, m) {
       .def_readwrite("near_axis_wrist_radius_m", &ur5::PlannerParams::near_axis_wrist_radius_m)
       .def_readwrite("max_tilt_rad", &ur5::PlannerParams::max_tilt_rad)
       .def_readwrite("wall_clearance_m", &ur5::PlannerParams::wall_clearance_m)
+      .def_readwrite("gripper_clearance_m", &ur5::PlannerParams::gripper_clearance_m)
+      .def_readwrite("min_pad_overlap_m", &ur5::PlannerParams::min_pad_overlap_m)
       .def_readwrite("limit_margin_rad", &ur5::PlannerParams::limit_margin_rad)
       .def_readwrite("max_joint_speed", &ur5::PlannerParams::max_joint_speed)
       .def_readwrite("max_joint_accel", &ur5::PlannerParams::max_joint_accel)

@@ -337,6 +337,7 @@ class Planner {
   // gripper_clearance_m off the strip and the back wall.
   bool gripperClear(size_t from) const {
     const double m = params_.gripper_clearance_m;
+    if (m < 0.0) return true;  // check switched off
     const double hx = kHousingSizeXM / 2, hy = kHousingSizeYM / 2, hz = kHousingHeightM;
     const double z_pad = params_.clik.tool_length_m + kPadHeightM / 2;
     for (size_t k = from; k < path_.q.size(); ++k) {
