@@ -318,7 +318,13 @@ class Planner:
             o = self.lean(brick_std, wrist_r)
             o.yaw = yaw
             return with_strip_lean(o, strip_tilt, self.prm.max_tilt)
-        go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block)
+        def over_strip(yaw):
+            block_world = frames.base_to_world(np.asarray(self.block_p, float))
+            ext = ((2 * (gripper.FINGER_MAX_M + 0.008) + 0.01) / 2 * abs(math.cos(yaw))
+                   + 0.025 * abs(math.sin(yaw)))
+            strip_front = block_classes.world.STRIP_CENTRE_M[1] + block_classes.world.STRIP_SIZE_M[1] / 2
+            return block_world[1] - ext < strip_front + 0.003
+        go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block, over_strip)
         g = np.array([grasp[0], grasp[1], min(grasp[2], self.grasp_z_limit(go, open_))])
         if g[2] < self.block_p[2] - cls.height_m / 2 + 0.004:
             raise PlanningError("unreachable: leaning this far, the pads would pass above the block")
@@ -501,7 +507,7 @@ class Planner:
     def nearest(self, p):
         return int(np.argmin(np.sum((self.circle[:, :2] - p[:2]) ** 2, axis=1)))
 
-    def transfer(self, a, oa, b, yaw_target, segs, goal, cls, final_orient):
+    def transfer(self, a, oa, b, yaw_target, segs, goal, cls, final_orient, avoid=None):
         n = self.prm.n_circle
         ka, kb = self.nearest(a), self.nearest(b)
         phi_a = 2 * math.pi * ka / n
@@ -546,10 +552,10 @@ class Planner:
                 y = base + k * sym
                 turn = (y - oa.yaw) - dq1
                 inside = self.model.q_min[5] + 0.3 < q6 + turn < self.model.q_max[5] - 0.3
-                cands.append((not inside, towards_wall(y), abs(turn), y))
-            cands.sort(key=lambda c: (c[0], c[1], c[2]))
+                cands.append((not inside, bool(avoid(y)) if avoid else False, towards_wall(y), abs(turn), y))
+            cands.sort(key=lambda c: (c[0], c[1], c[2], c[3]))
             for t in range(3):
-                ob = final_orient(cands[t][3])
+                ob = final_orient(cands[t][4])
                 o1 = Orient(oa.yaw + (ob.yaw - oa.yaw) * l_in / length, 0.0, oa.axis)
                 o2 = Orient(oa.yaw + (ob.yaw - oa.yaw) * (l_in + l_arc) / length, 0.0, ob.axis)
                 ps, qs, labels = [self.P[-1]], [self.R[-1]], [segs[0]]

@@ -270,7 +270,8 @@ class Planner {
                                       Orient o = lean(brick_std, wrist_r);
                                       o.yaw = yaw;
                                       return withStripLean(o, strip_tilt);
-                                    });
+                                    },
+                                    [&](double yaw) { return housingOverStrip(yaw); });
     const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
     // The pads (centred on the TCP) must still close on the body: TCP below the block's top.
     const double top_base_z = req_.block_position.z() - cls_.heightM() / 2;  // base z points down
@@ -357,6 +358,16 @@ class Planner {
       }
     }
     return true;
+  }
+
+  // True when a vertical tool at this yaw above the block would hold the gripper housing over
+  // the strip's front edge (of a square block's four grasps, those turned across it rank first).
+  bool housingOverStrip(double yaw) const {
+    const Eigen::Vector3d block_world = baseToWorld(req_.block_position);
+    // flange x / y in the world: base yaw -> world yaw -yaw
+    const double ext = kHousingSizeYM / 2 * std::abs(std::cos(yaw)) +
+                       kHousingSizeXM / 2 * std::abs(std::sin(yaw));
+    return block_world.y() - ext < kStripYMaxM + params_.gripper_clearance_m;
   }
 
   // Drops the fine path back to its first n samples.
@@ -507,7 +518,8 @@ class Planner {
   // yaw_target modulo the block's symmetry. Returns the orientation reached.
   Orient transfer(const Eigen::Vector3d& from, const Orient& o_from, const Eigen::Vector3d& to,
                   double yaw_target, Segment s_in, Segment s_arc, Segment s_out,
-                  const std::string& goal, const std::function<Orient(double)>& final_orient) {
+                  const std::string& goal, const std::function<Orient(double)>& final_orient,
+                  const std::function<bool(double)>& avoid = nullptr) {
     const int n = params_.circle_points;
     const auto pts = circlePoints(params_);
     const int ka = nearestCirclePoint(from, params_), kb = nearestCirclePoint(to, params_);
@@ -556,7 +568,7 @@ class Planner {
         const Eigen::Vector3d z_tool = final_orient(yaw).quat() * Eigen::Vector3d::UnitZ();
         return -reach * z_tool.y() > 1e-6;
       };
-      struct Candidate { double yaw, turn; bool inside, wall; };
+      struct Candidate { double yaw, turn; bool inside, avoid, wall; };
       std::vector<Candidate> cands;
       const double base = yaw_from + wrapPi(yaw_target - yaw_from);
       for (int k = -8; k <= 8; ++k) {
@@ -565,10 +577,11 @@ class Planner {
         const double q6_end = q6 + turn;
         const bool inside = q6_end > model_.q_min(5) + params_.limit_margin_rad &&
                             q6_end < model_.q_max(5) - params_.limit_margin_rad;
-        cands.push_back({y, std::abs(turn), inside, towards_wall(y)});
+        cands.push_back({y, std::abs(turn), inside, avoid ? avoid(y) : false, towards_wall(y)});
       }
       std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
         if (a.inside != b.inside) return a.inside;
+        if (a.avoid != b.avoid) return !a.avoid;
         if (a.wall != b.wall) return !a.wall;
         return a.turn < b.turn;
       });
