@@ -12,7 +12,8 @@ waiting for a camera frame stamped after the request), pipeline_ms_median (the n
 processing, from its log), cloud_cpu_ms_median (CPU time of the node's cloud thread alone: the
 processing without the waits for the cores that other processes hold), center_err_mm_median / _p95 (world xy), yaw_err_deg_median / _p95
 (modulo the class's symmetry), class_accuracy (returned blocks whose class is the true one),
-first_round_recall (true blocks returned with the right class in the first call),
+first_round_recall (true blocks returned with the right class in the first call of a scene;
+one unscored call warms the node up before the scenes),
 false_positives (returned blocks with no true block within 20 mm; summed over the scenes).
 
 With --oracle (or when the node cannot serve because no detector weights are shipped) the same
@@ -124,6 +125,11 @@ def run_node_method(method: str, args, master, sim_env) -> Scores:
         reset = rospy.ServiceProxy("/sim/reset", SimReset)
         truth_srv = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)
         vision = rospy.ServiceProxy("/vision", GetBlocks, persistent=True)
+        try:  # one call before the scenes, not scored: the first call warms caches up
+            reset(seed=args.seed, n_blocks=args.blocks, classes=[])
+            vision()
+        except rospy.ServiceException:
+            pass
         for i in range(args.scenes):
             res = reset(seed=args.seed + i, n_blocks=args.blocks, classes=[])
             if not res.ok:
