@@ -90,8 +90,9 @@ def plot(conf: np.ndarray, pc_thr: np.ndarray, pc_class: np.ndarray, pc_all: np.
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(8, 6))
+    colours = plt.get_cmap("tab20")
     for c, name in enumerate(CLASS_NAMES):
-        ax.plot(pc_thr, pc_class[c], lw=0.8, label=name)
+        ax.plot(pc_thr, pc_class[c], lw=0.8, color=colours(c), label=name)
     ax.plot(pc_thr, pc_all, lw=3, color="blue", label="all classes")
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1.02)

@@ -185,7 +185,7 @@ class Trainer:
         t.start_epoch = int(blob["epoch"]) + 1
         t.best_fitness = float(blob["best_fitness"])
         t.history = list(blob["history"])
-        log(f"resumed from {path} at epoch {t.start_epoch}/{cfg.epochs}")
+        log(f"resumed from {path} after epoch {t.start_epoch}, continuing to epoch {cfg.epochs}")
         return t
 
     # --- training ------------------------------------------------------------------------
