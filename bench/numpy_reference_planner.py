@@ -221,11 +221,24 @@ class Orient:
         return qmul(qaxis(self.axis, self.tilt), tool_down(self.yaw))
 
 
-def with_strip_lean(o, strip_tilt, max_tilt):
-    """o leaned further by strip_tilt about base -x (flange away from the strip)."""
-    if strip_tilt == 0.0:
+STRIP_LEVELS = 6
+
+
+def with_strip_lean(o, level, max_tilt):
+    """o leaned further for strip level `level` (see planner.cpp: none; flange y by 0.2, 0.35 rad;
+    base -x by 0.15, 0.3, 0.45 rad), the flange moving towards world +y."""
+    if level == 0:
         return o
-    q = qmul(qaxis(np.array([-1.0, 0, 0]), strip_tilt), qaxis(o.axis, o.tilt))
+    if level <= 2:
+        a = np.array([-math.sin(o.yaw), math.cos(o.yaw), 0.0])
+        if abs(a[0]) < 0.3:
+            raise PlanningError("unreachable: leaning about flange y would not clear the strip")
+        if a[0] > 0:
+            a = -a
+        tilt = 0.2 if level == 1 else 0.35
+    else:
+        a, tilt = np.array([-1.0, 0, 0]), 0.15 * (level - 2)
+    q = qmul(qaxis(a, tilt), qaxis(o.axis, o.tilt))
     if q[3] < 0:
         q = -q
     s = np.linalg.norm(q[:3])
@@ -287,37 +300,41 @@ class Planner:
         for extra in (0.20, 0.23, 0.26):
             if extra > radii[-1] and extra > r_block:
                 radii.append(extra)
-        levels = 4  # strip leans 0, 0.15, 0.3, 0.45 rad
+        levels = STRIP_LEVELS
         n_attempts = len(radii) * levels
+        reason = ""
         attempt = 0
         while attempt < n_attempts:
-            wrist_r, strip_tilt = radii[attempt // levels], 0.15 * (attempt % levels)
-            last = attempt + 1 == n_attempts
+            wrist_r, strip_level = radii[attempt // levels], attempt % levels
             self.truncate(mark)
             try:
                 self.pick_and_place(start_std, so, brick_std, grasp, slot_std, release, open_, closed,
-                                    wrist_r, strip_tilt, block_yaw, cls)
-            except PlanningError:
-                if last:
-                    raise
-                attempt += 1
-                continue
-            gripper_ok = self.gripper_clear(mark)
-            if gripper_ok and self.wall_clear(mark):
-                break
-            if gripper_ok:
+                                    wrist_r, strip_level, block_yaw, cls)
+                gripper_ok = self.gripper_clear(mark)
+                if gripper_ok and self.wall_clear(mark):
+                    reason = ""
+                    break
+                strip_may_help = not gripper_ok
+                failure = ("unreachable: the forearm would come too close to the back wall" if gripper_ok
+                           else "unreachable: the gripper would hit the strip or the back wall")
+            except PlanningError as exc:
+                failure = str(exc)
+                strip_may_help = strip_level > 0
+            if strip_level == 0 or not reason:
+                reason = failure
+            if not strip_may_help:
                 attempt = (attempt // levels) * levels + levels - 1
-            if attempt + 1 >= n_attempts:
-                raise PlanningError("unreachable: the gripper or the forearm would hit the strip or the wall")
             attempt += 1
+        if reason:
+            raise PlanningError(reason)
         return self.output()
 
     def pick_and_place(self, start_std, so, brick_std, grasp, slot_std, release, open_, closed,
-                       wrist_r, strip_tilt, block_yaw, cls):
+                       wrist_r, strip_level, block_yaw, cls):
         def at_block(yaw):
             o = self.lean(brick_std, wrist_r)
             o.yaw = yaw
-            return with_strip_lean(o, strip_tilt, self.prm.max_tilt)
+            return with_strip_lean(o, strip_level, self.prm.max_tilt)
         def over_strip(yaw):
             block_world = frames.base_to_world(np.asarray(self.block_p, float))
             ext = ((2 * (gripper.FINGER_MAX_M + 0.008) + 0.01) / 2 * abs(math.cos(yaw))

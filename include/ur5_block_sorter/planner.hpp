@@ -15,7 +15,8 @@
 // raised so that the lower pad stays above the table. Next to the strip the gripper housing
 // (0.146 m across the fingers' direction, its lower face 0.10 m above the TCP) would reach over
 // the strip below its top: there the tool leans about the strip's edge (base x), housing away
-// from the strip (0.15, 0.3, 0.45 rad), as little as clears it. The plan (report steps):
+// from the strip (about flange y, fingers level, by 0.2 or 0.35 rad; else about base x by 0.15, 0.3 or
+// 0.45 rad), as little as clears it. The plan (report steps):
 //   4 up to STD_HEIGHT above the start; 5-7 around the circle to above the block; 8 open;
 //   9 down to the grasp; 10 close; 11 up; 12-15 around the circle to above the slot; 16 down to
 //   the release; 17 open; 18 up.

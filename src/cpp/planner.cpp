@@ -224,32 +224,33 @@ class Planner {
     for (double extra : {0.20, 0.23, 0.26}) {
       if (extra > radii.back() && extra > r_block) radii.push_back(extra);
     }
-    constexpr int kStripLevels = 4;  // strip leans 0, 0.15, 0.3, 0.45 rad
     const int n_attempts = static_cast<int>(radii.size()) * kStripLevels;
     std::string reason;  // why the last attempt without a strip lean failed: the one to report
     for (int attempt = 0; attempt < n_attempts; ++attempt) {
       const double wrist_r = radii[attempt / kStripLevels];
-      const double strip_tilt = 0.15 * (attempt % kStripLevels);
+      const int strip_level = attempt % kStripLevels;
       truncate(mark);
       std::string failure;
-      bool gripper_ok = true;
+      bool strip_may_help = true;
       try {
         pickAndPlace(start_std, start_o, brick_std, grasp, slot_std, release, open, closed,
-                     wrist_r, strip_tilt);
-        gripper_ok = gripperClear(mark);
+                     wrist_r, strip_level);
+        const bool gripper_ok = gripperClear(mark);
         if (gripper_ok && wallClear(mark)) {
           reason.clear();
           break;
         }
+        strip_may_help = !gripper_ok;
         failure = gripper_ok ? wallMessage()
                              : "unreachable: the gripper would hit the strip or the back wall "
                                "next to the block";
       } catch (const PlanningError& e) {
         failure = e.what();
+        strip_may_help = strip_level > 0;  // a strip lean cannot mend what fails without one
       }
-      if (strip_tilt == 0.0 || reason.empty()) reason = failure;
-      if (gripper_ok && failure.find("gripper") == std::string::npos) {
-        attempt = (attempt / kStripLevels) * kStripLevels + kStripLevels - 1;  // no strip issue
+      if (strip_level == 0 || reason.empty()) reason = failure;
+      if (!strip_may_help) {  // on to the next wrist radius
+        attempt = (attempt / kStripLevels) * kStripLevels + kStripLevels - 1;
       }
     }
     if (!reason.empty()) throw PlanningError(reason);
@@ -262,14 +263,14 @@ class Planner {
   void pickAndPlace(const Eigen::Vector3d& start_std, const Orient& start_o,
                     const Eigen::Vector3d& brick_std, const Eigen::Vector3d& grasp,
                     const Eigen::Vector3d& slot_std, const Eigen::Vector3d& release, double open,
-                    double closed, double wrist_r, double strip_tilt) {
+                    double closed, double wrist_r, int strip_level) {
     // 5-7: around the circle to above the block, turning to the grasp yaw.
     const Orient grasp_o = transfer(start_std, start_o, brick_std, req_.block_yaw,
                                     Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
                                     "the block", [&](double yaw) {
                                       Orient o = lean(brick_std, wrist_r);
                                       o.yaw = yaw;
-                                      return withStripLean(o, strip_tilt);
+                                      return withStripLean(o, strip_level);
                                     },
                                     [&](double yaw) { return housingOverStrip(yaw); });
     const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
@@ -319,13 +320,27 @@ class Planner {
   const Vector6d& q() const { return path_.q.back(); }
   const Eigen::Vector2d& fingers() const { return path_.fingers.back(); }
 
-  // o leaned further by strip_tilt (rad) about base -x (the strip's edge), which moves the
-  // flange towards base -y (world +y, away from the strip and the wall); the two leans make one
-  // rotation.
-  Orient withStripLean(Orient o, double strip_tilt) const {
-    if (strip_tilt == 0.0) return o;
-    const Eigen::Vector3d a(-1.0, 0.0, 0.0);
-    const Eigen::AngleAxisd both(Eigen::AngleAxisd(strip_tilt, a) * Eigen::AngleAxisd(o.tilt, o.axis));
+  // Strip leans, tried in this order until the gripper clears the strip: none; about flange y
+  // (the fingers stay level) by 0.2 and 0.35 rad; about base -x (the strip's edge) by 0.15, 0.3
+  // and 0.45 rad. Each moves the flange towards base -y (world +y, away from the strip and the
+  // wall); with the near-axis lean it makes one rotation.
+  static constexpr int kStripLevels = 6;
+  Orient withStripLean(Orient o, int level) const {
+    if (level == 0) return o;
+    Eigen::Vector3d a;
+    double tilt;
+    if (level <= 2) {
+      a = Eigen::Vector3d(-std::sin(o.yaw), std::cos(o.yaw), 0.0);  // flange y
+      if (std::abs(a.x()) < 0.3) {
+        throw PlanningError("unreachable: leaning about flange y would not clear the strip");
+      }
+      if (a.x() > 0.0) a = -a;
+      tilt = level == 1 ? 0.2 : 0.35;
+    } else {
+      a = Eigen::Vector3d(-1.0, 0.0, 0.0);
+      tilt = 0.15 * (level - 2);
+    }
+    const Eigen::AngleAxisd both(Eigen::AngleAxisd(tilt, a) * Eigen::AngleAxisd(o.tilt, o.axis));
     if (both.angle() > params_.max_tilt_rad + 1e-9) {
       throw PlanningError("unreachable: the tool would lean more than max_tilt_rad");
     }
