@@ -327,3 +327,17 @@ def test_next_to_the_strip_the_gripper_leans_clear_of_it():
 def test_a_block_the_gripper_cannot_reach_past_the_strip_is_refused_with_a_reason():
     with pytest.raises(m.PlanningError, match="gripper would hit the strip"):
         plan(0.3, 0.16, 0.0, "X1-Y2-Z1")
+
+
+def test_a_thin_block_next_to_the_strip_is_grasped_leaning_about_flange_y_with_level_fingers():
+    path = plan(0.94, 0.2166, 0.62, "X1-Y2-Z1")
+    i = rows(path, "down_to_block")[-1]
+    flange = m.direct_kinematics(path.positions[i, :6])
+    assert path.grasp_tilt > 0.1
+    assert abs(flange[2, 1]) < 1e-6          # flange y (the fingers' travel) stays horizontal
+    for row in path.positions:
+        w = gripper_points_world(row[:6], row[6])
+        assert not ((w[:, 1] < 0.155 + 0.003) & (w[:, 2] < world.STRIP_TOP_Z_M + 0.003)).any()
+    grasp = tcp_world(path, i)
+    top = world.TABLE_TOP_Z_M + block_classes.block_class("X1-Y2-Z1").height_m
+    assert grasp[2] <= top - 0.004 + 1e-9    # the pads still close on the body
