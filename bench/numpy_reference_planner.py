@@ -269,12 +269,39 @@ class Planner:
 
     # fine path: lists of q, fingers, desired p, desired quat, dt, segment
     def plan(self, q_start, fingers_start, block_p, block_yaw, class_name):
+        self.Q, self.F, self.P, self.R, self.DT, self.SEG = [], [], [], [], [], []
+        p0, quat0, _ = self.model.tcp(np.asarray(q_start, float), self.prm.tool)
+        self.push(np.asarray(q_start, float), np.asarray(fingers_start, float), p0, quat0, 0.0, 0)
+        self.homed = False
+        return self._plan(block_p, block_yaw, class_name)
+
+    def go_home(self):
+        """Joint-space move to HOME_Q (see planner.cpp goHome); False if not possible."""
+        if self.homed:
+            return False
+        self.homed = True
+        self.truncate(1)
+        q0, q1 = self.Q[0], np.array(block_classes.world.HOME_Q_RAD)
+        n = max(1, math.ceil(float(np.abs(q1 - q0).max()) / self.prm.max_joint_step))
+        table_z = frames.world_to_base(np.array([0.5, 0.35, block_classes.world.TABLE_TOP_Z_M]))[2]
+        poses = []
+        for i in range(1, n + 1):
+            qi = q0 + (q1 - q0) * (i / n)
+            p, quat, _ = self.model.tcp(qi, self.prm.tool)
+            poses.append((qi, p, quat))
+            if p[2] > table_z - 0.05:
+                return False
+        for qi, p, quat in poses:
+            self.push(qi, self.F[-1], p, quat, 0.0, 0)
+        for i, h in enumerate(self.time_scale(0, len(self.Q) - 1)):
+            self.DT[1 + i] = h
+        return True
+
+    def _plan(self, block_p, block_yaw, class_name):
         prm = self.prm
         self.block_p = block_p
         cls = block_classes.block_class(class_name)
-        self.Q, self.F, self.P, self.R, self.DT, self.SEG = [], [], [], [], [], []
-        p0, quat0, _ = self.model.tcp(np.asarray(q_start, float), prm.tool)
-        self.push(np.asarray(q_start, float), np.asarray(fingers_start, float), p0, quat0, 0.0, 0)
+        p0, quat0, _ = self.model.tcp(self.Q[-1], prm.tool)
         table_base_z = frames.world_to_base(np.array([0.5, 0.35, block_classes.world.TABLE_TOP_Z_M]))[2]
         grasp = np.array([block_p[0], block_p[1], min(block_p[2], table_base_z - prm.grasp_above_table)])
         sx, sy, sz = cls.slot_position_m()
@@ -293,7 +320,12 @@ class Planner:
         n = max(1, math.ceil(max(np.linalg.norm(start_std - p0) / prm.fine_m, angle_between(quat0, goal) / prm.fine_rad)))
         ps = [p0] + [p0 + (i / n) * (start_std - p0) for i in range(1, n + 1)]
         qs = [quat0] + [slerp(quat0, goal, i / n) for i in range(1, n + 1)]
-        self.track_append(ps, qs, [0] * (n + 1), "up to the travel height")
+        try:
+            self.track_append(ps, qs, [0] * (n + 1), "up to the travel height")
+        except PlanningError:
+            if not self.go_home():
+                raise
+            return self._plan(block_p, block_yaw, class_name)
         mark = len(self.Q)
         radii = [prm.near_axis_wrist_radius]
         r_block = math.hypot(grasp[0], grasp[1])

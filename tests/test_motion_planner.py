@@ -341,3 +341,16 @@ def test_a_thin_block_next_to_the_strip_is_grasped_leaning_about_flange_y_with_l
     grasp = tcp_world(path, i)
     top = world.TABLE_TOP_Z_M + block_classes.block_class("X1-Y2-Z1").height_m
     assert grasp[2] <= top - 0.004 + 1e-9    # the pads still close on the body
+
+
+def test_a_start_the_tool_cannot_rise_from_goes_home_in_joint_space_first():
+    """From this start the straight way up fails; the plan first moves the joints to HOME (the
+    TCP staying above the table), then carries on as usual."""
+    assert list(PARAMS.home_q) == pytest.approx(list(world.HOME_Q_RAD))
+    q = np.array([-0.155, -0.363, -2.611, -1.083, -1.836, 3.631])
+    path = plan(0.3, 0.6, 0.0, "X1-Y2-Z2", q=q)
+    assert path.positions[0, :6] == pytest.approx(q)
+    at_home = np.flatnonzero(np.abs(path.positions[:, :6] - HOME).max(axis=1) < 1e-9)
+    assert len(at_home) and all(path.segment[i] == SEG["up_to_std"] for i in range(at_home[0] + 1))
+    metrics = planning.measure(path)
+    assert metrics.max_joint_speed <= 3.14 and metrics.tcp_world_z.min() > world.TABLE_TOP_Z_M

@@ -78,6 +78,9 @@ struct PlannerParams {
   double track_tolerance_rad = 0.03;
   double limit_margin_rad = 0.3;     // the arc direction and the wrist turn are chosen so that the
                                      // predicted pan / wrist 3 stay this far inside their limits
+  // Where the arm goes first, in joint space, when the tool cannot go straight up from the start
+  // (a start far from tool-down): world.HOME_Q_RAD.
+  Vector6d home_q = (Vector6d() << -0.32, -0.78, -2.56, -1.63, -1.57, 3.49).finished();
   ClikParams clik;
 };
 

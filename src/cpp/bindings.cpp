@@ -313,6 +313,7 @@ PYBIND11_MODULE(ur5_motion, m) {
       .def_readwrite("release_above_slot_m", &ur5::PlannerParams::release_above_slot_m)
       .def_readwrite("track_tolerance_m", &ur5::PlannerParams::track_tolerance_m)
       .def_readwrite("track_tolerance_rad", &ur5::PlannerParams::track_tolerance_rad)
+      .def_readwrite("home_q", &ur5::PlannerParams::home_q)
       .def_readwrite("clik", &ur5::PlannerParams::clik);
   m.attr("SEGMENT_NAMES") = py::cast(std::vector<std::string>(
       ur5::kSegmentNames, ur5::kSegmentNames + static_cast<int>(ur5::Segment::kCount)));

@@ -179,8 +179,12 @@ class Planner {
       : model_(model), req_(req), params_(params), cls_(blockClass(req.block_class)) {}
 
   JointPath plan() {
-    const Pose start = toolPose(model_, req_.q_start, params_.clik.tool_length_m);
-    path_.push(req_.q_start, req_.fingers_start, start, 0.0, Segment::kUpToStd);
+    if (path_.q.empty()) {
+      path_.push(req_.q_start, req_.fingers_start,
+                 toolPose(model_, req_.q_start, params_.clik.tool_length_m), 0.0,
+                 Segment::kUpToStd);
+    }
+    const Pose start = toolPose(model_, q(), params_.clik.tool_length_m);
 
     const Eigen::Vector3d table_top_base = worldToBase(Eigen::Vector3d(0.5, 0.35, kTableTopZM));
     const double grasp_z = std::min(req_.block_position.z(),
@@ -214,7 +218,14 @@ class Planner {
                      slerp(start.orientation, goal, s)});
         labels.push_back(static_cast<int>(Segment::kUpToStd));
       }
-      trackAndAppend(d, labels, "up to the travel height");
+      try {
+        trackAndAppend(d, labels, "up to the travel height");
+      } catch (const PlanningError&) {
+        // Far from tool-down the straight way up can meet a singularity or a limit: go home in
+        // joint space first (the TCP kept above the table), then up from there.
+        if (!goHome()) throw;
+        return plan();
+      }
     }
     // 5-18. Near the base axis the tool leans; if the elbow or wrist 1 would come too close to
     // the back wall anywhere on the way, the plan is made again with more lean.
@@ -316,6 +327,7 @@ class Planner {
   FinePath path_;
   JointPath out_;
   double worst_forearm_y_ = 0.0;
+  bool homed_ = false;
 
   const Vector6d& q() const { return path_.q.back(); }
   const Eigen::Vector2d& fingers() const { return path_.fingers.back(); }
@@ -383,6 +395,31 @@ class Planner {
     const double ext = kHousingSizeYM / 2 * std::abs(std::cos(yaw)) +
                        kHousingSizeXM / 2 * std::abs(std::sin(yaw));
     return block_world.y() - ext < kStripYMaxM + params_.gripper_clearance_m;
+  }
+
+  // Appends a joint-space move from the current q to params.home_q (labelled up_to_std);
+  // false (appending nothing) if the TCP would pass lower than 5 cm above the table.
+  bool goHome() {
+    if (homed_) return false;
+    homed_ = true;
+    truncate(1);
+    const Vector6d q0 = q(), q1 = params_.home_q;
+    const int n = std::max(1, static_cast<int>(std::ceil(
+                                  (q1 - q0).cwiseAbs().maxCoeff() / params_.clik.max_joint_step)));
+    const double table_z = worldToBase(Eigen::Vector3d(0.5, 0.35, kTableTopZM)).z();
+    std::vector<Pose> poses;
+    for (int i = 1; i <= n; ++i) {
+      const Vector6d qi = q0 + (q1 - q0) * (static_cast<double>(i) / n);
+      poses.push_back(toolPose(model_, qi, params_.clik.tool_length_m));
+      if (poses.back().position.z() > table_z - 0.05) return false;
+    }
+    for (int i = 1; i <= n; ++i) {
+      path_.push(q0 + (q1 - q0) * (static_cast<double>(i) / n), fingers(), poses[i - 1], 0.0,
+                 Segment::kUpToStd);
+    }
+    const std::vector<double> h = timeScale(path_, 0, path_.q.size() - 1, params_);
+    for (size_t i = 0; i < h.size(); ++i) path_.dt[1 + i] = h[i];
+    return true;
   }
 
   // Drops the fine path back to its first n samples.
