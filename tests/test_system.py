@@ -98,7 +98,8 @@ def test_two_block_episode_ends_with_both_in_their_slots(rospy_node, system, tmp
     client, result_path = start_client(system, tmp_path)
     assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
     result = json.loads(result_path.read_text())
-    assert result["finished"] and len([r for r in result["records"] if r["placed"]]) >= 2
+    assert result["finished"], client.log()
+    assert len([r for r in result["records"] if r["placed"]]) >= 2, client.log()
     assert_all_in_slots(rospy_node, client)
 
 
