@@ -217,3 +217,9 @@ def test_tool_jacobian_matches_finite_differences_of_the_tcp():
         dq[i] = h
         lin = (m.tool_pose(q + dq)[0] - m.tool_pose(q - dq)[0]) / (2 * h)
         assert j[:3, i] == pytest.approx(lin, abs=1e-6)
+
+
+def test_gripper_housing_numbers_agree_with_the_simulated_robot_model():
+    ur5_urdf = pytest.importorskip("ur5_block_sorter.sim.ur5_urdf")
+    assert m.HOUSING_SIZE_XY_M == pytest.approx(ur5_urdf.HOUSING_SIZE_XY_M)
+    assert m.HOUSING_HEIGHT_M == pytest.approx(ur5_urdf.HOUSING_HEIGHT_M)

@@ -135,6 +135,8 @@ PYBIND11_MODULE(ur5_motion, m) {
   m.attr("PAD_HEIGHT_M") = ur5::kPadHeightM;
   m.attr("PAD_WIDTH_M") = ur5::kPadWidthM;
   m.attr("PAD_THICKNESS_M") = ur5::kPadThicknessM;
+  m.attr("HOUSING_SIZE_XY_M") = py::make_tuple(ur5::kHousingSizeXM, ur5::kHousingSizeYM);
+  m.attr("HOUSING_HEIGHT_M") = ur5::kHousingHeightM;
   m.attr("FINGER_JOINT_NAMES") = py::cast(std::vector<std::string>(
       ur5::kFingerJointNames, ur5::kFingerJointNames + ur5::kNumFingerJoints));
   m.def("finger_position_open", &ur5::fingerPositionOpen, py::arg("block_width_m"),
