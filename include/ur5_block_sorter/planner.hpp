@@ -1,11 +1,12 @@
 // The pick-and-place planner of the report's section 3, in the UR5 base frame.
 //
-// The TCP travels at STD_HEIGHT (base z = 0.4 m, i.e. 0.4 m below the base, tool pointing down)
-// and changes height only above the block and above its slot. Between two places at STD_HEIGHT it
+// The tool travels pointing down with its flange at STD_HEIGHT (base z = 0.4 m, i.e. 0.4 m below
+// the base: world z 1.35; the TCP 0.13 m lower, world z 1.22) and changes height only above the
+// block and above its slot. Between two places at that height it
 // goes to the nearest of 40 equally spaced points of a circle around the base axis, along the
 // circle in the shorter direction to the circle point nearest the goal, and out to the goal, which
-// keeps the wrist away from the singular region under the base. STD_HEIGHT is the flange's
-// height (the report's end effector carried no 0.13 m tool); the TCP travels tool_length lower.
+// keeps the wrist away from the singular region under the base. (STD_HEIGHT is taken as the
+// flange's height: the report's end effector carried no 0.13 m tool.)
 // With the tool vertical the wrist centre lies d4 = 0.133 m off the arm's plane, so a TCP closer
 // than about that to the base axis is out of reach: there the tool leans (at most max_tilt_rad)
 // so that the wrist centre stays near_axis_wrist_radius_m from the axis, and further (wrist radius
@@ -14,9 +15,10 @@
 // same way relative to the block so that the block stands upright in its slot, and the grasp is
 // raised so that the lower pad stays above the table. Next to the strip the gripper housing
 // (0.146 m across the fingers' direction, its lower face 0.10 m above the TCP) would reach over
-// the strip below its top: there the tool leans about the strip's edge (base x), housing away
-// from the strip (about flange y, fingers level, by 0.2 or 0.35 rad; else about base x by 0.15, 0.3 or
-// 0.45 rad), as little as clears it. The plan (report steps):
+// the strip below its top: there the tool leans, housing away from the strip, as little as clears
+// it (about flange y, fingers level, by 0.2 or 0.35 rad; else about the strip's edge, base x, by
+// 0.15, 0.3 or 0.45 rad). A start from which the tool cannot rise straight (far from pointing
+// down) first goes to home_q in joint space. The plan (report steps):
 //   4 up to STD_HEIGHT above the start; 5-7 around the circle to above the block; 8 open;
 //   9 down to the grasp; 10 close; 11 up; 12-15 around the circle to above the slot; 16 down to
 //   the release; 17 open; 18 up.
@@ -73,7 +75,8 @@ struct PlannerParams {
   double out_max_tcp_step_m = 0.02;  // ... and this far apart at the TCP (m)
   double out_max_dt_s = 0.1;         // ... and this far apart in time (s)
   double grasp_min_above_table_m = 0.012;  // TCP never lower than table top + this at the grasp
-  double release_above_slot_m = 0.005;     // TCP at slot centre z + this at the release
+  double release_above_slot_m = 0.005;     // block centre at slot centre z + this at the release
+                                           // (the TCP there, for a block grasped at its centre)
   double track_tolerance_m = 0.004;        // tracking error that makes a pose "unreachable"
   double track_tolerance_rad = 0.03;
   double limit_margin_rad = 0.3;     // the arc direction and the wrist turn are chosen so that the
