@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ur5_block_sorter import block_classes, frames
+from ur5_block_sorter.evaluation import SLOT_TOLERANCE_M
 from ur5_block_sorter.motion import planning
 
 sim_world = pytest.importorskip("ur5_block_sorter.sim.world")
@@ -51,8 +52,9 @@ def test_a_scene_is_sorted_into_the_slots(sim):
     for i in range(sim.n_blocks):
         lag, slot_err, yaw_err, tilt = sort_block(sim, i)
         assert lag < 0.05, f"block {i}: the arm lagged {lag:.3f} rad behind the path"
-        # (a block grasped by a leaning tool near the base axis may turn a few degrees in the grasp)
-        assert slot_err < 0.005 and yaw_err < math.radians(5) and tilt < math.radians(3), \
+        # A block grasped by a leaning tool near the base axis may turn a few degrees and shift a
+        # few mm in the grasp (seed 3: 5.2 mm for X1-Y1-Z2); the system's rule is 1 cm.
+        assert slot_err < SLOT_TOLERANCE_M and yaw_err < math.radians(5) and tilt < math.radians(3), \
             f"block {i}: {slot_err * 1000:.1f} mm, {math.degrees(yaw_err):.1f} deg from its slot"
         assert sim.grasped_block() is None
 

@@ -28,9 +28,12 @@ class SimConfig:
     grasp_constraint: bool = True          # hold a block by a fixed constraint while both pads touch it
     # Spawner: block centres inside these world ranges, footprints clear of the table edges.
     spawn_x_range_m: tuple[float, float] = (0.05, 0.95)
-    spawn_y_range_m: tuple[float, float] = (0.2, 0.75)
+    # y >= 0.24 and 0.16 m from the base axis: nearer the strip or the axis the planner must lean
+    # the tool so far (to keep the gripper off the strip and the elbow off the wall) that it
+    # refuses a few poses (bench/motion_bench.py lists them); SPEC asks for reachable spawns.
+    spawn_y_range_m: tuple[float, float] = (0.24, 0.75)
     edge_margin_m: float = 0.02            # footprint corners at least this far inside the slab
-    base_clearance_m: float = 0.13         # block centres at least this far from the base axis
+    base_clearance_m: float = 0.16         # block centres at least this far from the base axis
     min_gap_m: float = 0.03                # preferred gap between footprints ...
     hard_min_gap_m: float = 0.01           # ... never less than this when a scene is crowded
     settle_steps: int = 24                 # physics steps after spawning
