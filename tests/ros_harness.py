@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from ur5_block_sorter.system.processes import (ManagedProcess, free_port, master_is_up,
+from ur5_block_sorter.system.processes import (ManagedProcess, RosCore, free_port, master_is_up,
                                                service_is_up, start_roscore, topic_is_published)
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +34,7 @@ class RosMaster:
         self.env.update(ROS_MASTER_URI=self.uri, ROS_HOME=str(self.ros_home),
                         ROS_HOSTNAME="localhost")
         self.log_path = self.ros_home / "roscore.log"
-        self._core: ManagedProcess | None = None
+        self._core: RosCore | None = None
 
     def start(self, timeout_s: float = 20.0) -> "RosMaster":
         self._core = start_roscore(self.port, self.env, self.log_path, timeout_s)

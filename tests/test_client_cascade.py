@@ -108,6 +108,16 @@ def test_execution_failure_is_reported_and_not_counted_as_placed():
     assert "arm did not arrive" in result.records[0].message
 
 
+def test_a_failed_move_out_of_view_does_not_stop_the_episode():
+    class Blocked(TableModel):
+        def clear_view(self):
+            raise ExecutionFailed("arm did not arrive")
+
+    result, lines = run(Blocked(["X1-Y1-Z2"]))
+    assert result.finished and len(result.placed) == 1
+    assert any("could not clear the camera's view" in line for line in lines)
+
+
 def test_joint_move_respects_speed_limits_and_ends_at_the_goal():
     start = np.r_[np.zeros(6), 0.01, 0.01]
     goal = np.r_[[1.0, -0.5, 2.0, 0, 0, -1.0], 0.05, 0.05]

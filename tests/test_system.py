@@ -153,8 +153,25 @@ def _tree(pid: int) -> set[int]:
     return {root.pid, *(p.pid for p in root.children(recursive=True))}
 
 
+def _stop_start_system(proc: subprocess.Popen | None, pids: set[int]) -> None:
+    """Clean-up after a failed assertion: Ctrl-C first (start_system stops its nodes), then
+    kill whatever of the recorded process tree is left (the nodes run in their own groups)."""
+    if proc is not None and proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    for pid in pids:
+        try:
+            psutil.Process(pid).kill()
+        except psutil.Error:
+            pass
+
+
 def test_start_system_listens_on_loopback_and_stops_only_what_it_started(tmp_path):
     bystander = subprocess.Popen(["sleep", "600"], start_new_session=True)
+    pids: set[int] = set()
     port = RosMaster().port
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
     proc = subprocess.Popen(
@@ -184,13 +201,13 @@ def test_start_system_listens_on_loopback_and_stops_only_what_it_started(tmp_pat
         assert not alive, f"processes left running: {alive}"
         assert bystander.poll() is None, "start_system must not stop what it did not start"
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
+        _stop_start_system(proc, pids)
         bystander.kill()
 
 
 def test_start_system_leaves_a_running_master_alone(tmp_path):
     master = RosMaster(ros_home=tmp_path / "ros_home").start()
+    proc, pids = None, set()
     try:
         proc = subprocess.Popen(
             [sys.executable, str(script("start_system")), "--keep-alive", "--blocks", "1",
@@ -200,8 +217,10 @@ def test_start_system_leaves_a_running_master_alone(tmp_path):
             if "services are up" in line or "error" in line:
                 break
         assert "services are up" in line, line
+        pids = _tree(proc.pid)
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=60)
         assert master.is_up(), "the master start_system did not start must survive it"
     finally:
+        _stop_start_system(proc, pids)
         master.stop()

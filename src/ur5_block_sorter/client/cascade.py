@@ -108,7 +108,10 @@ class Cascade:
         last_seen: list[str] = []
         while result.rounds < self._config.max_rounds:
             result.rounds += 1
-            self._robot.clear_view()
+            try:
+                self._robot.clear_view()
+            except ExecutionFailed as err:   # vision may still see the table: go on
+                self._log(f"[round {result.rounds}] could not clear the camera's view: {err}")
             answer = self._ask_vision(result.rounds)
             if answer is not None and answer.finished:
                 result.finished = True

@@ -139,12 +139,62 @@ class ManagedProcess:
         return self._proc.returncode
 
 
+class RosCore:
+    """The master (rosmaster --core) and the /rosout aggregator (scripts/rosout_node), started
+    together; the roscore of ROS 1 without its C++ rosout, which listens on every interface."""
+
+    def __init__(self, master: ManagedProcess, rosout: ManagedProcess) -> None:
+        self.master = master
+        self.rosout = rosout
+
+    @property
+    def pid(self) -> int | None:
+        return self.master.pid
+
+    def running(self) -> bool:
+        return self.master.running() and self.rosout.running()
+
+    @property
+    def name(self) -> str:
+        return "roscore"
+
+    @property
+    def returncode(self) -> int | None:
+        return self.master.returncode
+
+    def log(self, n_chars: int = 4000) -> str:
+        return self.master.log(n_chars) + "\n" + self.rosout.log(n_chars)
+
+    def stop(self, timeout_s: float = 10.0) -> int | None:
+        self.rosout.stop(timeout_s)
+        return self.master.stop(timeout_s)
+
+
 def start_roscore(port: int, env: Mapping[str, str], log_path: Path,
-                  timeout_s: float = 20.0) -> ManagedProcess:
-    """Start `roscore -p PORT` and wait until the master answers and /rosout listens."""
+                  timeout_s: float = 20.0) -> RosCore:
+    """Start a master on `port` and the /rosout aggregator; wait until /rosout listens.
+
+    Like `roscore -p PORT`, with the master's sockets (rosmaster is rospy-based) and rosout's
+    bound to loopback when ROS_HOSTNAME is localhost. Logs go to `log_path` (master) and
+    `log_path` with a .rosout suffix (aggregator)."""
+    import sys
+
     uri = f"http://{env.get('ROS_HOSTNAME') or 'localhost'}:{port}"
     env = dict(env, ROS_MASTER_URI=uri)
-    core = ManagedProcess(["roscore", "-p", str(port)], env, log_path, name="roscore").start()
+    log_path = Path(log_path)
+    master = ManagedProcess(["rosmaster", "--core", "-p", str(port), "-w", "3"], env, log_path,
+                            name="rosmaster").start()
+    rosout_script = Path(__file__).resolve().parents[3] / "scripts" / "rosout_node"
+    rosout_log = log_path.with_suffix(".rosout.log")
+    try:
+        master.wait_until(f"the master at {uri}", lambda: master_is_up(uri), timeout_s)
+        rosgraph.Master(_CALLER_ID, master_uri=uri).setParam("/run_id", f"ur5bs-{port}-{os.getpid()}")
+        rosout = ManagedProcess([sys.executable, str(rosout_script), f"_log_path:={rosout_log}"],
+                                env, rosout_log.with_suffix(".out"), name="rosout").start()
+    except Exception:
+        master.stop()
+        raise
+    core = RosCore(master, rosout)
 
     def ready() -> bool:
         try:
@@ -154,7 +204,7 @@ def start_roscore(port: int, env: Mapping[str, str], log_path: Path,
         return any(topic == "/rosout" for topic, _ in subscribers)
 
     try:
-        core.wait_until(f"the master at {uri}", ready, timeout_s)
+        rosout.wait_until("/rosout", ready, timeout_s)
     except Exception:
         core.stop()
         raise
