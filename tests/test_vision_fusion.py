@@ -217,3 +217,24 @@ def test_box_reaching_above_the_horizon_holds_no_block_and_fails_nothing(scene_f
                                  scene_frame.fy, scene_frame.cx, scene_frame.cy) is None
     result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[sky]))
     assert len(result.blocks) == 4
+
+
+def test_fit_names_a_misclassified_block_when_only_one_class_fits_its_points():
+    # Alone on the table, an X1-Y1-Z2 called X1-Y4-Z2: no well-detected block, no report's
+    # special case; of the 11 classes only X1-Y1-Z2 fits the cluster (footprint and height).
+    lone = [SynthBlock("X1-Y1-Z2", 0.45, 0.50, 0.2)]
+    frame = render(lone, noise_sigma_m=0.002, rng=np.random.default_rng(5))
+    result = _run(frame, OracleDetector(lone, W, H, overrides={0: ("X1-Y4-Z2", 0.9)}))
+    assert result.rule == "special_geometry_class"
+    assert [b.class_name for b in result.blocks] == ["X1-Y1-Z2"]
+    assert _nearest(result.blocks[0], lone)[1] < 0.002
+    # The report's method keeps the report's rules: nothing is returned.
+    assert _run(frame, OracleDetector(lone, W, H, overrides={0: ("X1-Y4-Z2", 0.9)}), "report").blocks == []
+
+
+def test_fit_does_not_name_a_block_whose_footprint_several_classes_share():
+    # An X1-Y2-Z2 called X1-Y4-Z2: X1-Y2-Z2, its CHAMFER and its TWINFILLET all fit its points.
+    lone = [SynthBlock("X1-Y2-Z2", 0.45, 0.50, 0.2)]
+    frame = render(lone, noise_sigma_m=0.002, rng=np.random.default_rng(6))
+    result = _run(frame, OracleDetector(lone, W, H, overrides={0: ("X1-Y4-Z2", 0.9)}))
+    assert result.blocks == [] and result.rule == "none" and not result.finished

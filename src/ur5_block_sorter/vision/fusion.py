@@ -16,7 +16,9 @@
    (2) a linked block of too low confidence whose two sides match, and, for the footprint fit
    only, (3) a confident block whose points fit its class's rectangle well without showing all
    of it (added here: without it a block whose sloped top hides its far end from the camera
-   would never be returned). The first that qualifies is returned alone.
+   would never be returned). The first that qualifies is returned alone. After these, the
+   footprint-fit pipeline has one more: a block whose detected class contradicts its points
+   while exactly one class fits them is returned with that class (see pipeline).
 The z of every returned block comes from its class name (`rest_centre_z_m`).
 """
 from __future__ import annotations

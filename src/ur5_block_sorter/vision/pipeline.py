@@ -28,6 +28,8 @@ METHODS: tuple[str, ...] = ("fit", "report")
 #: range (metres). Measured on rendered scenes: -1.2 to +4.9 mm (studs 4 mm; TWINFILLET has no
 #: studs) at depth noise 2 and 7 mm; Z1 and Z2 differ by 19 mm.
 HEIGHT_TOL_M: tuple[float, float] = (-0.007, 0.010)
+#: A plausible fit (special case 3) shows at least this share of its class's length.
+PLAUSIBLE_MIN_LENGTH_SHARE: float = 0.6
 
 
 class DetectorLike(Protocol):
@@ -159,6 +161,8 @@ class VisionPipeline:
             info.candidate = cand
             candidates.append(cand)
         chosen, rule = fusion.select_blocks(candidates, cfg.fusion)
+        if not chosen and cfg.method == "fit":
+            chosen, rule = self._named_by_geometry(candidates, infos)
         blocks = []
         for cand in chosen:
             cls = block_classes.block_class(cand.class_name)
@@ -198,6 +202,11 @@ class VisionPipeline:
             cls = block_classes.block_class(det.class_name)
         except ValueError:
             return fusion.Candidate(k, link, None, 0.0, None, None, False, False, vertex_x)
+        return self._measure(k, info, link, cls, float(det.confidence), vertex_x)
+
+    def _measure(self, k: int, info: ClusterInfo, link: fusion.Link, cls: block_classes.BlockClass,
+                 confidence: float, vertex_x: float) -> fusion.Candidate:
+        """The cluster measured as a block of class `cls` (pose, sides, height)."""
         tol = self.config.fusion.side_tol_m
         centre = yaw = None
         sides_ok = one_side = plausible = False
@@ -224,7 +233,12 @@ class VisionPipeline:
                 v = info.vertex
                 sides_ok = fit.sides_match(cls.length_m, cls.width_m, tol) or (
                     v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol))
+                # Plausible: the points sit on the class's rectangle, span its width and most
+                # of its length (a sloped top hides only the far end); a small block inside a
+                # long class's rectangle is not plausible.
                 plausible = (fit.extents_m[0] <= cls.length_m + tol and fit.extents_m[1] <= cls.width_m + tol
+                             and fit.extents_m[1] >= cls.width_m - tol
+                             and fit.extents_m[0] >= PLAUSIBLE_MIN_LENGTH_SHARE * cls.length_m
                              and fit.rms_m <= 0.0025 and fit.inside_share >= 0.8)
                 # The height is a dimension of the class too: the cluster's top (95th percentile
                 # of z; studs included) must stand at the class's body height. This rejects a
@@ -233,6 +247,28 @@ class VisionPipeline:
                 top = np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M - cls.height_m
                 tall = HEIGHT_TOL_M[0] <= top <= HEIGHT_TOL_M[1]
                 sides_ok, plausible = sides_ok and tall, plausible and tall
-        return fusion.Candidate(k, link, cls.name, float(det.confidence),
+        return fusion.Candidate(k, link, cls.name, confidence,
                                 None if centre is None else np.asarray(centre), yaw, sides_ok,
                                 one_side, vertex_x, plausible)
+
+    def _named_by_geometry(self, candidates: Sequence[fusion.Candidate],
+                           infos: Sequence[ClusterInfo]) -> tuple[list[fusion.Candidate], str]:
+        """A special case added here, for the footprint fit only, after the report's: a block in
+        exactly one box whose detected class contradicts its points, while exactly one of the 11
+        classes fits them (footprint and height), is returned with that class, nearest the
+        camera first. The cloud then names the block where the detector is wrong; classes that
+        share a footprint and height (plain, CHAMFER and FILLET tops) are never named this way,
+        since more than one class fits them."""
+        for cand in sorted(candidates, key=lambda c: c.vertex_x_m):
+            if cand.link.status != "linked" or cand.sides_ok:
+                continue
+            info = infos[cand.cluster_index]
+            fitting = []
+            for cls in block_classes.BLOCK_CLASSES:
+                trial = self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
+                                      cand.vertex_x_m)
+                if trial.sides_ok and trial.centre_xy is not None:
+                    fitting.append(trial)
+            if len(fitting) == 1:
+                return fitting, "special_geometry_class"
+        return [], "none"
