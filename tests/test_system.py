@@ -56,9 +56,17 @@ def system(ros_master, tmp_path_factory):
         sys_.stop()
 
 
+# These tests are about the cascade (rounds, restarts, a lost block), not about telling a
+# CHAMFER from a plain block of the same size: their scenes use classes whose footprints and
+# heights differ, so that what they check does not hang on the detector's hardest calls.
+# bench/e2e_bench.py measures random scenes of all 11 classes.
+DISTINCT_CLASSES = ("X1-Y4-Z2", "X2-Y2-Z2", "X1-Y2-Z1", "X1-Y1-Z2", "X1-Y3-Z2")
+
+
 def reset_scene(rospy, seed: int, n_blocks: int) -> None:
     from ur5_block_sorter.srv import SimReset
-    res = rospy.ServiceProxy("/sim/reset", SimReset)(seed=seed, n_blocks=n_blocks, classes=[])
+    classes = list(DISTINCT_CLASSES[seed % len(DISTINCT_CLASSES):] + DISTINCT_CLASSES)[:n_blocks]
+    res = rospy.ServiceProxy("/sim/reset", SimReset)(seed=seed, n_blocks=n_blocks, classes=classes)
     assert res.ok, res.message
 
 
