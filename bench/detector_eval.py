@@ -12,7 +12,8 @@ full image (boxes in full-image pixels).
 Figures: COCO-style mAP@0.5 and mAP@0.5:0.95 (101-point interpolation), AP per class; class
 accuracy of the detections with confidence >= 0.65 (the report's threshold) matched to a
 ground-truth box at IoU >= 0.5 (class-agnostic, best confidence first); recall at that
-threshold; median time of one predict() call (crop, network, NMS) at the default confidence.
+threshold; median time of one predict() call (crop, network, NMS) at the default confidence,
+timed over the rendered images after the simulation is closed.
 Writes confusion_matrix.png (rows: true class, normalised) and precision_confidence.png to
 --out (default bench/out/). Last line: one JSON object.
 """
@@ -125,7 +126,8 @@ def main(argv: list[str] | None = None) -> int:
     ev = DetectionEvaluator(len(CLASS_NAMES))
     nc = len(CLASS_NAMES)
     conf = np.zeros((nc + 1, nc + 1), np.int64)
-    times = []
+    times: list[float] = []
+    images: list[np.ndarray] = []
     n_gt = n_matched = n_correct = 0
     try:
         for k, s in enumerate(seeds):
@@ -136,9 +138,7 @@ def main(argv: list[str] | None = None) -> int:
             ps = np.array([d.confidence for d in dets])
             pcl = np.array([CLASS_NAMES.index(d.class_name) for d in dets], int)
             ev.add(pb, ps, pcl, gt_b, gt_c)
-            t0 = time.perf_counter()
-            det.predict(scene.rgb)
-            times.append(1000 * (time.perf_counter() - t0))
+            images.append(scene.rgb)
             hi = ps >= CONF_REPORT
             pairs = match_agnostic(pb[hi], gt_b)
             n_gt += len(gt_b)
@@ -160,6 +160,11 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{k + 1}/{len(seeds)} scenes", file=sys.stderr, flush=True)
     finally:
         world.close()
+    # Timing apart from rendering: the software renderer's threads would otherwise compete.
+    for img in images:
+        t0 = time.perf_counter()
+        det.predict(img)
+        times.append(1000 * (time.perf_counter() - t0))
     summary = ev.summary()
     thr = np.linspace(0, 1, 101)
     pc_class, pc_all = ev.precision_confidence(thr)
