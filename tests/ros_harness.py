@@ -58,6 +58,28 @@ class NodeProcess(ManagedProcess):
                          cwd=REPO_ROOT)
         self.master_uri = self.env["ROS_MASTER_URI"]
 
+    def ros_name(self) -> str:
+        """The node's name: its __name:= remap, else the executable's stem (sim_node ...)."""
+        for arg in self.argv:
+            if arg.startswith("__name:="):
+                return "/" + arg.split(":=", 1)[1].lstrip("/")
+        exe = self.argv[1] if len(self.argv) > 1 and self.argv[0] == sys.executable else self.argv[0]
+        return "/" + Path(exe).stem
+
+    def start(self) -> "NodeProcess":
+        """Start the node after removing private parameters an earlier node of the same name
+        left on the master (rospy sets them from _name:=value and never removes them: a test's
+        _image_width:=320 would otherwise reach the next test's node)."""
+        import rosgraph
+        master = rosgraph.Master("/ur5bs_harness", master_uri=self.master_uri)
+        try:
+            if master.hasParam(self.ros_name()):
+                master.deleteParam(self.ros_name())
+        except OSError:
+            pass  # no master yet: nothing can have leaked
+        super().start()
+        return self
+
     def wait_for_service(self, service: str, timeout_s: float = 30.0) -> "NodeProcess":
         """Block until `service` is registered with the master and answers a probe."""
         self.wait_until(f"service {service}", lambda: service_is_up(self.master_uri, service),

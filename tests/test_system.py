@@ -34,6 +34,7 @@ class System:
         rosgraph.Master("/pytest_system", master_uri=master.uri).setParam("/use_sim_time", True)
 
     def start(self, name: str, *params: str) -> NodeProcess:
+        params = (f"__name:=system_test_{name}",) + params
         node = NodeProcess(python_node(script(name), *params), self.master.env,
                            self.log_dir / f"{name}-{len(self.nodes)}.log", name=name).start()
         self.nodes[name] = node
