@@ -16,8 +16,7 @@ import pytest
 import rosgraph
 
 from ros_harness import REPO_ROOT, NodeProcess, RosMaster, python_node, script
-from ur5_block_sorter.evaluation import TruePose, judge_block
-from ur5_block_sorter.frames import quaternion_to_yaw
+from ur5_block_sorter.evaluation import TruePose, judge_block, true_poses
 
 pytestmark = pytest.mark.timeout(600)
 
@@ -74,10 +73,7 @@ def reset_scene(rospy, seed: int, n_blocks: int) -> None:
 def ground_truth(rospy) -> list[TruePose]:
     from ur5_block_sorter.srv import SimGroundTruth
     res = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)()
-    return [TruePose(n, (p.position.x, p.position.y, p.position.z),
-                     quaternion_to_yaw(p.orientation.x, p.orientation.y, p.orientation.z,
-                                       p.orientation.w))
-            for n, p in zip(res.class_names, res.poses)]
+    return true_poses(res.class_names, res.poses)
 
 
 def start_client(system: System, tmp_path: Path, *params: str) -> tuple[NodeProcess, Path]:

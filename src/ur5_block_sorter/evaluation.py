@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 from ur5_block_sorter.block_classes import SLOT_YAW_RAD, block_class
+from ur5_block_sorter.frames import quaternion_to_yaw
 
 SLOT_TOLERANCE_M: float = 0.01
 YAW_TOLERANCE_RAD: float = math.radians(5.0)
@@ -24,6 +25,15 @@ class TruePose:
     class_name: str
     position_m: tuple[float, float, float]
     yaw_rad: float
+
+
+def true_poses(class_names: Sequence[str], poses: Sequence[Any]) -> list[TruePose]:
+    """TruePoses from the fields of a /sim/ground_truth answer (geometry_msgs/Pose-like
+    objects: .position.x/y/z, .orientation.x/y/z/w)."""
+    return [TruePose(name, (p.position.x, p.position.y, p.position.z),
+                     quaternion_to_yaw(p.orientation.x, p.orientation.y, p.orientation.z,
+                                       p.orientation.w))
+            for name, p in zip(class_names, poses)]
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ import os
 import signal
 import socket
 import subprocess
+import sys
 import time
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
@@ -147,24 +148,6 @@ class RosCore:
         self.master = master
         self.rosout = rosout
 
-    @property
-    def pid(self) -> int | None:
-        return self.master.pid
-
-    def running(self) -> bool:
-        return self.master.running() and self.rosout.running()
-
-    @property
-    def name(self) -> str:
-        return "roscore"
-
-    @property
-    def returncode(self) -> int | None:
-        return self.master.returncode
-
-    def log(self, n_chars: int = 4000) -> str:
-        return self.master.log(n_chars) + "\n" + self.rosout.log(n_chars)
-
     def stop(self, timeout_s: float = 10.0) -> int | None:
         self.rosout.stop(timeout_s)
         return self.master.stop(timeout_s)
@@ -177,8 +160,6 @@ def start_roscore(port: int, env: Mapping[str, str], log_path: Path,
     Like `roscore -p PORT`, with the master's sockets (rosmaster is rospy-based) and rosout's
     bound to loopback when ROS_HOSTNAME is localhost. Logs go to `log_path` (master) and
     `log_path` with a .rosout suffix (aggregator)."""
-    import sys
-
     uri = f"http://{env.get('ROS_HOSTNAME') or 'localhost'}:{port}"
     env = dict(env, ROS_MASTER_URI=uri)
     log_path = Path(log_path)
