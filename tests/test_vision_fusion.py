@@ -87,8 +87,8 @@ def scene_frame():
     return render(SCENE, noise_sigma_m=0.002, rng=np.random.default_rng(21))
 
 
-def _run(frame, detector, method="fit"):
-    pipe = VisionPipeline(detector, PipelineConfig(method=method))
+def _run(frame, detector, method="fit", **config):
+    pipe = VisionPipeline(detector, PipelineConfig(method=method, **config))
     try:
         return pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
     finally:
@@ -140,11 +140,23 @@ def test_fit_resolves_two_boxes_when_one_class_fits_the_footprint(scene_frame):
 
 
 def test_fit_holds_back_when_two_fitting_boxes_disagree_on_the_class(scene_frame):
-    # A CHAMFER box has the footprint of block 0 (X1-Y2-Z2) and covers it too: which is right?
-    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[_loose_box(scene_frame, "X1-Y2-Z2-CHAMFER")]))
+    # A CHAMFER box has the footprint and height of block 0 (X1-Y2-Z2) and covers it too: with
+    # the top's shape left out of the check, both classes fit its points. Which is right?
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[_loose_box(scene_frame, "X1-Y2-Z2-CHAMFER")]),
+                  top_shape_check=False)
     statuses = {_nearest_cluster(c, SCENE): c.candidate.link.status for c in result.clusters}
     assert statuses[0] == "ambiguous"
     assert all(_nearest(b, SCENE)[0] is not SCENE[0] for b in result.blocks)
+
+
+def test_top_shape_resolves_two_boxes_of_one_footprint(scene_frame):
+    # The same two boxes with the top checked: block 0's flat top (no low end) fits only the
+    # X1-Y2-Z2 box, so the block is returned with that class.
+    result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[_loose_box(scene_frame, "X1-Y2-Z2-CHAMFER")]))
+    statuses = {_nearest_cluster(c, SCENE): c.candidate.link.status for c in result.clusters}
+    assert statuses[0] == "resolved"
+    (est,) = [b for b in result.blocks if _nearest(b, SCENE)[0] is SCENE[0]]
+    assert est.class_name == "X1-Y2-Z2" and _nearest(est, SCENE)[1] < 0.002
 
 
 def _nearest_cluster(info, blocks) -> int:
@@ -233,8 +245,38 @@ def test_fit_names_a_misclassified_block_when_only_one_class_fits_its_points():
 
 
 def test_fit_does_not_name_a_block_whose_footprint_several_classes_share():
-    # An X1-Y2-Z2 called X1-Y4-Z2: X1-Y2-Z2, its CHAMFER and its TWINFILLET all fit its points.
+    # An X1-Y2-Z2 called X1-Y4-Z2, the top's shape left out: X1-Y2-Z2, its CHAMFER and its
+    # TWINFILLET all fit its points, so the cloud cannot name it.
     lone = [SynthBlock("X1-Y2-Z2", 0.45, 0.50, 0.2)]
     frame = render(lone, noise_sigma_m=0.002, rng=np.random.default_rng(6))
-    result = _run(frame, OracleDetector(lone, W, H, overrides={0: ("X1-Y4-Z2", 0.9)}))
+    result = _run(frame, OracleDetector(lone, W, H, overrides={0: ("X1-Y4-Z2", 0.9)}), top_shape_check=False)
     assert result.blocks == [] and result.rule == "none" and not result.finished
+
+
+@pytest.mark.parametrize("true_name, called, yaw", [
+    ("X1-Y2-Z2-CHAMFER", "X1-Y2-Z2", 0.3),           # slope towards +x: away from the camera
+    ("X1-Y2-Z2-CHAMFER", "X1-Y2-Z2", 0.3 + math.pi),  # slope towards the camera
+    ("X1-Y2-Z2", "X1-Y2-Z2-CHAMFER", 1.2),
+    ("X1-Y2-Z2-TWINFILLET", "X1-Y2-Z2-CHAMFER", -0.7),
+    ("X1-Y2-Z2-CHAMFER", "X1-Y2-Z2-TWINFILLET", 2.0),
+    ("X1-Y3-Z2-FILLET", "X1-Y3-Z2", 0.1),
+    ("X1-Y3-Z2", "X1-Y3-Z2-FILLET", 0.8),
+    ("X2-Y2-Z2-FILLET", "X2-Y2-Z2", 1.9),
+    ("X2-Y2-Z2", "X2-Y2-Z2-FILLET", 0.4),
+])
+def test_top_shape_renames_a_block_the_detector_calls_by_its_sibling(true_name, called, yaw):
+    # Same footprint and height, another top: the detected class fails the measurement (its
+    # low ends), the one sibling whose top the points show names the block, well detected.
+    lone = [SynthBlock(true_name, 0.55, 0.45, yaw)]
+    frame = render(lone, noise_sigma_m=0.002, rng=np.random.default_rng(7))
+    result = _run(frame, OracleDetector(lone, W, H, overrides={0: (called, 0.9)}))
+    assert result.rule == "well_detected"
+    assert [b.class_name for b in result.blocks] == [true_name]
+    assert result.clusters[0].candidate.renamed_from == called
+    assert _nearest(result.blocks[0], lone)[1] < 0.003
+    # Without the top check the detector's class stands.
+    assert [b.class_name for b in _run(frame, OracleDetector(lone, W, H, overrides={0: (called, 0.9)}),
+                                       top_shape_check=False).blocks] == [called]
+    truthful = _run(frame, OracleDetector(lone, W, H))
+    assert [b.class_name for b in truthful.blocks] == [true_name]
+    assert truthful.clusters[0].candidate.renamed_from is None

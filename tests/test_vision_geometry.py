@@ -115,12 +115,18 @@ def test_stray_points_add_no_block():
         assert len(clusters) == 2, source
 
 
+#: Gap between two blocks' half lengths along their centre line, as the simulation's spawner
+#: prefers (SimConfig.min_gap_m): at 7 mm of depth noise two blocks much
+#: closer than that can merge into one cluster (which vision then holds back, unclassified).
+SCENE_GAP_M = 0.03
+
+
 def _random_scene(rng: np.random.Generator, n: int = 8) -> list[SynthBlock]:
     blocks: list[SynthBlock] = []
     while len(blocks) < n:
         cls = block_classes.BLOCK_CLASSES[int(rng.integers(11))]
         cand = SynthBlock(cls.name, rng.uniform(0.08, 0.92), rng.uniform(0.22, 0.72), rng.uniform(-math.pi, math.pi))
-        if all(math.hypot(cand.x_m - o.x_m, cand.y_m - o.y_m) > (cls.length_m + o.cls.length_m) / 2 + 0.015
+        if all(math.hypot(cand.x_m - o.x_m, cand.y_m - o.y_m) > (cls.length_m + o.cls.length_m) / 2 + SCENE_GAP_M
                for o in blocks):
             blocks.append(cand)
     return blocks

@@ -5,17 +5,9 @@ side (length L = ny * 0.031 m), local y along the short side (width W = nx * 0.0
 the body spans z in [-H/2, H/2] with H = nz * 0.019 m and the studs (STUD_HEIGHT_M tall)
 stand on the flat parts of the top.
 
-The top shapes (profile z_top(x) along the long side, extruded across the width):
-- STUDS: flat, one stud per footprint unit.
-- CHAMFER: the first unit (x < 0 side) flat with its studs, the rest a straight slope down
-  to 25 % of the body height at the far end.
-- FILLET: the first unit flat with its studs, the rest a convex quarter-ellipse down to 25 %
-  of the body height.
-- TWINFILLET: no studs; a narrow flat ridge in the middle and a convex quarter-ellipse on
-  each side down to 25 % of the body height.
-
-Every body profile is convex, so the collision mesh (body without studs) is used by PyBullet
-as its own convex hull. Plain blocks collide as a box.
+The top shapes (profile z_top(x) along the long side, extruded across the width) are defined
+in ur5_block_sorter.block_shapes. Every body profile is convex, so the collision mesh (body
+without studs) is used by PyBullet as its own convex hull. Plain blocks collide as a box.
 
 Run `python -m ur5_block_sorter.sim.block_models` to regenerate (deterministic output).
 """
@@ -28,41 +20,12 @@ import numpy as np
 
 from ur5_block_sorter.block_classes import (BLOCK_CLASSES, STUD_HEIGHT_M, UNIT_XY_M,
                                             BlockClass)
+from ur5_block_sorter.block_shapes import CURVE_SEGMENTS, LOW_END_FRACTION, RIDGE_HALF_M, top_profile  # noqa: F401
 from ur5_block_sorter.sim import paths
 
 DENSITY_KG_M3: float = 450.0     # hollow ABS brick: plausible masses of 15-70 g
 STUD_RADIUS_M: float = 0.3 * UNIT_XY_M
 STUD_SEGMENTS: int = 20
-CURVE_SEGMENTS: int = 10
-LOW_END_FRACTION: float = 0.25   # height of a sloped end, fraction of the body height
-RIDGE_HALF_M: float = 0.1 * UNIT_XY_M
-
-
-def top_profile(cls: BlockClass) -> tuple[np.ndarray, list[tuple[float, float]]]:
-    """(points (k, 2) of the top profile (x, z) from x = -L/2 to +L/2, stud x-ranges).
-
-    The stud ranges are the x intervals of the flat top that carry studs."""
-    L, H = cls.length_m, cls.height_m
-    top, low = H / 2, -H / 2 + LOW_END_FRACTION * H
-    if cls.top == "STUDS":
-        return np.array([[-L / 2, top], [L / 2, top]]), [(-L / 2, L / 2)]
-    if cls.top == "CHAMFER":
-        x0 = -L / 2 + UNIT_XY_M
-        return np.array([[-L / 2, top], [x0, top], [L / 2, low]]), [(-L / 2, x0)]
-    if cls.top == "FILLET":
-        x0 = -L / 2 + UNIT_XY_M
-        t = np.linspace(0.0, math.pi / 2, CURVE_SEGMENTS + 1)
-        xs = x0 + (L / 2 - x0) * np.sin(t)
-        zs = low + (top - low) * np.cos(t)
-        pts = np.vstack([[[-L / 2, top]], np.column_stack([xs, zs])])
-        return pts, [(-L / 2, x0)]
-    if cls.top == "TWINFILLET":
-        t = np.linspace(0.0, math.pi / 2, CURVE_SEGMENTS + 1)
-        span = L / 2 - RIDGE_HALF_M
-        right = np.column_stack([RIDGE_HALF_M + span * np.sin(t), low + (top - low) * np.cos(t)])
-        left = right[::-1] * np.array([-1.0, 1.0])
-        return np.vstack([left, right]), []
-    raise ValueError(f"unknown top shape {cls.top!r}")
 
 
 class _Mesh:

@@ -18,7 +18,9 @@
    of it (added here: without it a block whose sloped top hides its far end from the camera
    would never be returned). The first that qualifies is returned alone. After these, the
    footprint-fit pipeline has one more: a block whose detected class contradicts its points
-   while exactly one class fits them is returned with that class (see pipeline).
+   while exactly one class fits them is returned with that class (see pipeline). (Before all
+   this, the footprint-fit pipeline renames a block whose box names a class of the right
+   footprint and height but the wrong top, when one sibling's top fits: see pipeline.)
 The z of every returned block comes from its class name (`rest_centre_z_m`).
 """
 from __future__ import annotations
@@ -117,7 +119,9 @@ class Candidate:
     length matched one of the class's sides (the pose then comes from the special case 1);
     vertex_x_m: world x of the vertex nearest the camera; plausible: (footprint fit only) the
     points sit well on the class's rectangle and nothing of them exceeds it, though they do not
-    show all of it (a sloped top hides its far end at the far edge of the table)."""
+    show all of it (a sloped top hides its far end at the far edge of the table);
+    renamed_from: (footprint fit only) the detector's class when the shape of the top named
+    another class of the same footprint and height (see pipeline)."""
 
     cluster_index: int
     link: Link
@@ -129,6 +133,7 @@ class Candidate:
     one_side: bool
     vertex_x_m: float
     plausible: bool = False
+    renamed_from: str | None = None  # the detector's class, when the top's shape named a sibling
 
 
 def select_blocks(candidates: Sequence[Candidate], config: FusionConfig = FusionConfig()

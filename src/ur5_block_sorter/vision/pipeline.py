@@ -7,7 +7,10 @@ cloud takes about twice the detector's time). Two estimators, same clustering/fu
 - "fit" (default): DBSCAN of all the points above the table (side faces, tops, studs), the
   class's footprint fitted to all of them (`footprint_fit`); its pose needs no special case for a
   single visible side (the top face shows the other dimension), so a well-fitted block whose
-  points span its class's size is well detected whichever sides the camera sees.
+  points span its class's size is well detected whichever sides the camera sees. Its class
+  must match the cluster's height and, where classes share footprint and height, the shape
+  of its top (`top_shape`); a box whose class fails only there names the block by the one
+  sibling class (same footprint and height) whose top the points show.
 No rospy here: `scripts/vision_node` wires it.
 """
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 
 from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.vision import cloud as cloud_mod
-from ur5_block_sorter.vision import clustering, footprint_fit, fusion, vertices
+from ur5_block_sorter.vision import clustering, footprint_fit, fusion, top_shape, vertices
 
 METHODS: tuple[str, ...] = ("fit", "report")
 #: The 95th percentile of a cluster's z minus (table + the class's body height) must lie in this
@@ -49,6 +52,9 @@ class PipelineConfig:
     fusion: fusion.FusionConfig = fusion.FusionConfig()
     line_tol_m: float = 0.006
     min_accuracy: float = 0.8  # report method: least vertex "accuracy" of a well-detected block
+    #: footprint fit: the top's shape (which ends are low, `top_shape`) is a dimension of the
+    #: class too, for the classes that share footprint and height with another class
+    top_shape_check: bool = True
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -202,7 +208,29 @@ class VisionPipeline:
             cls = block_classes.block_class(det.class_name)
         except ValueError:
             return fusion.Candidate(k, link, None, 0.0, None, None, False, False, vertex_x)
-        return self._measure(k, info, link, cls, float(det.confidence), vertex_x)
+        cand = self._measure(k, info, link, cls, float(det.confidence), vertex_x)
+        if cand.sides_ok or cand.plausible or self.config.method != "fit" or not self.config.top_shape_check:
+            return cand
+        return self._sibling_by_top(k, info, link, cls, float(det.confidence), vertex_x) or cand
+
+    def _sibling_by_top(self, k: int, info: ClusterInfo, link: fusion.Link, cls: block_classes.BlockClass,
+                        confidence: float, vertex_x: float) -> fusion.Candidate | None:
+        """The detector's worst confusions are among classes of one footprint and height that
+        differ by their top (plain, CHAMFER, FILLET, TWINFILLET). When the detected class fails
+        its measurement, the one sibling (same footprint and height, another top) that passes it
+        names the block: the box vouches for the footprint, the cloud for the top. None when no
+        sibling or more than one passes."""
+        passing = []
+        for other in block_classes.BLOCK_CLASSES:
+            if other.name == cls.name or (other.nx, other.ny, other.nz) != (cls.nx, cls.ny, cls.nz):
+                continue
+            trial = self._measure(k, info, link, other, confidence, vertex_x)
+            if trial.sides_ok or trial.plausible:
+                passing.append(trial)
+        if len(passing) != 1:
+            return None
+        passing[0].renamed_from = cls.name
+        return passing[0]
 
     def _measure(self, k: int, info: ClusterInfo, link: fusion.Link, cls: block_classes.BlockClass,
                  confidence: float, vertex_x: float) -> fusion.Candidate:
@@ -246,7 +274,11 @@ class VisionPipeline:
                 # called Z2 (or the reverse) by the detector.
                 top = np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M - cls.height_m
                 tall = HEIGHT_TOL_M[0] <= top <= HEIGHT_TOL_M[1]
-                sides_ok, plausible = sides_ok and tall, plausible and tall
+                # The shape of the top: a CHAMFER called X1-Y2-Z2 (or the reverse) by the
+                # detector has the right footprint and height, but not the right ends.
+                shape_ok = (not self.config.top_shape_check
+                            or top_shape.top_matches(info.points, fit.centre_xy, fit.yaw_rad, cls))
+                sides_ok, plausible = sides_ok and tall and shape_ok, plausible and tall and shape_ok
         return fusion.Candidate(k, link, cls.name, confidence,
                                 None if centre is None else np.asarray(centre), yaw, sides_ok,
                                 one_side, vertex_x, plausible)
@@ -256,9 +288,9 @@ class VisionPipeline:
         """A special case added here, for the footprint fit only, after the report's: a block in
         exactly one box whose detected class contradicts its points, while exactly one of the 11
         classes fits them (footprint and height), is returned with that class, nearest the
-        camera first. The cloud then names the block where the detector is wrong; classes that
-        share a footprint and height (plain, CHAMFER and FILLET tops) are never named this way,
-        since more than one class fits them."""
+        camera first. The cloud then names the block where the detector is wrong: its footprint,
+        height and the shape of its top (`top_shape`) single out one class; with the top check
+        off, classes that share a footprint and height are never named this way."""
         for cand in sorted(candidates, key=lambda c: c.vertex_x_m):
             if cand.link.status != "linked" or cand.sides_ok:
                 continue

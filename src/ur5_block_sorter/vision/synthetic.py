@@ -2,10 +2,10 @@
 
 A small ray caster for tests and quick benchmarks that need neither PyBullet nor the detector:
 every pixel's ray (pinhole, camera optical frame x right, y down, z forward) is intersected with
-the table top (z = 0.87, slab x in [0, 1], y in [0, 0.8]) and with upright boxes (footprint
-length x width, body height, studs ignored). The hit point is expressed in the camera frame and
-depth noise is added the way a stereo camera has it: Gaussian on the optical-frame depth z, the
-point moved along its ray. Pixels whose ray hits nothing are NaN, as in the simulation.
+the table top (z = 0.87, slab x in [0, 1], y in [0, 0.8]) and with upright blocks (footprint
+length x width, body height, the top's shape of block_shapes; studs ignored). The hit point
+is expressed in the camera frame and depth noise is added the way a stereo camera has it:
+Gaussian on the optical-frame depth z, the point moved along its ray. Pixels whose ray hits nothing are NaN, as in the simulation.
 """
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ur5_block_sorter import block_classes, frames, world
+from ur5_block_sorter.block_shapes import top_profile
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,22 @@ class SynthFrame:
     fy: float
     cx: float
     cy: float
+
+
+def body_planes(cls: block_classes.BlockClass) -> tuple[np.ndarray, np.ndarray]:
+    """The body of a class (studs left out) as a convex polyhedron in the block frame: outward
+    unit normals (k, 3) and offsets (k,), inside where normals @ p <= offsets. The four sides,
+    the bottom and one plane per segment of the top profile (block_shapes.top_profile)."""
+    half_l, half_w, half_h = cls.length_m / 2, cls.width_m / 2, cls.height_m / 2
+    normals = [(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0)]
+    offsets = [half_l, half_l, half_w, half_w, half_h]
+    profile, _ = top_profile(cls)
+    for (x0, z0), (x1, z1) in zip(profile[:-1], profile[1:]):
+        n = np.array([-(z1 - z0), 0.0, x1 - x0])
+        n /= np.linalg.norm(n)
+        normals.append(tuple(n))
+        offsets.append(float(n @ np.array([x0, 0.0, z0])))
+    return np.array(normals), np.array(offsets)
 
 
 def intrinsics(width: int, height: int) -> tuple[float, float, float, float]:
@@ -106,12 +123,16 @@ def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
         centre = np.array([block.x_m, block.y_m, z_top + c.height_m / 2])
         o_local = rot_t @ (origin - centre)
         d_local = dirs @ rot_t.T
-        half = np.array([c.length_m / 2, c.width_m / 2, c.height_m / 2])
+        normals, offsets = body_planes(c)
         with np.errstate(divide="ignore", invalid="ignore"):
-            t1 = (-half - o_local) / d_local
-            t2 = (half - o_local) / d_local
-        t_near = np.nanmax(np.minimum(t1, t2), axis=1)
-        t_far = np.nanmin(np.maximum(t1, t2), axis=1)
+            denom = d_local @ normals.T                       # (n, planes)
+            t_plane = (offsets[None, :] - o_local @ normals.T) / denom
+        entering, exiting = denom < 0, denom > 0
+        t_near = np.max(np.where(entering, t_plane, -np.inf), axis=1)
+        t_far = np.min(np.where(exiting, t_plane, np.inf), axis=1)
+        # a ray parallel to a plane and outside it misses the body
+        outside = np.any((denom == 0) & (o_local @ normals.T > offsets[None, :]), axis=1)
+        t_far[outside] = -np.inf
         hit = (t_near <= t_far) & (t_near > 0) & (t_near < best_t)
         best_t[hit] = t_near[hit]
         seg[hit] = index
