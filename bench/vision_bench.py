@@ -190,7 +190,7 @@ def main() -> None:
     p.add_argument("--scenes", type=int, default=10)
     p.add_argument("--blocks", type=int, default=8)
     p.add_argument("--noise", type=float, default=0.002, help="depth noise sigma (m)")
-    p.add_argument("--camera-rate", type=float, default=5.0, help="sim camera rate (Hz, sim time)")
+    p.add_argument("--camera-rate", type=float, default=1.0, help="sim camera rate (Hz, sim time; 1.0 as the system runs it)")
     p.add_argument("--oracle", action="store_true", help="also measure with a perfect detector, in-process")
     p.add_argument("--no-node", action="store_true", help="skip the ROS run (oracle figures only)")
     p.add_argument("--weights", type=Path, default=None, help="detector weights (default: the shipped ones)")

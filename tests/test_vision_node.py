@@ -176,6 +176,35 @@ def test_node_keeps_serving_a_good_frame_after_bad_calls(rospy_node, camera_and_
         time.sleep(0.2)
 
 
+def _camera_subscribers(master_uri: str) -> set[str]:
+    _, subscribers, _ = rosgraph.Master("/pytest_vision", master_uri=master_uri).getSystemState()
+    return {node for topic, nodes in subscribers if topic in (IMAGE_TOPIC, CLOUD_TOPIC) for node in nodes}
+
+
+def test_node_listens_to_the_camera_only_while_a_request_waits(ros_master, rospy_node, camera_and_node, good_frame):
+    # Lazy by default: between requests the camera (the simulation) has no one to render for.
+    camera, _, _ = camera_and_node
+    camera.show(image_msg(good_frame.rgb), cloud_msg(good_frame.points_cam, fields=("rgb",)))
+    assert "/vision_node_fed_by_test" not in _camera_subscribers(ros_master.uri)
+    seen: set[str] = set()
+    stop = threading.Event()
+
+    def watch() -> None:
+        while not stop.is_set():
+            seen.update(_camera_subscribers(ros_master.uri))
+            time.sleep(0.02)
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        with pytest.raises(rospy_node.ServiceException):  # the rgb-only cloud keeps the call short
+            _call(rospy_node)
+    finally:
+        stop.set()
+        watcher.join(timeout=2)
+    assert "/vision_node_fed_by_test" in seen
+    assert "/vision_node_fed_by_test" not in _camera_subscribers(ros_master.uri)
+
+
 def test_rosservice_call_from_the_shell_reports_the_failure(ros_master, camera_and_node):
     camera, _, _ = camera_and_node
     camera.show(None, None)
