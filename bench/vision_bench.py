@@ -64,6 +64,7 @@ class Scores:
         self.truths = 0
         self.false_positives = 0
         self.errors: list[str] = []
+        self.wrong_classes: list[tuple[str, str]] = []  # (true class, returned class)
 
     def add(self, returned: list[tuple[str, float, float, float]],
             truth: list[tuple[str, float, float, float]]) -> None:
@@ -86,6 +87,8 @@ class Scores:
                 if k not in taken:
                     self.recalled += 1
                     taken.add(k)
+            else:
+                self.wrong_classes.append((t[0], name))
 
     def figures(self) -> dict:
         def q(values, p):
@@ -103,6 +106,7 @@ class Scores:
             "false_positives": self.false_positives,
             "blocks_returned": self.returned,
             "blocks_true": self.truths,
+            "wrong_classes": [f"{t} returned as {r}" for t, r in self.wrong_classes],
             **({"errors": self.errors[:5]} if self.errors else {}),
         }
 

@@ -280,3 +280,12 @@ def test_top_shape_renames_a_block_the_detector_calls_by_its_sibling(true_name, 
     truthful = _run(frame, OracleDetector(lone, W, H))
     assert [b.class_name for b in truthful.blocks] == [true_name]
     assert truthful.clusters[0].candidate.renamed_from is None
+
+
+def test_an_unsure_box_is_not_renamed_by_the_top():
+    # Below the report's threshold the box does not vouch for the footprint: no sibling named.
+    lone = [SynthBlock("X1-Y2-Z2-CHAMFER", 0.55, 0.45, 0.3 + math.pi)]
+    frame = render(lone, noise_sigma_m=0.002, rng=np.random.default_rng(7))
+    result = _run(frame, OracleDetector(lone, W, H, overrides={0: ("X1-Y2-Z2", 0.5)}))
+    assert result.clusters[0].candidate.renamed_from is None
+    assert all(b.class_name != "X1-Y2-Z2" for b in result.blocks)

@@ -209,17 +209,19 @@ class VisionPipeline:
         except ValueError:
             return fusion.Candidate(k, link, None, 0.0, None, None, False, False, vertex_x)
         cand = self._measure(k, info, link, cls, float(det.confidence), vertex_x)
-        if cand.sides_ok or cand.plausible or self.config.method != "fit" or not self.config.top_shape_check:
+        if (cand.sides_ok or cand.plausible or self.config.method != "fit" or not self.config.top_shape_check
+                or cand.confidence <= self.config.fusion.confidence_threshold):
             return cand
         return self._sibling_by_top(k, info, link, cls, float(det.confidence), vertex_x) or cand
 
     def _sibling_by_top(self, k: int, info: ClusterInfo, link: fusion.Link, cls: block_classes.BlockClass,
                         confidence: float, vertex_x: float) -> fusion.Candidate | None:
         """The detector's worst confusions are among classes of one footprint and height that
-        differ by their top (plain, CHAMFER, FILLET, TWINFILLET). When the detected class fails
-        its measurement, the one sibling (same footprint and height, another top) that passes it
-        names the block: the box vouches for the footprint, the cloud for the top. None when no
-        sibling or more than one passes."""
+        differ by their top (plain, CHAMFER, FILLET, TWINFILLET). When the class of a confident
+        box (above the report's threshold) fails its measurement, the one sibling (same footprint
+        and height, another top) that passes it names the block: the box vouches for the
+        footprint, the cloud for the top. None when no sibling or more than one passes. (An
+        unsure box does not vouch: a block whose far part is hidden looks like a shorter one.)"""
         passing = []
         for other in block_classes.BLOCK_CLASSES:
             if other.name == cls.name or (other.nx, other.ny, other.nz) != (cls.nx, cls.ny, cls.nz):
