@@ -190,11 +190,12 @@ def test_sim_services_reset_report_and_push_and_a_frame_follows_the_arm_stop(ros
 
 def test_a_new_listener_of_image_and_cloud_gets_a_frame_at_once(rospy_node, start_node):
     # The vision node listens only while a request waits: the next tick of a slow camera rate
-    # (0.2 Hz: 5 s of simulated time) must not be what it waits for.
+    # (0.01 Hz: 100 s of simulated time) must not be what it waits for. (The subscription's own
+    # hand-shake lasts a few tens of ms, a few seconds of simulated time at this idle RTF.)
     rospy = rospy_node
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Image, PointCloud2
-    _start_sim(start_node, "_seed:=0", "_image_width:=320", "_image_height:=180", "_camera_rate:=0.2")
+    _start_sim(start_node, "_seed:=0", "_image_width:=320", "_image_height:=180", "_camera_rate:=0.01")
     clock = Latest(rospy, "/clock", Clock, keep=5)
     try:
         for _ in range(2):  # twice: the second listener comes after the first one left
@@ -204,7 +205,7 @@ def test_a_new_listener_of_image_and_cloud_gets_a_frame_at_once(rospy_node, star
             try:
                 img = images.wait(lambda m: m.header.stamp.to_sec() > t_subscribe, timeout_s=30)
                 cloud = clouds.wait(lambda m: m.header.stamp == img.header.stamp, timeout_s=30)
-                assert cloud.header.stamp.to_sec() - t_subscribe < 2.0
+                assert cloud.header.stamp.to_sec() - t_subscribe < 20.0
             finally:
                 images.close()
                 clouds.close()

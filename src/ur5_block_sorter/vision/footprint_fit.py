@@ -79,7 +79,10 @@ def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndar
 
 
 def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
-                  huber_m: float, iterations: int = 20) -> tuple[np.ndarray, float]:
+                  huber_m: float, iterations: int = 10) -> tuple[np.ndarray, float]:
+    # 10 iterations: the piecewise residuals make the last steps dither by microns rather than
+    # converge; on 10 rendered scenes at depth noise 2 and 7 mm the poses after 10 and after 20
+    # iterations gave the same errors to the micron (vision_bench --oracle), at 2/3 of the time.
     for _ in range(iterations):
         r, jac = _residuals_and_jacobian(params, xy, is_side, half)
         a = np.abs(r)
