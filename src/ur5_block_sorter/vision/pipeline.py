@@ -33,6 +33,14 @@ METHODS: tuple[str, ...] = ("fit", "report")
 HEIGHT_TOL_M: tuple[float, float] = (-0.007, 0.010)
 #: A plausible fit (special case 3) shows at least this share of its class's length.
 PLAUSIBLE_MIN_LENGTH_SHARE: float = 0.6
+#: Footprint fit, low depth noise (the table's measured height noise below
+#: cloud.AUTO_MEDIAN_NOISE_M): the inliers may exceed the class's length or width by at most
+#: this (metres); a shorter extent keeps the general tolerance (a far end can be hidden). On 25
+#: rendered scenes at depth noise 2 mm no rightly classified block exceeded its class by more
+#: than 3.6 mm, while four of six blocks the detector called by a smaller class (a hidden
+#: sloped part: an X2-Y2-Z2-FILLET called X1-Y2-Z2) exceeded it by 5.3-8.2 mm. At 7 mm of noise
+#: both reach 8 mm, and the general tolerance applies.
+OVER_TOL_LOW_NOISE_M: float = 0.005
 
 
 class DetectorLike(Protocol):
@@ -82,6 +90,8 @@ class ClusterInfo:
     vertex: vertices.VertexEstimate | None
     reference_xy: np.ndarray                   # the zed centre used for the box test
     candidate: fusion.Candidate | None = None
+    over_tol_m: float | None = None            # footprint fit: the most the inliers may exceed
+    #                                            the class's sides (None: the side tolerance)
 
 
 @dataclass
@@ -134,6 +144,8 @@ class VisionPipeline:
             base_in_slice = prepared.in_slice[prepared.is_object]
         cluster_cfg = cfg.clusters if cfg.method == "report" else cfg.object_clusters
         cluster_idx = clustering.cluster_xy(base, cluster_cfg)
+        over_tol = (OVER_TOL_LOW_NOISE_M if prepared.table_noise_m < cloud_mod.AUTO_MEDIAN_NOISE_M
+                    else None)
         infos: list[ClusterInfo] = []
         for idx in cluster_idx:
             pts = base[idx]
@@ -150,7 +162,7 @@ class VisionPipeline:
                 ref = vertex.reference_xy
             else:
                 ref = pts[:, :2].mean(axis=0)
-            infos.append(ClusterInfo(pts, spts, vertex, np.asarray(ref)))
+            infos.append(ClusterInfo(pts, spts, vertex, np.asarray(ref), over_tol_m=over_tol))
         t2 = time.perf_counter()
         timings["clusters_ms"] = 1e3 * (t2 - t1)
 
@@ -261,13 +273,14 @@ class VisionPipeline:
                 # The points span the class's size, or the slice's two sides measure it (a
                 # sloped top hides its far end from the camera, its sides still show it).
                 v = info.vertex
-                sides_ok = fit.sides_match(cls.length_m, cls.width_m, tol) or (
-                    v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol))
+                over = tol if info.over_tol_m is None else info.over_tol_m
+                within = (fit.extents_m[0] <= cls.length_m + over and fit.extents_m[1] <= cls.width_m + over)
+                sides_ok = within and (fit.sides_match(cls.length_m, cls.width_m, tol) or (
+                    v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol)))
                 # Plausible: the points sit on the class's rectangle, span its width and most
                 # of its length (a sloped top hides only the far end); a small block inside a
                 # long class's rectangle is not plausible.
-                plausible = (fit.extents_m[0] <= cls.length_m + tol and fit.extents_m[1] <= cls.width_m + tol
-                             and fit.extents_m[1] >= cls.width_m - tol
+                plausible = (within and fit.extents_m[1] >= cls.width_m - tol
                              and fit.extents_m[0] >= PLAUSIBLE_MIN_LENGTH_SHARE * cls.length_m
                              and fit.rms_m <= 0.0025 and fit.inside_share >= 0.8)
                 # The height is a dimension of the class too: the cluster's top (95th percentile
