@@ -135,3 +135,26 @@ def test_arrived_checks_arm_and_fingers():
     assert arrived(target + 0.003, target)
     assert not arrived(np.r_[0.05, np.zeros(5), 0.02, 0.02], target)
     assert not arrived(np.r_[np.zeros(6), 0.03, 0.02], target)
+
+
+def test_arrived_with_velocity_needs_the_arm_to_be_slow():
+    target = np.r_[np.zeros(6), 0.02, 0.02]
+    assert arrived(target, target, velocity=np.zeros(8))
+    moving = np.zeros(8)
+    moving[2] = 0.2       # rad/s: passing through the target, not stopped there
+    assert not arrived(target, target, velocity=moving)
+
+
+def test_camera_view_home_and_a_path_end_above_the_strip_are_clear_a_grasp_is_not():
+    from ur5_block_sorter import world
+    from ur5_block_sorter.client import camera_view
+    from ur5_block_sorter.motion import planning
+    assert camera_view.arm_clear_of_view(world.HOME_Q_RAD)
+    path = planning.plan_for_world_pose(np.array(world.HOME_Q_RAD), np.array([0.03, 0.03]),
+                                        (0.3, 0.5, 0.889), (0, 0, 0, 1), "X1-Y2-Z2")
+    positions = np.asarray(path.positions)
+    assert camera_view.arm_clear_of_view(positions[-1, :6])          # above the strip
+    lowest = int(np.argmin([camera_view.chain_points_world(q[:6])[1][2] for q in positions]))
+    assert not camera_view.arm_clear_of_view(positions[lowest, :6])  # at the block
+    with pytest.raises(ValueError):
+        camera_view.arm_clear_of_view([0.0, float("nan"), 0, 0, 0, 0])

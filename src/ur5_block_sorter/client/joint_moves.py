@@ -32,12 +32,21 @@ def joint_move(start: np.ndarray, goal: np.ndarray, speed_fraction: float = 0.5,
 
 
 def arrived(measured: np.ndarray, target: np.ndarray, arm_tol_rad: float = 0.01,
-            finger_tol_m: float = 0.004) -> bool:
+            finger_tol_m: float = 0.004, velocity: np.ndarray | None = None,
+            arm_speed_tol_rad_s: float = 0.05, finger_speed_tol_m_s: float = 0.02) -> bool:
     """True when the 6 arm joints are within `arm_tol_rad` and the fingers within `finger_tol_m`
-    of `target`. Fingers that close on a block stop at its faces, gripper.SQUEEZE_M short of
-    their target: `finger_tol_m` is larger than the squeeze so that a grasp counts as arrived."""
+    of `target` and, when `velocity` (8,) is given, every arm joint is slower than
+    `arm_speed_tol_rad_s` and every finger slower than `finger_speed_tol_m_s` (the arm has
+    stopped there, not just passing by). Fingers that close on a block stop at its faces,
+    gripper.SQUEEZE_M short of their target: `finger_tol_m` is larger than the squeeze so that a
+    grasp counts as arrived."""
     measured = np.asarray(measured, dtype=float)
     target = np.asarray(target, dtype=float)
     arm_ok = bool(np.all(np.abs(measured[:6] - target[:6]) <= arm_tol_rad))
     fingers_ok = bool(np.all(np.abs(measured[6:8] - target[6:8]) <= finger_tol_m))
+    if velocity is not None:
+        v = np.abs(np.asarray(velocity, dtype=float))
+        arm_ok = arm_ok and bool(np.all(v[:6] <= arm_speed_tol_rad_s))
+        fingers_ok = fingers_ok and bool(np.all(v[6:8] <= finger_speed_tol_m_s))
     return arm_ok and fingers_ok
+
