@@ -117,6 +117,34 @@ def test_a_misaligned_grasp_squares_the_block_and_holds_it_firmly(sim, yaw_error
     assert after.position_m[2] > z + 0.09
 
 
+@pytest.mark.parametrize("name", ["X1-Y1-Z2", "X1-Y2-Z2"])
+@pytest.mark.parametrize("yaw_error", [0.009, -0.017, 0.035])
+def test_a_grasp_a_degree_or_two_off_square_holds_the_block_square(sim, name, yaw_error):
+    # Without squaring, a pad arriving at a 31 mm wide block 0.5-2 degrees off square kicked it
+    # some 5 degrees round and the pads held it there: placed 3-5 degrees off its slot's yaw.
+    sim.reset(seed=4, classes=[name])
+    sim.place_block(0, 0.3, 0.6, 0.4)
+    sim.step(48)
+    s = sim.ground_truth()[0]
+    cls = block_classes.block_class(name)
+    x, y, z = s.position_m
+    zg = oracle.grasp_tcp_z(cls, z)
+    q, _ = sim.arm_state()
+    open_f = np.full(2, gripper.finger_position_open(cls.width_m))
+    closed_f = np.full(2, gripper.finger_position_closed(cls.width_m))
+    above = oracle.tool_down_ik(x, y, zg + 0.1, s.yaw_rad + yaw_error, q)
+    oracle.move_to(sim, above, open_f)
+    down = oracle.tool_down_ik(x, y, zg, s.yaw_rad + yaw_error, above)
+    oracle.move_to(sim, down, open_f)
+    oracle.move_to(sim, down, closed_f, settle_steps=48)
+    oracle.move_to(sim, above, closed_f)
+    assert sim.grasped_block() == 0
+    tcp = sim.tcp_pose_world()
+    tool_yaw = np.arctan2(tcp[1, 0], tcp[0, 0])
+    held = sim.ground_truth()[0]
+    assert block_classes.yaw_error_rad(held.yaw_rad, tool_yaw, cls.yaw_symmetry_rad) < np.radians(0.5)
+
+
 def test_a_released_block_can_be_grasped_again(sim):
     sim.reset(seed=5, classes=["X1-Y3-Z2"])
     oracle.pick_and_place(sim, 0, (0.3, 0.55), place_yaw=0.0)

@@ -9,7 +9,8 @@ FINGER_SPEED_M_S. PyBullet's joint motors track the set-point (stiff position se
 The grasp: contact and friction, plus a fixed constraint between the flange and a block that
 is created only while both finger pads touch that same block and the fingers are not being
 opened, and removed as soon as the fingers are commanded open (as the course's Gazebo grasp
-plugin did). The block is held where it was when the pads closed on it.
+plugin did). The block is held where it was when the pads closed on it, turned square to the
+pads about the tool axis (as a squeeze between flat pads leaves it; see _squared_to_pads).
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ SQUEEZE_STEPS = 24             # physics steps (0.1 s) of two-pad contact before
 GRASP_ERP = 0.8                # error reduction of the grasp constraint (stiff hold)
 RECOLLIDE_GAP_M = 0.003        # pads this far open past their grasp position collide again
 OPEN_RELEASE_M = 0.001          # a finger target this much beyond its grasp position releases
+SQUARE_SNAP_MAX_RAD = 0.2      # a grasped block this close to square to the pads is held square
 
 
 class CommandError(ValueError):
@@ -170,6 +172,7 @@ class SimArm:
         child_pos, child_orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
         inv_pos, inv_orn = pb.invertTransform(parent_pos, parent_orn)
         rel_pos, rel_orn = pb.multiplyTransforms(inv_pos, inv_orn, child_pos, child_orn)
+        rel_orn = _squared_to_pads(rel_orn)
         cid = pb.createConstraint(self.body, self.flange_link, body, -1, pb.JOINT_FIXED, [0, 0, 0],
                                   parentFramePosition=rel_pos, childFramePosition=[0, 0, 0],
                                   parentFrameOrientation=rel_orn, childFrameOrientation=[0, 0, 0, 1],
@@ -237,6 +240,27 @@ class SimArm:
         t[:3, :3] = np.array(pb.getMatrixFromQuaternion(ls[5])).reshape(3, 3)
         t[:3, 3] = ls[4]
         return t
+
+
+def _squared_to_pads(rel_orn: Sequence[float]) -> list[float]:
+    """The block's orientation in the flange frame, turned about the tool axis (flange z) to
+    the nearest orientation whose faces are square to the pads, when it is within
+    SQUARE_SNAP_MAX_RAD of one.
+
+    Two flat parallel pads squeezing a block turn it square to them. Bullet does so for large
+    misalignments, but a pad arriving at full finger speed at a block a degree or two off
+    square kicks it some 5 degrees round, and the two pads then hold it wedged there by
+    friction (measured: 0.5 degrees off before the grasp, 5.2 degrees after, for a 31 mm wide
+    block). The constraint therefore holds the block squared; it turns into that pose over
+    a few steps, the pads no longer colliding with it."""
+    r = np.array(pb.getMatrixFromQuaternion(rel_orn)).reshape(3, 3)
+    yaw = float(np.arctan2(r[1, 0], r[0, 0]))          # block x axis about the flange z axis
+    turn = round(yaw / (np.pi / 2)) * (np.pi / 2) - yaw
+    if abs(turn) > SQUARE_SNAP_MAX_RAD:
+        return list(rel_orn)
+    c, s = np.cos(turn), np.sin(turn)
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return _matrix_to_quaternion(rz @ r)
 
 
 def _matrix_to_quaternion(r: np.ndarray) -> list[float]:
