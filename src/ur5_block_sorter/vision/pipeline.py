@@ -290,9 +290,13 @@ class VisionPipeline:
                     v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol)))
                 # Plausible: the points sit on the class's rectangle, span its width and most
                 # of its length (a sloped top hides only the far end); a small block inside a
-                # long class's rectangle is not plausible.
-                plausible = (within and fit.extents_m[1] >= cls.width_m - tol
-                             and fit.extents_m[0] >= PLAUSIBLE_MIN_LENGTH_SHARE * cls.length_m
+                # long class's rectangle is not plausible. A square's slope runs along either
+                # of the fitted axes: its points span one side and most of the other.
+                long_ext, short_ext = fit.extents_m
+                if cls.nx == cls.ny:
+                    long_ext, short_ext = min(fit.extents_m), max(fit.extents_m)
+                plausible = (within and short_ext >= cls.width_m - tol
+                             and long_ext >= PLAUSIBLE_MIN_LENGTH_SHARE * cls.length_m
                              and fit.rms_m <= 0.0025 and fit.inside_share >= 0.8)
                 # The height is a dimension of the class too: the cluster's top (95th percentile
                 # of z; studs included) must stand at the class's body height. This rejects a
@@ -313,7 +317,8 @@ class VisionPipeline:
                            infos: Sequence[ClusterInfo]) -> tuple[list[fusion.Candidate], str]:
         """A special case added here, for the footprint fit only, after the report's: a block in
         exactly one box whose detected class contradicts its points, while exactly one of the 11
-        classes fits them (footprint and height), is returned with that class, nearest the
+        classes fits them (footprint and height; in full, or plausibly with a far part hidden
+        behind a sloped top), is returned with that class, nearest the
         camera first. The cloud then names the block where the detector is wrong: its footprint,
         height and the shape of its top (`top_shape`) single out one class; with the top check
         off, classes that share a footprint and height are never named this way."""
@@ -325,7 +330,7 @@ class VisionPipeline:
             for cls in block_classes.BLOCK_CLASSES:
                 trial = self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
                                       cand.vertex_x_m)
-                if trial.sides_ok and trial.centre_xy is not None:
+                if (trial.sides_ok or trial.plausible) and trial.centre_xy is not None:
                     fitting.append(trial)
             if len(fitting) == 1:
                 return fitting, "special_geometry_class"
