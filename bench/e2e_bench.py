@@ -6,7 +6,10 @@ port and reads its report.json: a block succeeds when it rests on the strip with
 class slot's centre and 5 degrees of the slot's yaw (modulo symmetry).
 
 Last line, JSON: success_rate, blocks, sim_s_per_block, wall_s_per_block, real_time_factor,
-vision_rounds_per_block, peak_rss_mb (all nodes together), plus scenes and failures.
+vision_rounds_per_block, peak_rss_mb (all nodes together), plus scenes and failures. Times are
+those of the episodes: the client's cascade from its first move to its end; the client
+process's own start-up (imports, before its first move) is given apart, per episode, as
+client_startup_sim_s_mean.
 """
 from __future__ import annotations
 
@@ -73,6 +76,8 @@ def main() -> None:
         "real_time_factor": sim_s / wall_s if wall_s else None,
         "vision_rounds_per_block": rounds / n_blocks if n_blocks else None,
         "peak_rss_mb": max((r.get("peak_rss_mb", 0.0) for r in reports), default=0.0),
+        "client_startup_sim_s_mean": (sum(r.get("client_startup_sim_s", 0.0) for r in reports) / len(reports)
+                                      if reports else None),
         "scenes": args.scenes,
         "failures": sum("error" in r for r in reports),
     }))

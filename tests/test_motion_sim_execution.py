@@ -65,3 +65,20 @@ def test_a_block_near_the_base_axis_is_grasped_with_the_leaning_tool(sim):
     sim.step(24)
     lag, slot_err, yaw_err, tilt = sort_block(sim, 0)
     assert lag < 0.05 and slot_err < 0.005 and yaw_err < math.radians(5) and tilt < math.radians(3)
+
+
+@pytest.mark.parametrize("yaws", [(0.26, -2.96), (0.9, 0.2), (-0.6, 1.3)])
+def test_square_blocks_in_neighbouring_slots_leave_each_other_in_place(sim, yaws):
+    # X2-Y2-Z2 and X2-Y2-Z2-FILLET have neighbouring slots, 91 mm apart for 62 mm blocks: opened
+    # along the strip, the second one's pads stand 6 mm off the first (clearance 3 mm).
+    sim.reset(seed=5, n_blocks=0, classes=["X2-Y2-Z2", "X2-Y2-Z2-FILLET"])
+    sim.place_block(0, 0.21, 0.68, yaws[0])
+    sim.place_block(1, 0.32, 0.46, yaws[1])
+    sim.step(48)
+    for i in range(2):
+        _, slot_err, yaw_err, tilt = sort_block(sim, i)
+        assert slot_err < SLOT_TOLERANCE_M and yaw_err < math.radians(5) and tilt < math.radians(3)
+    first = sim.ground_truth()[0]
+    cls = block_classes.block_class("X2-Y2-Z2")
+    assert np.linalg.norm(first.position_m - np.array(cls.slot_position_m())) < SLOT_TOLERANCE_M
+    assert block_classes.yaw_error_rad(first.yaw_rad, block_classes.SLOT_YAW_RAD, cls.yaw_symmetry_rad) < math.radians(5)
