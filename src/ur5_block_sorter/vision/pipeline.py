@@ -108,11 +108,6 @@ class VisionResult:
     prepared: cloud_mod.PreparedCloud | None = None
 
 
-def _check_image(image_rgb: np.ndarray) -> None:
-    if not isinstance(image_rgb, np.ndarray) or image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
-        raise ValueError(f"the image must be H x W x 3 RGB, got shape {getattr(image_rgb, 'shape', None)}")
-
-
 class VisionPipeline:
     """Holds the detector and the configuration; `process` serves one request."""
 
@@ -125,22 +120,16 @@ class VisionPipeline:
     def close(self) -> None:
         self._executor.shutdown(wait=False)
 
-    def start_detection(self, image_rgb: np.ndarray) -> concurrent.futures.Future:
-        """Run the detector on the image in its own thread; pass the future to `process` (a
-        caller that gets the image before the cloud starts the detector early)."""
-        _check_image(image_rgb)
-        return self._executor.submit(self.detector.predict, image_rgb)
-
     def process(self, image_rgb: np.ndarray, points_cam: np.ndarray, fx: float, fy: float,
-                cx: float, cy: float, detections: concurrent.futures.Future | None = None) -> VisionResult:
+                cx: float, cy: float) -> VisionResult:
         """Serve one request. image_rgb: uint8 (H, W, 3); points_cam: (H, W, 3) camera optical
-        frame, metres, NaN where nothing; fx, fy, cx, cy: the image's intrinsics (pixels);
-        detections: the detector already started on this image (`start_detection`), if any."""
-        _check_image(image_rgb)
+        frame, metres, NaN where nothing; fx, fy, cx, cy: the image's intrinsics (pixels)."""
+        if not isinstance(image_rgb, np.ndarray) or image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
+            raise ValueError(f"the image must be H x W x 3 RGB, got shape {getattr(image_rgb, 'shape', None)}")
         cloud_mod.check_cloud(points_cam, image_rgb.shape[1], image_rgb.shape[0])
         t0 = time.perf_counter()
         cpu0 = time.thread_time()
-        future = detections if detections is not None else self._executor.submit(self.detector.predict, image_rgb)
+        future = self._executor.submit(self.detector.predict, image_rgb)
         cfg = self.config
         timings: dict[str, float] = {}
 
