@@ -386,7 +386,15 @@ class Planner:
             c, s_ = math.cos(yaw - go.yaw), math.sin(yaw - go.yaw)
             axis = np.array([c * go.axis[0] - s_ * go.axis[1], s_ * go.axis[0] + c * go.axis[1], go.axis[2]])
             return Orient(yaw, go.tilt, axis)
-        ro = self.transfer(brick_std, go, slot_std, -block_classes.SLOT_YAW_RAD, (8, 9, 10), "the slot", cls, at_slot)
+        # A square block is released with its fingers across the strip when, opened along it,
+        # they would come within 15 mm of a 2-unit block in the next slot (1/11 m away).
+        room = 1.0 / len(block_classes.CLASS_NAMES) - block_classes.UNIT_XY_M - 0.015
+
+        def reaches_neighbours(yaw):
+            along_strip = abs(math.sin(yaw)) > abs(math.cos(yaw))
+            return cls.nx == cls.ny and along_strip and open_ + gripper.PAD_THICKNESS_M > room
+        ro = self.transfer(brick_std, go, slot_std, -block_classes.SLOT_YAW_RAD, (8, 9, 10), "the slot", cls, at_slot,
+                           reaches_neighbours)
         offset = np.asarray(self.block_p, float) - g
         held = _matrix(ro.quat()) @ (_matrix(go.quat()).T @ offset)
         rel = release - held

@@ -354,3 +354,12 @@ def test_a_start_the_tool_cannot_rise_from_goes_home_in_joint_space_first():
     assert len(at_home) and all(path.segment[i] == SEG["up_to_std"] for i in range(at_home[0] + 1))
     metrics = planning.measure(path)
     assert metrics.max_joint_speed <= 3.14 and metrics.tcp_world_z.min() > world.TABLE_TOP_Z_M
+
+
+@pytest.mark.parametrize("name", ["X2-Y2-Z2", "X2-Y2-Z2-FILLET"])
+@pytest.mark.parametrize("yaw", [0.18, 0.9, -0.6, 1.3, 2.5, -2.9])
+def test_a_square_block_is_released_with_its_fingers_across_the_strip(name, yaw):
+    # Opened along the strip (world x), a 62 mm block's pads would stand 6 mm from a 62 mm
+    # block in the next slot; across it (world y) they have the strip's width.
+    p = plan(0.32, 0.46, yaw, name)
+    assert abs(math.sin(p.release_yaw)) < 1e-6

@@ -306,7 +306,8 @@ class Planner {
                                                                    Eigen::Vector3d::UnitZ()) *
                                                  grasp_o.axis;
                                         return o;
-                                      });
+                                      },
+                                      [&](double yaw) { return fingersReachNeighbourSlots(yaw, open); });
     // The block centre, held where it was at the grasp relative to the tool, goes to the slot
     // centre + release_above_slot_m (`release` is the TCP there for a TCP grasping the centre).
     const Eigen::Vector3d centre_offset = req_.block_position - g;  // block centre - TCP, base
@@ -389,6 +390,18 @@ class Planner {
 
   // True when a vertical tool at this yaw above the block would hold the gripper housing over
   // the strip's front edge (of a square block's four grasps, those turned across it rank first).
+  // True when, released at TCP yaw `yaw` (base frame), the fingers opened to `open` would lie
+  // along the strip (world x) and come within kNeighbourClearanceM of the widest block (2 units)
+  // in the next slot, 1/11 m away. Only a square block can be released either way round; a
+  // 62 mm one opened along the strip leaves its pads 6 mm from a 62 mm neighbour, and e2e
+  // episodes saw such releases push the neighbour off its slot.
+  bool fingersReachNeighbourSlots(double yaw, double open) const {
+    constexpr double kNeighbourClearanceM = 0.015;
+    const double room_m = 1.0 / kNumBlockClasses - kUnitXYM - kNeighbourClearanceM;
+    const bool along_strip = std::abs(std::sin(yaw)) > std::abs(std::cos(yaw));  // flange y ~ world x
+    return cls_.nx == cls_.ny && along_strip && open + kPadThicknessM > room_m;
+  }
+
   bool housingOverStrip(double yaw) const {
     const Eigen::Vector3d block_world = baseToWorld(req_.block_position);
     // flange x / y in the world: base yaw -> world yaw -yaw

@@ -27,6 +27,9 @@ from ur5_block_sorter.vision.vertices import wrap_half_pi
 MAX_TOP_POINTS: int = 400
 #: Points within this distance of the fitted rectangle are its inliers (metres).
 INLIER_M: float = 0.005
+#: A point this far outside the fitted rectangle belongs to something the rectangle does not
+#: cover (metres): counted in FootprintFit.far_outside.
+FAR_OUTSIDE_M: float = 0.008
 
 
 @dataclass(frozen=True)
@@ -36,13 +39,15 @@ class FootprintFit:
     rms_m: root mean square residual of the inliers (points within INLIER_M of the rectangle);
     extents_m: the inliers' extent along the fitted long and short axes (what the block shows of
     its length and width; stray points behind an edge do not count); inside_share: the inliers'
-    share of all the points (low when the rectangle is too small for the cluster)."""
+    share of all the points (low when the rectangle is too small for the cluster); far_outside:
+    how many points lie more than FAR_OUTSIDE_M outside the rectangle."""
 
     centre_xy: np.ndarray
     yaw_rad: float
     rms_m: float
     extents_m: tuple[float, float]
     inside_share: float
+    far_outside: int = 0   # points more than FAR_OUTSIDE_M outside the rectangle
 
     def sides_match(self, length_m: float, width_m: float, tol_m: float, min_inside: float = 0.8) -> bool:
         """True when the inliers span the class's length and width (within tol) and the rectangle
@@ -166,4 +171,4 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
     r_used = r_all[inliers]
     return FootprintFit(np.array(params[:2]), yaw,
                         float(np.sqrt(np.mean(r_used ** 2))) if r_used.size else float("inf"),
-                        extents, float(np.mean(inliers)))
+                        extents, float(np.mean(inliers)), int(np.count_nonzero(r_all > FAR_OUTSIDE_M)))

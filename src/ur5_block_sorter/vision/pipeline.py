@@ -41,6 +41,12 @@ PLAUSIBLE_MIN_LENGTH_SHARE: float = 0.6
 #: sloped part: an X2-Y2-Z2-FILLET called X1-Y2-Z2) exceeded it by 5.3-8.2 mm. At 7 mm of noise
 #: both reach 8 mm, and the general tolerance applies.
 OVER_TOL_LOW_NOISE_M: float = 0.005
+#: ... and at most this many of its points (or this share of them) may lie more than
+#: footprint_fit.FAR_OUTSIDE_M outside the class's rectangle: the visible side faces of a part
+#: hidden from above (the low end of a FILLET) are not noise. On the same scenes no rightly
+#: classified block had any such point at 2 mm of noise (up to 3 % at 7 mm).
+FAR_OUTSIDE_MIN_POINTS: int = 4
+FAR_OUTSIDE_MAX_SHARE: float = 0.01
 
 
 class DetectorLike(Protocol):
@@ -275,6 +281,9 @@ class VisionPipeline:
                 v = info.vertex
                 over = tol if info.over_tol_m is None else info.over_tol_m
                 within = (fit.extents_m[0] <= cls.length_m + over and fit.extents_m[1] <= cls.width_m + over)
+                if info.over_tol_m is not None:  # low noise: no part of the block beyond the class
+                    within = within and fit.far_outside <= max(FAR_OUTSIDE_MIN_POINTS,
+                                                               FAR_OUTSIDE_MAX_SHARE * len(info.points))
                 sides_ok = within and (fit.sides_match(cls.length_m, cls.width_m, tol) or (
                     v is not None and vertices.sides_match(v, cls.length_m, cls.width_m, tol)))
                 # Plausible: the points sit on the class's rectangle, span its width and most
