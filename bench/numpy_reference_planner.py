@@ -373,7 +373,10 @@ class Planner:
                    + 0.025 * abs(math.sin(yaw)))
             strip_front = block_classes.world.STRIP_CENTRE_M[1] + block_classes.world.STRIP_SIZE_M[1] / 2
             return block_world[1] - ext < strip_front + 0.003
-        go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block, over_strip)
+        # a square with a sloped top is grasped across its slope only (grasp symmetry pi)
+        grasp_sym = math.pi if cls.top != "STUDS" else cls.yaw_symmetry_rad
+        go = self.transfer(start_std, so, brick_std, block_yaw, (1, 2, 3), "the block", cls, at_block, over_strip,
+                           sym=grasp_sym)
         g = np.array([grasp[0], grasp[1], min(grasp[2], self.grasp_z_limit(go, open_))])
         if g[2] < self.block_p[2] - cls.height_m / 2 + 0.004:
             raise PlanningError("unreachable: leaning this far, the pads would pass above the block")
@@ -564,7 +567,7 @@ class Planner:
     def nearest(self, p):
         return int(np.argmin(np.sum((self.circle[:, :2] - p[:2]) ** 2, axis=1)))
 
-    def transfer(self, a, oa, b, yaw_target, segs, goal, cls, final_orient, avoid=None):
+    def transfer(self, a, oa, b, yaw_target, segs, goal, cls, final_orient, avoid=None, sym=None):
         n = self.prm.n_circle
         ka, kb = self.nearest(a), self.nearest(b)
         phi_a = 2 * math.pi * ka / n
@@ -601,7 +604,7 @@ class Planner:
             l_out = float(np.linalg.norm(b - self.circle[kb]))
             l_arc = abs(d_arc) * self.prm.radius
             length = max(l_in + l_arc + l_out, 1e-9)
-            sym = cls.yaw_symmetry_rad
+            sym = cls.yaw_symmetry_rad if sym is None else sym
             q6 = self.Q[-1][5]
             base = oa.yaw + wrap(yaw_target - oa.yaw)
             cands = []

@@ -82,3 +82,20 @@ def test_square_blocks_in_neighbouring_slots_leave_each_other_in_place(sim, yaws
     cls = block_classes.block_class("X2-Y2-Z2")
     assert np.linalg.norm(first.position_m - np.array(cls.slot_position_m())) < SLOT_TOLERANCE_M
     assert block_classes.yaw_error_rad(first.yaw_rad, block_classes.SLOT_YAW_RAD, cls.yaw_symmetry_rad) < math.radians(5)
+
+
+@pytest.mark.parametrize("yaw", [0.1, 0.1 + math.pi / 2, -1.2, 2.4])
+def test_a_square_fillet_block_is_grasped_across_its_slope_and_placed(sim, yaw):
+    # Closing along the slope, one pad meets only the low end's 9.5 mm face and pushes the block
+    # through the grasp (placed 1-2 cm off); the planner closes across it (yaw modulo pi).
+    sim.reset(seed=6, n_blocks=0, classes=["X2-Y2-Z2-FILLET"])
+    sim.place_block(0, 0.3, 0.5, yaw)
+    sim.step(48)
+    q, fingers = sim.arm_state()
+    block = sim.ground_truth()[0]
+    path = planning.plan_for_world_pose(q, fingers, block.position_m,
+                                        frames.yaw_to_quaternion(block.yaw_rad), block.class_name)
+    grasp_world_yaw = -path.grasp_yaw   # base z points down
+    assert block_classes.yaw_error_rad(grasp_world_yaw, block.yaw_rad, math.pi) < 1e-6
+    _, slot_err, yaw_err, tilt = sort_block(sim, 0)
+    assert slot_err < 0.005 and yaw_err < math.radians(3) and tilt < math.radians(3)

@@ -62,3 +62,14 @@ def test_the_top_is_checked_only_where_a_class_shares_footprint_and_height():
     nothing = np.empty((0, 3))
     assert top_shape.top_matches(nothing, np.zeros(2), 0.0, block_classes.block_class("X1-Y4-Z1"))
     assert not top_shape.top_matches(nothing, np.zeros(2), 0.0, block_classes.block_class("X1-Y2-Z2"))
+
+
+@pytest.mark.parametrize("yaw_rad", [0.3, 0.3 + math.pi / 2, 0.3 + math.pi, -1.0])
+def test_a_square_fillet_block_gets_the_yaw_of_its_slope(yaw_rad):
+    # Its footprint gives the yaw modulo 90 degrees; the low end says which axis the slope runs
+    # along (the block's local x), so that the gripper closes across it.
+    block = SynthBlock("X2-Y2-Z2-FILLET", 0.4, 0.45, yaw_rad)
+    pts = _block_points(block, 0.002, seed=5)
+    yaw_mod_quarter = (yaw_rad + math.pi / 4) % (math.pi / 2) - math.pi / 4
+    got = top_shape.slope_yaw_rad(pts, np.array([block.x_m, block.y_m]), yaw_mod_quarter, block.cls)
+    assert block_classes.yaw_error_rad(got, yaw_rad, math.pi) < math.radians(1)

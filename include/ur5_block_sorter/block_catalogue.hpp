@@ -5,6 +5,8 @@
 // the long side, local y along the short side (the block's width), z up.
 #pragma once
 
+#include <algorithm>
+
 #include <string>
 #include <vector>
 
@@ -32,6 +34,13 @@ struct BlockClassInfo {
   double heightM() const { return nz * kUnitZM; }    // body height without studs (m)
   // The footprint looks the same after this turn about z: pi/2 for squares, pi otherwise.
   double yawSymmetryRad() const { return nx == ny ? M_PI / 2 : M_PI; }
+  // True for a CHAMFER, FILLET or TWINFILLET top (a name of four parts).
+  bool slopedTop() const { return std::count(name.begin(), name.end(), '-') == 3; }
+  // The grasp may turn by this and still close on faces of the same kind: the footprint's
+  // symmetry, except for a square with a sloped top (X2-Y2-Z2-FILLET), which is grasped across
+  // its slope (vision gives its yaw along the slope): closing along it, one pad would meet only
+  // the low end's 9.5 mm face and push the block through the grasp.
+  double graspSymmetryRad() const { return nx == ny && !slopedTop() ? M_PI / 2 : M_PI; }
   // World position (m) of the body centre standing in its slot on the strip.
   Eigen::Vector3d slotPositionWorld() const;
 };

@@ -283,6 +283,7 @@ class Planner {
                                       o.yaw = yaw;
                                       return withStripLean(o, strip_level);
                                     },
+                                    cls_.graspSymmetryRad(),
                                     [&](double yaw) { return housingOverStrip(yaw); });
     const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
     // The pads (centred on the TCP) must still close on the body: TCP below the block's top.
@@ -307,6 +308,7 @@ class Planner {
                                                  grasp_o.axis;
                                         return o;
                                       },
+                                      cls_.yawSymmetryRad(),
                                       [&](double yaw) { return fingersReachNeighbourSlots(yaw, open); });
     // The block centre, held where it was at the grasp relative to the tool, goes to the slot
     // centre + release_above_slot_m (`release` is the TCP there for a TCP grasping the centre).
@@ -580,11 +582,12 @@ class Planner {
   }
 
   // Steps 5-7 / 13-15: from `from` (orientation o_from) to `to`, ending with a yaw equal to
-  // yaw_target modulo the block's symmetry. Returns the orientation reached.
+  // yaw_target modulo sym_rad (the grasp's or the footprint's symmetry). Returns the
+  // orientation reached.
   Orient transfer(const Eigen::Vector3d& from, const Orient& o_from, const Eigen::Vector3d& to,
                   double yaw_target, Segment s_in, Segment s_arc, Segment s_out,
                   const std::string& goal, const std::function<Orient(double)>& final_orient,
-                  const std::function<bool(double)>& avoid = nullptr) {
+                  double sym_rad, const std::function<bool(double)>& avoid = nullptr) {
     const int n = params_.circle_points;
     const auto pts = circlePoints(params_);
     const int ka = nearestCirclePoint(from, params_), kb = nearestCirclePoint(to, params_);
@@ -624,7 +627,7 @@ class Planner {
 
       // Candidate final yaws: the target modulo the block's symmetry, smallest wrist turn
       // first, those whose predicted wrist 3 stays inside its limits (with a margin) first.
-      const double sym = cls_.yawSymmetryRad();
+      const double sym = sym_rad;
       const double q6 = q()(5), yaw_from = o_from.yaw;
       // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after
       // one that leans the other way (the two symmetric grasps lean opposite ways at release).

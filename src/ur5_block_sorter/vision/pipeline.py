@@ -307,6 +307,8 @@ class VisionPipeline:
                 shape_ok = (not self.config.top_shape_check
                             or top_shape.top_matches(info.points, fit.centre_xy, fit.yaw_rad, cls))
                 sides_ok, plausible = sides_ok and tall and shape_ok, plausible and tall and shape_ok
+                if cls.nx == cls.ny and cls.top != "STUDS":
+                    yaw = top_shape.slope_yaw_rad(info.points, fit.centre_xy, fit.yaw_rad, cls)
         return fusion.Candidate(k, link, cls.name, confidence,
                                 None if centre is None else np.asarray(centre), yaw, sides_ok,
                                 one_side, vertex_x, plausible)

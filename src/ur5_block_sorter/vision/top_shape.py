@@ -96,3 +96,17 @@ def top_matches(points: np.ndarray, centre_xy: np.ndarray, yaw_rad: float,
     if not shape_tells_apart(cls):
         return True
     return low_end_count(points, centre_xy, yaw_rad, cls) == LOW_ENDS_OF_TOP[cls.top]
+
+
+def slope_yaw_rad(points: np.ndarray, centre_xy: np.ndarray, yaw_rad: float,
+                  cls: block_classes.BlockClass) -> float:
+    """For a square block with one low end (X2-Y2-Z2-FILLET): the yaw (rad, [-pi/2, pi/2)) of
+    the axis its slope runs along, which is the block's local x (block_shapes). The footprint
+    alone gives the yaw modulo pi/2; the gripper must close across the slope, not along it (one
+    pad would meet only the low end's short face). `yaw_rad` itself when not exactly one end
+    reads low."""
+    low = [end for end in read_ends(points, centre_xy, yaw_rad, cls) if not end.high]
+    if len(low) != 1:
+        return yaw_rad
+    angle = math.atan2(low[0].direction_xy[1], low[0].direction_xy[0])
+    return (angle + math.pi / 2) % math.pi - math.pi / 2
