@@ -7,7 +7,7 @@ import pytest
 from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, ExecutionFailed,
                                      PlanFailed, VisionAnswer, VisionFailed)
 from ur5_block_sorter.client.cascade import summary_lines
-from ur5_block_sorter.client.joint_moves import arrived, joint_move
+from ur5_block_sorter.client.joint_moves import arrived, joint_move, starts_finger_move
 
 
 class TableModel:
@@ -158,3 +158,9 @@ def test_camera_view_home_and_a_path_end_above_the_strip_are_clear_a_grasp_is_no
     assert not camera_view.arm_clear_of_view(positions[lowest, :6])  # at the block
     with pytest.raises(ValueError):
         camera_view.arm_clear_of_view([0.0, float("nan"), 0, 0, 0, 0])
+
+
+def test_a_finger_move_starts_where_the_fingers_first_change():
+    rows = np.zeros((6, 8))
+    rows[:, 6:] = [[0.03, 0.03], [0.03, 0.03], [0.02, 0.02], [0.01, 0.01], [0.01, 0.01], [0.03, 0.03]]
+    assert [i for i in range(1, 6) if starts_finger_move(rows, i)] == [2, 5]

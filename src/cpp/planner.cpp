@@ -390,8 +390,6 @@ class Planner {
     return true;
   }
 
-  // True when a vertical tool at this yaw above the block would hold the gripper housing over
-  // the strip's front edge (of a square block's four grasps, those turned across it rank first).
   // True when, released at TCP yaw `yaw` (base frame), the fingers opened to `open` would lie
   // along the strip (world x) and come within kNeighbourClearanceM of the widest block (2 units)
   // in the next slot, 1/11 m away. Only a square block can be released either way round; a
@@ -404,6 +402,8 @@ class Planner {
     return cls_.nx == cls_.ny && along_strip && open + kPadThicknessM > room_m;
   }
 
+  // True when a vertical tool at this yaw above the block would hold the gripper housing over
+  // the strip's front edge (of a square block's four grasps, those turned across it rank first).
   bool housingOverStrip(double yaw) const {
     const Eigen::Vector3d block_world = baseToWorld(req_.block_position);
     // flange x / y in the world: base yaw -> world yaw -yaw
@@ -582,12 +582,12 @@ class Planner {
   }
 
   // Steps 5-7 / 13-15: from `from` (orientation o_from) to `to`, ending with a yaw equal to
-  // yaw_target modulo sym_rad (the grasp's or the footprint's symmetry). Returns the
+  // yaw_target modulo sym (rad: the grasp's or the footprint's symmetry). Returns the
   // orientation reached.
   Orient transfer(const Eigen::Vector3d& from, const Orient& o_from, const Eigen::Vector3d& to,
                   double yaw_target, Segment s_in, Segment s_arc, Segment s_out,
                   const std::string& goal, const std::function<Orient(double)>& final_orient,
-                  double sym_rad, const std::function<bool(double)>& avoid = nullptr) {
+                  double sym, const std::function<bool(double)>& avoid = nullptr) {
     const int n = params_.circle_points;
     const auto pts = circlePoints(params_);
     const int ka = nearestCirclePoint(from, params_), kb = nearestCirclePoint(to, params_);
@@ -625,9 +625,8 @@ class Planner {
       const double len_arc = std::abs(dphi_arc) * params_.circle_radius_m;
       const double len = std::max(len_in + len_arc + len_out, 1e-9);
 
-      // Candidate final yaws: the target modulo the block's symmetry, smallest wrist turn
+      // Candidate final yaws: the target modulo sym, smallest wrist turn
       // first, those whose predicted wrist 3 stays inside its limits (with a margin) first.
-      const double sym = sym_rad;
       const double q6 = q()(5), yaw_from = o_from.yaw;
       // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after
       // one that leans the other way (the two symmetric grasps lean opposite ways at release).

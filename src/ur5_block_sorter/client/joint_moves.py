@@ -1,5 +1,6 @@
-"""Joint-space moves the client makes itself (to the pose that clears the camera's view) and the
-arrival test. Positions: 6 arm joints (rad) then the 2 finger joints (m)."""
+"""Joint-space moves the client makes itself (to the pose that clears the camera's view), the
+arrival test, and where a path's finger moves start. Positions: 6 arm joints (rad) then the 2
+finger joints (m)."""
 from __future__ import annotations
 
 import numpy as np
@@ -50,3 +51,11 @@ def arrived(measured: np.ndarray, target: np.ndarray, arm_tol_rad: float = 0.01,
         fingers_ok = fingers_ok and bool(np.all(v[6:8] <= finger_speed_tol_m_s))
     return arm_ok and fingers_ok
 
+
+
+def starts_finger_move(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bool:
+    """True when row i (>= 1) of a path (N x 8) is the first of a finger move: its fingers
+    differ from row i-1's, whose fingers equal row i-2's (or i-1 is the first row)."""
+    changes = bool(np.any(np.abs(positions[i, 6:] - positions[i - 1, 6:]) > tol_m))
+    was_still = i < 2 or not np.any(np.abs(positions[i - 1, 6:] - positions[i - 2, 6:]) > tol_m)
+    return changes and was_still

@@ -241,9 +241,7 @@ class VisionPipeline:
         footprint, the cloud for the top. None when no sibling or more than one passes. (An
         unsure box does not vouch: a block whose far part is hidden looks like a shorter one.)"""
         passing = []
-        for other in block_classes.BLOCK_CLASSES:
-            if other.name == cls.name or (other.nx, other.ny, other.nz) != (cls.nx, cls.ny, cls.nz):
-                continue
+        for other in top_shape.siblings(cls):
             trial = self._measure(k, info, link, other, confidence, vertex_x)
             if trial.sides_ok or trial.plausible:
                 passing.append(trial)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ur5_block_sorter import block_classes, world
+from ur5_block_sorter.vision.vertices import wrap_half_pi
 
 END_STRIP_M: float = 0.008
 #: A point is "high" within this distance below the body height (metres).
@@ -82,11 +83,16 @@ def low_end_count(points: np.ndarray, centre_xy: np.ndarray, yaw_rad: float,
     return sum(not end.high for end in read_ends(points, centre_xy, yaw_rad, cls))
 
 
+def siblings(cls: block_classes.BlockClass) -> list[block_classes.BlockClass]:
+    """The other classes of this footprint and height: they differ from it by their top only."""
+    return [other for other in block_classes.BLOCK_CLASSES
+            if other.name != cls.name and (other.nx, other.ny, other.nz) == (cls.nx, cls.ny, cls.nz)]
+
+
 def shape_tells_apart(cls: block_classes.BlockClass) -> bool:
     """True when another class has this footprint and height with another top: only then is
     the top checked (a Z1 block's top can be hidden in part by a taller block in front)."""
-    return any(other.name != cls.name and (other.nx, other.ny, other.nz) == (cls.nx, cls.ny, cls.nz)
-               and other.top != cls.top for other in block_classes.BLOCK_CLASSES)
+    return bool(siblings(cls))
 
 
 def top_matches(points: np.ndarray, centre_xy: np.ndarray, yaw_rad: float,
@@ -108,5 +114,4 @@ def slope_yaw_rad(points: np.ndarray, centre_xy: np.ndarray, yaw_rad: float,
     low = [end for end in read_ends(points, centre_xy, yaw_rad, cls) if not end.high]
     if len(low) != 1:
         return yaw_rad
-    angle = math.atan2(low[0].direction_xy[1], low[0].direction_xy[0])
-    return (angle + math.pi / 2) % math.pi - math.pi / 2
+    return wrap_half_pi(math.atan2(low[0].direction_xy[1], low[0].direction_xy[0]))
