@@ -9,7 +9,12 @@ and camera jitter, rendered at 1280 x 720. Ground truth: the boxes of the visibl
 blocks that are not mostly hidden (the data set's rule). Predictions: Detector.predict on the
 full image (boxes in full-image pixels).
 
-Figures: COCO-style mAP@0.5 and mAP@0.5:0.95 (101-point interpolation), AP per class; class
+Figures: COCO-style mAP@0.5 and mAP@0.5:0.95 (101-point interpolation), AP per class, by the
+validation protocol of YOLOv8's own tooling, which measured the report's model: every (place,
+class) pair above confidence 0.001 is a candidate, class-aware NMS at IoU 0.7, at most 300 boxes
+an image (`postprocess_multi_label`). Also the mAP of what the system gets, one class per place
+(`Detector.predict`, class-agnostic NMS at IoU 0.6): map50_one_class_per_place and
+map50_95_one_class_per_place. Class
 accuracy of the detections with confidence >= 0.65 (the report's threshold) matched to a
 ground-truth box at IoU >= 0.5 (class-agnostic, best confidence first); recall at that
 threshold; median time of one predict() call (crop, network, NMS) at the default confidence,
@@ -33,6 +38,7 @@ import torch  # noqa: E402
 
 from ur5_block_sorter.block_classes import CLASS_NAMES  # noqa: E402
 from ur5_block_sorter.detector import Detector  # noqa: E402
+from ur5_block_sorter.detector.inference import image_boxes, postprocess_multi_label  # noqa: E402
 from ur5_block_sorter.detector.metrics import DetectionEvaluator, iou_matrix  # noqa: E402
 from ur5_block_sorter.detector.scenes import render_scene  # noqa: E402
 
@@ -123,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
 
     det = Detector(a.weights)
     world = SimWorld(SimConfig(image_width=1280, image_height=720))
-    ev = DetectionEvaluator(len(CLASS_NAMES))
+    ev = DetectionEvaluator(len(CLASS_NAMES))             # the validation protocol (multi-label)
+    ev_deployed = DetectionEvaluator(len(CLASS_NAMES))    # predict(): one class per place
     nc = len(CLASS_NAMES)
     conf = np.zeros((nc + 1, nc + 1), np.int64)
     times: list[float] = []
@@ -137,7 +144,10 @@ def main(argv: list[str] | None = None) -> int:
             pb = np.array([d.box_xyxy for d in dets]).reshape(-1, 4)
             ps = np.array([d.confidence for d in dets])
             pcl = np.array([CLASS_NAMES.index(d.class_name) for d in dets], int)
-            ev.add(pb, ps, pcl, gt_b, gt_c)
+            ev_deployed.add(pb, ps, pcl, gt_b, gt_c)
+            raw_boxes, raw_probs, tf = det.raw_outputs(scene.rgb)
+            mb, ms, mc = postprocess_multi_label(raw_boxes, raw_probs)
+            ev.add(image_boxes(tf, mb, scene.rgb.shape), ms, mc, gt_b, gt_c)
             images.append(scene.rgb)
             hi = ps >= CONF_REPORT
             pairs = match_agnostic(pb[hi], gt_b)
@@ -166,8 +176,9 @@ def main(argv: list[str] | None = None) -> int:
         det.predict(img)
         times.append(1000 * (time.perf_counter() - t0))
     summary = ev.summary()
+    deployed = ev_deployed.summary()
     thr = np.linspace(0, 1, 101)
-    pc_class, pc_all = ev.precision_confidence(thr)
+    pc_class, pc_all = ev_deployed.precision_confidence(thr)   # of what predict() returns
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     plot(conf, thr, pc_class, pc_all, out)
@@ -179,6 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         "map50": round(summary["map50"], 4), "map50_95": round(summary["map50_95"], 4),
         "class_accuracy": round(n_correct / max(n_matched, 1), 4),
         "infer_ms_median": round(float(np.median(times)), 1), "images": len(seeds),
+        "map50_one_class_per_place": round(deployed["map50"], 4),
+        "map50_95_one_class_per_place": round(deployed["map50_95"], 4),
         "recall_at_065": round(n_matched / max(n_gt, 1), 4), "boxes": n_gt, "seed": a.seed,
         "threads": a.threads, "weights": str(det.weights_path),
         "ap50_per_class": dict(zip(CLASS_NAMES, summary["ap50_per_class"])),

@@ -14,7 +14,7 @@ import numpy as np
 import torch
 
 from ur5_block_sorter.block_classes import CLASS_NAMES
-from ur5_block_sorter.detector.crop import CROP_NORM, INPUT_SIZE, crop_table
+from ur5_block_sorter.detector.crop import CROP_NORM, INPUT_SIZE, CropTransform, crop_table
 from ur5_block_sorter.detector.model import ModelConfig, YoloDetector, fuse_conv_bn
 
 #: The shipped weights (fp16 state dict with its configuration).
@@ -82,6 +82,40 @@ def postprocess(boxes: torch.Tensor, probs: torch.Tensor, conf_threshold: float,
     return b[idx], s[idx], c[idx].astype(np.int64)
 
 
+def postprocess_multi_label(boxes: torch.Tensor, probs: torch.Tensor, conf_threshold: float = 0.001,
+                            iou_threshold: float = 0.7, max_det: int = 300, pre_nms: int = 3000
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The validation protocol of YOLOv8's own tooling (the one behind the report's mAP): every
+    (place, class) pair scoring >= conf_threshold is a candidate, so one place may keep a box
+    for each of several classes; class-aware NMS at iou_threshold; at most max_det boxes.
+
+    For measuring mAP only: the system uses `postprocess` (one class per place)."""
+    anchor, cls = torch.nonzero(probs >= conf_threshold, as_tuple=True)
+    scores = probs[anchor, cls]
+    if len(scores) > pre_nms:
+        top = torch.topk(scores, pre_nms).indices
+        anchor, cls, scores = anchor[top], cls[top], scores[top]
+    if len(scores) == 0:
+        return np.zeros((0, 4), np.float32), np.zeros(0, np.float32), np.zeros(0, np.int64)
+    b = boxes[anchor].float().cpu().numpy()
+    s, c = scores.float().cpu().numpy(), cls.cpu().numpy().astype(np.int64)
+    xywh = np.concatenate((b[:, :2], b[:, 2:] - b[:, :2]), 1).astype(np.float32)
+    idx = cv2.dnn.NMSBoxesBatched(xywh.tolist(), s.tolist(), c.astype(np.int32).tolist(),
+                                  conf_threshold, iou_threshold)
+    idx = np.asarray(idx, dtype=np.int64).reshape(-1)
+    idx = idx[np.argsort(-s[idx], kind="stable")][:max_det]
+    return b[idx], s[idx], c[idx]
+
+
+def image_boxes(tf: CropTransform, input_boxes: np.ndarray, image_shape: tuple[int, ...]) -> np.ndarray:
+    """Boxes (K, 4) xyxy in network-input pixels -> full-image pixels, clipped to the image."""
+    full = tf.to_full(input_boxes)
+    h, w = image_shape[:2]
+    full[:, [0, 2]] = full[:, [0, 2]].clip(0, w)
+    full[:, [1, 3]] = full[:, [1, 3]].clip(0, h)
+    return full
+
+
 class Detector:
     """The block detector. Loads its weights once; `predict` takes a full camera image."""
 
@@ -100,23 +134,33 @@ class Detector:
         self.conf_threshold, self.iou_threshold = conf_threshold, iou_threshold
 
     @torch.inference_mode()
-    def predict_input(self, input_rgb: np.ndarray, conf_threshold: float | None = None
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Run on a network-input crop (h, w, 3) uint8 -> (boxes (K, 4) input px, scores, classes)."""
+    def _decode(self, input_rgb: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        """Network-input crop (h, w, 3) uint8 -> decoded boxes (A, 4) xyxy input px, probs (A, C)."""
         x = torch.from_numpy(np.ascontiguousarray(input_rgb)).to(self.device)
         x = x.permute(2, 0, 1)[None].float().div_(255.0).contiguous(memory_format=torch.channels_last)
         boxes, probs = self.model.decode(*self.model(x))
+        return boxes[0], probs[0]
+
+    def predict_input(self, input_rgb: np.ndarray, conf_threshold: float | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Run on a network-input crop (h, w, 3) uint8 -> (boxes (K, 4) input px, scores, classes)."""
+        boxes, probs = self._decode(input_rgb)
         conf = self.conf_threshold if conf_threshold is None else conf_threshold
-        return postprocess(boxes[0], probs[0], conf, self.iou_threshold)
+        return postprocess(boxes, probs, conf, self.iou_threshold)
+
+    def raw_outputs(self, image_rgb: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, CropTransform]:
+        """The network's decoded outputs for a full camera image before any filtering: boxes
+        (A, 4) xyxy in input pixels, class probabilities (A, C), and the crop's transform
+        (`to_full` maps input-pixel boxes to the image). For evaluation protocols."""
+        crop, tf = crop_table(image_rgb, self.input_size)
+        boxes, probs = self._decode(crop)
+        return boxes, probs, tf
 
     def predict(self, image_rgb: np.ndarray, conf_threshold: float | None = None) -> list[Detection]:
         """Detect the blocks of a full camera image (H, W, 3) uint8 RGB with the default field of
         view, any size. Returns detections sorted by confidence, descending, boxes in its pixels."""
         crop, tf = crop_table(image_rgb, self.input_size)
         boxes, scores, classes = self.predict_input(crop, conf_threshold)
-        full = tf.to_full(boxes)
-        h, w = np.asarray(image_rgb).shape[:2]
-        full[:, [0, 2]] = full[:, [0, 2]].clip(0, w)
-        full[:, [1, 3]] = full[:, [1, 3]].clip(0, h)
+        full = image_boxes(tf, boxes, np.asarray(image_rgb).shape)
         return [Detection(CLASS_NAMES[int(c)], float(s), tuple(float(v) for v in b))
                 for b, s, c in zip(full, scores, classes)]
