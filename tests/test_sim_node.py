@@ -60,7 +60,7 @@ def test_node_publishes_every_topic_with_sim_time_and_a_cloud_that_fits_the_worl
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Image, JointState, PointCloud2
     from ur5_block_sorter.srv import SimGroundTruth
-    node = _start_sim(start_node, "_seed:=4", "_blocks:=6")
+    node = _start_sim(start_node, "_seed:=4", "_blocks:=6", "_idle_publish_hz:=0")  # never thinned
     for topic in TOPICS:
         node.wait_for_topic(topic)
     subs = [Latest(rospy, "/clock", Clock), Latest(rospy, "/ur5/joint_states", JointState),
@@ -135,6 +135,45 @@ def test_commanded_configuration_is_reached_and_malformed_commands_are_refused(r
         assert node.running()
         assert np.abs(np.array(js.position[:6]) - target[:6]).max() < 1e-3
     finally:
+        states.close()
+        pub.unregister()
+
+
+def test_at_rest_the_clock_is_thinned_and_a_command_brings_the_full_rate_back(rospy_node, start_node):
+    rospy = rospy_node
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    _start_sim(start_node, "_seed:=1", "_blocks:=2", "_image_width:=320", "_image_height:=180",
+               "_idle_publish_hz:=20")
+    clock = Latest(rospy, "/clock", Clock, keep=2000)
+    states = Latest(rospy, "/ur5/joint_states", JointState, keep=2000)
+    pub = rospy.Publisher(COMMAND, Float64MultiArray, queue_size=10)
+    try:
+        deadline = time.monotonic() + 20
+        while pub.get_num_connections() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        states.wait()
+        time.sleep(1.0)   # the arm has stood at home for far more than 0.25 s of sim time
+        with clock.lock, states.lock:
+            n_clock, n_states = len(clock.msgs), len(states.msgs)
+        time.sleep(2.0)
+        with clock.lock, states.lock:
+            rest = [m.clock.to_sec() for m in clock.msgs[n_clock:]]
+            n_rest_states = len(states.msgs) - n_states
+        # 20 Hz of wall time over 2 s, whatever the real-time factor: about 40 ticks
+        assert 10 <= len(rest) <= 60 and n_rest_states <= 60, (len(rest), n_rest_states)
+        assert np.all(np.diff(rest) > 0), "the clock must still advance"
+        target = [0.2, -1.3, -1.8, -1.5, -1.6, 2.9, 0.03, 0.02]
+        t_cmd = clock.msgs[-1].clock.to_sec()
+        pub.publish(Float64MultiArray(data=target))
+        states.wait(lambda m: np.abs(np.array(m.position) - target).max() < 1e-3, timeout_s=30)
+        with states.lock:
+            moving = [m.header.stamp.to_sec() for m in states.msgs if m.header.stamp.to_sec() > t_cmd + 0.5]
+        # while the arm moves: every tick of ~publish_rate (100 Hz of sim time)
+        assert len(moving) > 20 and np.median(np.diff(moving)) <= 0.01 + 1e-9
+    finally:
+        clock.close()
         states.close()
         pub.unregister()
 

@@ -207,6 +207,21 @@ def test_image_and_cloud_of_different_sizes_are_refused(scene_frame):
         pipe.close()
 
 
+def test_a_detection_started_early_gives_the_same_answer_and_must_be_of_the_same_image(scene_frame):
+    det = OracleDetector(SCENE, W, H)
+    pipe = VisionPipeline(det)
+    f = scene_frame
+    try:
+        plain = pipe.process(f.rgb, f.points_cam, f.fx, f.fy, f.cx, f.cy)
+        early = pipe.process(f.rgb, f.points_cam, f.fx, f.fy, f.cx, f.cy, detection=pipe.start_detection(f.rgb))
+        assert [(b.class_name, b.position_m, b.yaw_rad) for b in early.blocks] == \
+            [(b.class_name, b.position_m, b.yaw_rad) for b in plain.blocks] and plain.blocks
+        with pytest.raises(ValueError, match="another image"):
+            pipe.process(f.rgb, f.points_cam, f.fx, f.fy, f.cx, f.cy, detection=pipe.start_detection(f.rgb.copy()))
+    finally:
+        pipe.close()
+
+
 def test_plausible_fit_is_the_last_special_case_and_needs_confidence():
     partial = _cand(0, sides_ok=False, x=0.2)
     partial.plausible = True

@@ -31,6 +31,18 @@ def test_cloud_fields_are_read_by_offset_with_padded_rows_and_either_endianness(
         np.testing.assert_allclose(out[~np.isnan(out)], pts[~np.isnan(pts)])
 
 
+def test_the_common_layout_is_read_without_a_copy_and_matches_the_general_path():
+    pts = np.random.default_rng(2).normal(size=(3, 4, 3)).astype(np.float32)
+    msg = _cloud(pts, pad_row=8)
+    fast = messages.cloud_to_xyz(msg)
+    assert not fast.flags.owndata and not fast.flags.writeable   # a view into msg.data
+    np.testing.assert_array_equal(fast, pts)
+    swapped = _cloud(pts[..., [1, 0, 2]], names=("y", "x", "z", "rgb"))   # not consecutive x, y, z
+    general = messages.cloud_to_xyz(swapped)
+    assert general.flags.owndata
+    np.testing.assert_array_equal(general, fast)
+
+
 def test_cloud_with_fields_in_another_order_is_read_by_name():
     pts = np.arange(2 * 3 * 3, dtype=np.float32).reshape(2, 3, 3)
     msg = _cloud(pts[..., [2, 0, 1]], names=("z", "x", "y", "rgb"))

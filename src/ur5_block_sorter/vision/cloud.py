@@ -108,18 +108,26 @@ def check_cloud(points_cam: np.ndarray, width: int | None = None, height: int | 
                          f"{width}x{height}: they must be the same size")
 
 
+def depth_scale(points_cam: np.ndarray, median_px: int) -> np.ndarray:
+    """(H, W) float32 factors that move each point along its ray to the median depth of its
+    median_px x median_px neighbourhood (1 where median_px is 0); NaN where the point or the
+    median has no depth (NaN pixels count as far away, so they never pull a median nearer)."""
+    z = points_cam[..., 2].astype(np.float32)
+    valid = np.isfinite(z) & (z > 0)
+    if median_px == 0:
+        return np.where(valid, np.float32(1.0), np.float32(np.nan))
+    z_filled = np.where(valid, z, np.float32(100.0))
+    z_med = cv2.medianBlur(np.ascontiguousarray(z_filled), median_px)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(valid & (z_med < 50.0), z_med / z, np.float32(np.nan))
+
+
 def denoise_depth(points_cam: np.ndarray, median_px: int) -> np.ndarray:
     """Points (H, W, 3, camera frame) moved along their rays to the median depth of their
     median_px x median_px neighbourhood. NaN pixels stay NaN (and count as far away)."""
     if median_px == 0:
         return points_cam
-    z = points_cam[..., 2].astype(np.float32)
-    valid = np.isfinite(z) & (z > 0)
-    z_filled = np.where(valid, z, np.float32(100.0))
-    z_med = cv2.medianBlur(np.ascontiguousarray(z_filled), median_px)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(valid & (z_med < 50.0), z_med / z, np.nan)
-    return points_cam * scale[..., None].astype(points_cam.dtype)
+    return points_cam * depth_scale(points_cam, median_px)[..., None].astype(points_cam.dtype)
 
 
 def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> PreparedCloud:
@@ -132,16 +140,18 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> Prep
     median_px = config.median_px
     if median_px < 0:
         median_px = 3 if table_noise < AUTO_MEDIAN_NOISE_M else 5
-    region = denoise_depth(region, median_px)
+    scale = depth_scale(region, median_px).reshape(-1)
     flat = region.reshape(-1, 3)
-    # World z first (one row of R) and keep only what can belong to a block: the table's own
-    # points, most of the region, are never needed again.
+    # World z first (one row of R; a point moved along its ray scales its camera coordinates,
+    # so z_world = scale * (R[2] . p) + t_z) and keep only what can belong to a block: the
+    # table's own points, most of the region, are never de-noised or transformed.
     r = frames.WORLD_R_CAMERA
     with np.errstate(invalid="ignore"):
-        z_all = flat @ r[2].astype(np.float32) + np.float32(frames.WORLD_P_CAMERA[2])
+        z_all = scale * (flat @ r[2].astype(np.float32)) + np.float32(frames.WORLD_P_CAMERA[2])
         keep = np.flatnonzero((z_all >= min(config.slice_z_lo_m, config.object_z_min_m))
                               & (z_all <= max(config.slice_z_hi_m, config.object_z_max_m)))
-    pts = frames.camera_to_world(flat[keep].astype(np.float64))
+    denoised = flat[keep] * scale[keep, None].astype(flat.dtype)
+    pts = frames.camera_to_world(denoised.astype(np.float64))
     region_w = u1 - u0
     pix = np.c_[keep % region_w + u0, keep // region_w + v0]
     x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
@@ -156,11 +166,10 @@ def table_height_noise(region_cam: np.ndarray, stride: int = 3) -> float:
     """Robust standard deviation (metres) of the world height of the table points of a region of
     the raw cloud (every `stride`-th pixel; points within 15 mm of the table top; 1.4826 MAD)."""
     sub = region_cam[::stride, ::stride].reshape(-1, 3)
-    sub = sub[np.isfinite(sub).all(axis=1)]
-    if len(sub) == 0:
-        return float("nan")
-    z = frames.camera_to_world(sub.astype(np.float64))[:, 2] - world.TABLE_TOP_Z_M
-    z = z[np.abs(z) < 0.015]
+    # world z alone: one row of R (the other two are not needed here)
+    with np.errstate(invalid="ignore"):
+        z = sub.astype(np.float64) @ frames.WORLD_R_CAMERA[2] + frames.WORLD_P_CAMERA[2] - world.TABLE_TOP_Z_M
+    z = z[np.abs(z) < 0.015]   # NaN compares False: pixels without depth drop out here
     if len(z) < 50:
         return float("nan")
     return float(1.4826 * np.median(np.abs(z - np.median(z))))

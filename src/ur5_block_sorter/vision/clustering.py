@@ -34,12 +34,15 @@ def _grid_dbscan(xy: np.ndarray, config: ClusterConfig) -> np.ndarray:
     of a scene (sklearn's per-sample weights run a Python loop, so cells are not weighted)."""
     if config.cell_m <= 0:
         return DBSCAN(eps=config.eps_m, min_samples=config.min_samples).fit_predict(xy)
-    keys = np.floor(xy / config.cell_m).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    cells = np.floor(xy / config.cell_m).astype(np.int64)
+    # one int64 key per cell, ordered as the (x, y) pairs are (x first): np.unique of 1-D keys
+    # is ~50x faster than of rows (axis=0), and the cells come in the same order
+    cy = cells[:, 1] - cells[:, 1].min()
+    keys = cells[:, 0] * (int(cy.max()) + 1) + cy
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
-    centres = np.zeros((counts.size, 2))
-    np.add.at(centres, inverse, xy)
-    centres /= counts[:, None]
+    centres = np.stack([np.bincount(inverse, xy[:, 0], counts.size),
+                        np.bincount(inverse, xy[:, 1], counts.size)], axis=1) / counts[:, None]
     cell_labels = DBSCAN(eps=config.eps_m, min_samples=config.min_cells,
                          algorithm="kd_tree").fit_predict(centres)
     return cell_labels[inverse]

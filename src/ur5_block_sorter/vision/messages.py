@@ -53,6 +53,9 @@ def cloud_to_xyz(msg) -> np.ndarray:
         raise ValueError(f"point cloud data too short: {len(data)} bytes for {width}x{height}, "
                          f"point_step {point_step}, row_step {row_step}")
     endian = ">" if msg.is_bigendian else "<"
+    view = _float32_xyz_view(data, fields, height, width, point_step, row_step, endian)
+    if view is not None:
+        return view
     formats = []
     for name in ("x", "y", "z"):
         f = fields[name]
@@ -64,3 +67,18 @@ def cloud_to_xyz(msg) -> np.ndarray:
     raw = np.frombuffer(data, dtype=np.uint8, count=height * row_step).reshape(height, row_step)
     rows = np.ascontiguousarray(raw[:, :width * point_step]).view(dtype).reshape(height, width)
     return np.stack([rows["x"], rows["y"], rows["z"]], axis=-1).astype(np.float32)
+
+
+def _float32_xyz_view(data: bytes, fields: dict, height: int, width: int, point_step: int,
+                      row_step: int, endian: str) -> np.ndarray | None:
+    """The common layout (x, y, z float32, consecutive, in the machine's byte order: what a
+    ZED and the simulation send) as a read-only (H, W, 3) view into the message's bytes:
+    no copy of the 15 MB a 1280 x 720 cloud holds. None for any other layout."""
+    x, y, z = fields["x"], fields["y"], fields["z"]
+    native = "<" if np.little_endian else ">"
+    if endian != native or any(f.datatype != 7 for f in (x, y, z)):
+        return None
+    if (y.offset, z.offset) != (x.offset + 4, x.offset + 8) or x.offset % 4 or point_step % 4 or row_step % 4:
+        return None
+    return np.ndarray((height, width, 3), dtype=np.float32, buffer=data, offset=x.offset,
+                      strides=(row_step, point_step, 4))

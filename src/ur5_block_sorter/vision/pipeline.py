@@ -114,6 +114,19 @@ class VisionResult:
     prepared: cloud_mod.PreparedCloud | None = None
 
 
+@dataclass(frozen=True)
+class DetectionJob:
+    """The detector running on `image_rgb` in the pipeline's detector thread."""
+
+    image_rgb: np.ndarray
+    future: concurrent.futures.Future
+
+
+def _check_image(image_rgb: np.ndarray) -> None:
+    if not isinstance(image_rgb, np.ndarray) or image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
+        raise ValueError(f"the image must be H x W x 3 RGB, got shape {getattr(image_rgb, 'shape', None)}")
+
+
 class VisionPipeline:
     """Holds the detector and the configuration; `process` serves one request."""
 
@@ -126,16 +139,25 @@ class VisionPipeline:
     def close(self) -> None:
         self._executor.shutdown(wait=False)
 
+    def start_detection(self, image_rgb: np.ndarray) -> DetectionJob:
+        """Start the detector on an image in its thread: a caller that has the image before
+        the cloud (a camera sends the smaller message first) hands the job to `process`."""
+        _check_image(image_rgb)
+        return DetectionJob(image_rgb, self._executor.submit(self.detector.predict, image_rgb))
+
     def process(self, image_rgb: np.ndarray, points_cam: np.ndarray, fx: float, fy: float,
-                cx: float, cy: float) -> VisionResult:
+                cx: float, cy: float, detection: DetectionJob | None = None) -> VisionResult:
         """Serve one request. image_rgb: uint8 (H, W, 3); points_cam: (H, W, 3) camera optical
-        frame, metres, NaN where nothing; fx, fy, cx, cy: the image's intrinsics (pixels)."""
-        if not isinstance(image_rgb, np.ndarray) or image_rgb.ndim != 3 or image_rgb.shape[2] != 3:
-            raise ValueError(f"the image must be H x W x 3 RGB, got shape {getattr(image_rgb, 'shape', None)}")
+        frame, metres, NaN where nothing; fx, fy, cx, cy: the image's intrinsics (pixels);
+        detection: the detector already started on this very image (`start_detection`), or
+        None to start it here."""
+        _check_image(image_rgb)
         cloud_mod.check_cloud(points_cam, image_rgb.shape[1], image_rgb.shape[0])
+        if detection is not None and detection.image_rgb is not image_rgb:
+            raise ValueError("the detection job was started on another image")
         t0 = time.perf_counter()
         cpu0 = time.thread_time()
-        future = self._executor.submit(self.detector.predict, image_rgb)
+        future = (detection or self.start_detection(image_rgb)).future
         cfg = self.config
         timings: dict[str, float] = {}
 
