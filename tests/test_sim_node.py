@@ -60,7 +60,7 @@ def test_node_publishes_every_topic_with_sim_time_and_a_cloud_that_fits_the_worl
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Image, JointState, PointCloud2
     from ur5_block_sorter.srv import SimGroundTruth
-    node = _start_sim(start_node, "_seed:=4", "_blocks:=6", "_idle_publish_hz:=0")  # never thinned
+    node = _start_sim(start_node, "_seed:=4", "_blocks:=6")
     for topic in TOPICS:
         node.wait_for_topic(topic)
     subs = [Latest(rospy, "/clock", Clock), Latest(rospy, "/ur5/joint_states", JointState),
@@ -139,39 +139,36 @@ def test_commanded_configuration_is_reached_and_malformed_commands_are_refused(r
         pub.unregister()
 
 
-def test_at_rest_the_clock_is_thinned_and_a_command_brings_the_full_rate_back(rospy_node, start_node):
+def test_at_rest_time_runs_at_real_time_and_a_command_brings_full_speed_back(rospy_node, start_node):
     rospy = rospy_node
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
-    _start_sim(start_node, "_seed:=1", "_blocks:=2", "_image_width:=320", "_image_height:=180",
-               "_idle_publish_hz:=20")
-    clock = Latest(rospy, "/clock", Clock, keep=2000)
-    states = Latest(rospy, "/ur5/joint_states", JointState, keep=2000)
+    _start_sim(start_node, "_seed:=1", "_blocks:=2", "_image_width:=320", "_image_height:=180")
+    clock = Latest(rospy, "/clock", Clock, keep=5)
+    states = Latest(rospy, "/ur5/joint_states", JointState, keep=3000)
     pub = rospy.Publisher(COMMAND, Float64MultiArray, queue_size=10)
     try:
         deadline = time.monotonic() + 20
         while pub.get_num_connections() == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
         states.wait()
-        time.sleep(1.0)   # the arm has stood at home for far more than 0.25 s of sim time
-        with clock.lock, states.lock:
-            n_clock, n_states = len(clock.msgs), len(states.msgs)
+        time.sleep(1.0)   # the arm has stood at home for more than 0.25 s of sim time
+        t_sim0, t_wall0 = clock.wait().clock.to_sec(), time.monotonic()
         time.sleep(2.0)
-        with clock.lock, states.lock:
-            rest = [m.clock.to_sec() for m in clock.msgs[n_clock:]]
-            n_rest_states = len(states.msgs) - n_states
-        # 20 Hz of wall time over 2 s, whatever the real-time factor: about 40 ticks
-        assert 10 <= len(rest) <= 60 and n_rest_states <= 60, (len(rest), n_rest_states)
-        assert np.all(np.diff(rest) > 0), "the clock must still advance"
-        target = [0.2, -1.3, -1.8, -1.5, -1.6, 2.9, 0.03, 0.02]
-        t_cmd = clock.msgs[-1].clock.to_sec()
-        pub.publish(Float64MultiArray(data=target))
-        states.wait(lambda m: np.abs(np.array(m.position) - target).max() < 1e-3, timeout_s=30)
+        rate = (clock.wait().clock.to_sec() - t_sim0) / (time.monotonic() - t_wall0)
+        assert 0.7 <= rate <= 1.3, f"at rest the clock ran at {rate:.2f} x real time"
         with states.lock:
-            moving = [m.header.stamp.to_sec() for m in states.msgs if m.header.stamp.to_sec() > t_cmd + 0.5]
-        # while the arm moves: every tick of ~publish_rate (100 Hz of sim time)
-        assert len(moving) > 20 and np.median(np.diff(moving)) <= 0.01 + 1e-9
+            rest = [m.header.stamp.to_sec() for m in states.msgs if m.header.stamp.to_sec() > t_sim0]
+        assert len(rest) > 50 and np.median(np.diff(rest)) <= 0.01 + 1e-9   # still 100 Hz of sim time
+        target = [0.2, -1.3, -1.8, -1.5, -1.6, 2.9, 0.03, 0.02]
+        t_cmd, wall_cmd = clock.wait().clock.to_sec(), time.monotonic()
+        pub.publish(Float64MultiArray(data=target))
+        js = states.wait(lambda m: np.abs(np.array(m.position) - target).max() < 1e-3, timeout_s=30)
+        moved_sim, moved_wall = js.header.stamp.to_sec() - t_cmd, time.monotonic() - wall_cmd
+        # the move (about 0.4 s of sim time) ran faster than real time; on a loaded 2-core machine
+        # the loop still makes several times real time
+        assert moved_sim > 0.3 and moved_sim / moved_wall > 1.5, (moved_sim, moved_wall)
     finally:
         clock.close()
         states.close()
