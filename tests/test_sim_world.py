@@ -13,7 +13,9 @@ from ur5_block_sorter.sim import camera as cam
 
 @pytest.fixture(scope="module")
 def sim():
-    w = SimWorld(SimConfig(depth_noise_sigma_m=0.0))
+    # The module's one EGL world: PyBullet's EGL plugin keeps one window for the process, and
+    # closing a second EGL world destroys it under this one (extra worlds use the tiny renderer).
+    w = SimWorld(SimConfig(depth_noise_sigma_m=0.002))
     yield w
     w.close()
 
@@ -137,40 +139,38 @@ def test_pinhole_matches_the_rendered_blocks(sim):
         assert len(us) > 0.5 * cv2.contourArea(hull)
 
 
-def test_cloud_in_the_world_puts_the_table_at_its_height_and_blocks_at_their_poses():
-    sim = SimWorld(SimConfig(depth_noise_sigma_m=0.002))
-    try:
-        states = sim.reset(seed=4, n_blocks=8)
-        frame = sim.capture()
-        assert frame.points_cam.shape == (720, 1280, 3) and frame.points_cam.dtype == np.float32
-        assert frame.rgb.shape == (720, 1280, 3) and frame.rgb.dtype == np.uint8
-        p = frames.camera_to_world(frame.points_cam.astype(np.float64))
-        seen = ~np.isnan(p[..., 2])
-        on_table = seen & (frame.segmentation < 0) & (np.abs(p[..., 2] - 0.87) < 0.05) \
-            & (p[..., 0] > 0.02) & (p[..., 0] < 0.98) & (p[..., 1] > 0.2) & (p[..., 1] < 0.78)
-        assert on_table.sum() > 50000
-        assert np.median(p[on_table][:, 2]) == pytest.approx(0.87, abs=0.002)
-        # Depth noise: sigma on camera z, so the table's scatter is near sigma * |dz_world/dz_cam|.
-        assert 0.0005 < np.std(p[on_table][:, 2]) < 0.004
-        for i, s in enumerate(states):
-            cls = block_classes.block_class(s.class_name)
-            pts = p[frame.segmentation == i] - s.position_m
-            c, si = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
-            local = pts @ np.array([[c, -si, 0], [si, c, 0], [0, 0, 1]])
-            tol = 0.008
-            inside = ((np.abs(local[:, 0]) < cls.length_m / 2 + tol)
-                      & (np.abs(local[:, 1]) < cls.width_m / 2 + tol)
-                      & (local[:, 2] > -cls.height_m / 2 - tol)
-                      & (local[:, 2] < cls.height_m / 2 + block_classes.STUD_HEIGHT_M + tol))
-            assert inside.mean() > 0.99, f"block {i} ({s.class_name}): points off its pose"
-        assert np.isnan(frame.points_cam[0, 0]).all()      # sky in the top-left corner
-    finally:
-        sim.close()
+def test_cloud_in_the_world_puts_the_table_at_its_height_and_blocks_at_their_poses(sim):
+    states = sim.reset(seed=4, n_blocks=8)
+    frame = sim.capture()
+    assert frame.points_cam.shape == (720, 1280, 3) and frame.points_cam.dtype == np.float32
+    assert frame.rgb.shape == (720, 1280, 3) and frame.rgb.dtype == np.uint8
+    p = frames.camera_to_world(frame.points_cam.astype(np.float64))
+    seen = ~np.isnan(p[..., 2])
+    on_table = seen & (frame.segmentation < 0) & (np.abs(p[..., 2] - 0.87) < 0.05) \
+        & (p[..., 0] > 0.02) & (p[..., 0] < 0.98) & (p[..., 1] > 0.2) & (p[..., 1] < 0.78)
+    assert on_table.sum() > 50000
+    assert np.median(p[on_table][:, 2]) == pytest.approx(0.87, abs=0.002)
+    # Depth noise: sigma on camera z, so the table's scatter is near sigma * |dz_world/dz_cam|.
+    assert 0.0005 < np.std(p[on_table][:, 2]) < 0.004
+    for i, s in enumerate(states):
+        cls = block_classes.block_class(s.class_name)
+        pts = p[frame.segmentation == i] - s.position_m
+        c, si = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
+        local = pts @ np.array([[c, -si, 0], [si, c, 0], [0, 0, 1]])
+        tol = 0.008
+        inside = ((np.abs(local[:, 0]) < cls.length_m / 2 + tol)
+                  & (np.abs(local[:, 1]) < cls.width_m / 2 + tol)
+                  & (local[:, 2] > -cls.height_m / 2 - tol)
+                  & (local[:, 2] < cls.height_m / 2 + block_classes.STUD_HEIGHT_M + tol))
+        assert inside.mean() > 0.99, f"block {i} ({s.class_name}): points off its pose"
+    assert np.isnan(frame.points_cam[0, 0]).all()      # sky in the top-left corner
 
 
 def test_course_depth_noise_is_selectable_and_capture_rng_jitters_the_view(sim):
     sim.reset(seed=3, n_blocks=4)
-    noisy = SimWorld(SimConfig(depth_noise_sigma_m=0.007, image_width=320, image_height=180))
+    # the tiny renderer: PyBullet's EGL plugin keeps one window for the process, and closing a
+    # second EGL world destroys it under the first (the module's world renders after this test)
+    noisy = SimWorld(SimConfig(depth_noise_sigma_m=0.007, image_width=320, image_height=180, renderer="tiny"))
     try:
         noisy.reset(seed=3, n_blocks=4)
         a, b = noisy.capture(), noisy.capture()
@@ -210,3 +210,22 @@ def test_capture_without_segmentation_gives_the_same_cloud_and_image(sim):
     assert np.array_equal(a.rgb, b.rgb)
     same = np.isnan(a.points_cam[..., 2]) == np.isnan(b.points_cam[..., 2])
     assert same.mean() > 0.999
+
+
+def test_a_prepared_render_serves_the_next_capture_until_the_scene_changes(sim):
+    sim.reset(seed=9, n_blocks=4)
+    sim.reset_arm(world.HOME_Q_RAD, [0.02, 0.02])   # earlier tests may have left it over the table
+    sim.step(120)
+    assert sim.prepare_render() is True
+    assert sim.prepare_render() is False            # nothing moved: the render still shows it
+    prepared = sim.capture(segmentation=False)
+    sim.place_block(0, 0.75, 0.3, 1.2)              # the scene changes: a new render is due
+    sim.step(60)
+    assert sim.prepare_render() is True
+    moved = sim.capture(segmentation=False)
+    assert not np.array_equal(prepared.rgb, moved.rgb)
+    # what a capture gets from a prepared render is what it would have rendered itself
+    sim._render_cache_key = None   # forget the render (private: no public way to, nor need)
+    fresh = sim.capture(segmentation=False)
+    assert np.array_equal(fresh.rgb, moved.rgb)
+    assert np.array_equal(np.isnan(fresh.points_cam[..., 2]), np.isnan(moved.points_cam[..., 2]))

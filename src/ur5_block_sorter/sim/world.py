@@ -25,6 +25,9 @@ __all__ = ["SimWorld", "CommandError"]
 JITTER_TRANSLATION_M = 0.003      # camera pose jitter of capture(rng): per-axis sigma, clipped x1.5
 JITTER_ROTATION_RAD = math.radians(0.4)
 RENDER_REUSE_TOL = 1e-4           # m, rad, quaternion units: below this a scene counts as unchanged
+#: PyBullet light of the nominal camera (capture without rng)
+NOMINAL_LIGHT: dict = dict(lightDirection=[0.4, 0.9, 1.0], lightColor=[1.0, 1.0, 1.0],
+                           lightAmbientCoeff=0.55, lightDiffuseCoeff=0.5, lightSpecularCoeff=0.05)
 
 
 class SimWorld:
@@ -262,10 +265,8 @@ class SimWorld:
         frame's segmentation is then None."""
         self._check_open()
         r, t = self.camera_pose(rng)
-        view = cam.view_matrix(r, t)
         w, h = self.pinhole.width, self.pinhole.height
-        light = dict(lightDirection=[0.4, 0.9, 1.0], lightColor=[1.0, 1.0, 1.0],
-                     lightAmbientCoeff=0.55, lightDiffuseCoeff=0.5, lightSpecularCoeff=0.05)
+        light = dict(NOMINAL_LIGHT)
         if rng is not None:
             d = rng.normal(size=3)
             d[2] = abs(d[2]) + 0.5
@@ -274,23 +275,7 @@ class SimWorld:
                          lightAmbientCoeff=float(rng.uniform(0.35, 0.7)),
                          lightDiffuseCoeff=float(rng.uniform(0.3, 0.7)),
                          lightSpecularCoeff=float(rng.uniform(0.0, 0.2)))
-        key = self._render_key(r, t, light, segmentation)
-        if not self._same_render(key):
-            flags = 0 if segmentation else pb.ER_NO_SEGMENTATION_MASK
-            out = pb.getCameraImage(w, h, view, self._proj, shadow=int(self.cfg.shadows), flags=flags,
-                                    renderer=self.renderer.flag, physicsClientId=self.client, **light)
-            rgb = cv2.cvtColor(np.asarray(out[2], np.uint8).reshape(h, w, 4), cv2.COLOR_RGBA2RGB)
-            depth = np.asarray(out[3], np.float32).reshape(h, w)
-            seg_raw = np.asarray(out[4], np.int32).reshape(h, w)
-            z = cam.depth_buffer_to_z(depth, self.cfg.near_m, self.cfg.far_m)
-            if segmentation:
-                z[(seg_raw < 0) | (depth >= 1.0 - 1e-7)] = np.nan
-                seg = self._seg_lut[np.clip(seg_raw, -1, len(self._seg_lut) - 1)]
-            else:
-                z[depth >= 1.0 - 1e-7] = np.nan
-                seg = None
-            self._render_cache_key, self._render_cache = key, (rgb, z, seg)
-        rgb, z_clean, seg = self._render_cache
+        rgb, z_clean, seg = self._render(r, t, light, segmentation)
         if rng is not None and self.renderer.name == "egl":
             rgb = _relight(rgb, rng)
         else:
@@ -313,6 +298,42 @@ class SimWorld:
         return CameraFrame(rgb=rgb, points_cam=points, segmentation=None if seg is None else seg.copy(),
                            fx=self.pinhole.fx, fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
                            stamp_s=self.time_s, cloud_xyzrgb=cloud)
+
+    def prepare_render(self) -> bool:
+        """Render the nominal camera view now, without noise or a frame, so that the next
+        capture of an unchanged scene costs only its noise and packing (a render is 50-100 ms
+        here). True when it rendered, False when the last render still shows the scene."""
+        self._check_open()
+        r, t = self.camera_pose(None)
+        fresh = not self._same_render(self._render_key(r, t, NOMINAL_LIGHT, False))
+        if fresh:
+            self._render(r, t, NOMINAL_LIGHT, False)
+        return fresh
+
+    def _render(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(rgb (H, W, 3) uint8, clean camera z (H, W) float32 with NaN where nothing,
+        segmentation or None) of the camera at (r, t) under `light`: the cached render while it
+        still shows the scene (_render_key), else a new one."""
+        key = self._render_key(r, t, light, segmentation)
+        if not self._same_render(key):
+            w, h = self.pinhole.width, self.pinhole.height
+            flags = 0 if segmentation else pb.ER_NO_SEGMENTATION_MASK
+            out = pb.getCameraImage(w, h, cam.view_matrix(r, t), self._proj, shadow=int(self.cfg.shadows),
+                                    flags=flags, renderer=self.renderer.flag, physicsClientId=self.client,
+                                    **light)
+            rgb = cv2.cvtColor(np.asarray(out[2], np.uint8).reshape(h, w, 4), cv2.COLOR_RGBA2RGB)
+            depth = np.asarray(out[3], np.float32).reshape(h, w)
+            seg_raw = np.asarray(out[4], np.int32).reshape(h, w)
+            z = cam.depth_buffer_to_z(depth, self.cfg.near_m, self.cfg.far_m)
+            if segmentation:
+                z[(seg_raw < 0) | (depth >= 1.0 - 1e-7)] = np.nan
+                seg = self._seg_lut[np.clip(seg_raw, -1, len(self._seg_lut) - 1)]
+            else:
+                z[depth >= 1.0 - 1e-7] = np.nan
+                seg = None
+            self._render_cache_key, self._render_cache = key, (rgb, z, seg)
+        return self._render_cache
 
     def _render_key(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool) -> tuple:
         """What a render depends on: (scene, camera pose and light exactly; block poses and arm
@@ -350,7 +371,9 @@ class SimWorld:
             raise RuntimeError("this SimWorld is closed")
 
     def close(self) -> None:
-        """Disconnect the physics client (idempotent)."""
+        """Disconnect the physics client (idempotent). PyBullet's EGL plugin keeps one window
+        for the whole process: closing one of two EGL worlds of a process destroys it under the
+        other, whose renders then fail or crash; give extra worlds renderer="tiny"."""
         if not self._closed:
             self.renderer.close()
             pb.disconnect(physicsClientId=self.client)
