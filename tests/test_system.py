@@ -42,6 +42,11 @@ class System:
     def stop(self) -> None:
         for node in reversed(list(self.nodes.values())):
             node.stop()
+        # the master is the session's: later modules' nodes must not wait for a /clock
+        try:
+            rosgraph.Master("/pytest_system", master_uri=self.master.uri).deleteParam("/use_sim_time")
+        except rosgraph.MasterError:   # already deleted (stopped twice)
+            pass
 
 
 @pytest.fixture(scope="module")

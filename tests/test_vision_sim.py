@@ -114,6 +114,7 @@ def sim_and_vision(ros_master, rospy_node, tmp_path_factory):
     finally:
         for node in reversed(nodes):
             node.stop()
+        rosgraph.Master("/pytest_vision_sim", master_uri=ros_master.uri).deleteParam("/use_sim_time")
 
 
 def _truth(rospy):
