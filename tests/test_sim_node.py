@@ -227,7 +227,7 @@ def test_sim_services_reset_report_and_push_and_a_frame_follows_the_arm_stop(ros
 def test_a_new_listener_of_image_and_cloud_gets_a_frame_at_once(rospy_node, start_node):
     # The vision node listens only while a request waits: the next tick of a slow camera rate
     # (0.01 Hz: 100 s of simulated time) must not be what it waits for. (The subscription's own
-    # hand-shake lasts a few tens of ms, a few seconds of simulated time at this idle RTF.)
+    # hand-shake lasts a few tens of ms; the world rests, so simulated time runs at real time.)
     rospy = rospy_node
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Image, PointCloud2
