@@ -304,11 +304,9 @@ class SimWorld:
         capture of an unchanged scene costs only its noise and packing (a render is 50-100 ms
         here). True when it rendered, False when the last render still shows the scene."""
         self._check_open()
-        r, t = self.camera_pose(None)
-        fresh = not self._same_render(self._render_key(r, t, NOMINAL_LIGHT, False))
-        if fresh:
-            self._render(r, t, NOMINAL_LIGHT, False)
-        return fresh
+        before = self._render_cache
+        self._render(*self.camera_pose(None), NOMINAL_LIGHT, False)
+        return self._render_cache is not before
 
     def _render(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
