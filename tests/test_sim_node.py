@@ -166,9 +166,9 @@ def test_at_rest_time_runs_at_real_time_and_a_command_brings_full_speed_back(ros
         pub.publish(Float64MultiArray(data=target))
         js = states.wait(lambda m: np.abs(np.array(m.position) - target).max() < 1e-3, timeout_s=30)
         moved_sim, moved_wall = js.header.stamp.to_sec() - t_cmd, time.monotonic() - wall_cmd
-        # the move (about 0.4 s of sim time) ran faster than real time; on a loaded 2-core machine
-        # the loop still makes several times real time
-        assert moved_sim > 0.3 and moved_sim / moved_wall > 1.5, (moved_sim, moved_wall)
+        # the move (0.3-0.45 s of sim time: 0.76 rad at 3.14 rad/s and the ramps) ran faster than
+        # real time; on a loaded 2-core machine the loop still makes several times real time
+        assert moved_sim > 0.2 and moved_sim / moved_wall > 1.5, (moved_sim, moved_wall)
     finally:
         clock.close()
         states.close()
