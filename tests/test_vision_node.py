@@ -202,7 +202,12 @@ def test_node_listens_to_the_camera_only_while_a_request_waits(ros_master, rospy
         stop.set()
         watcher.join(timeout=2)
     assert "/vision_node_fed_by_test" in seen
-    assert "/vision_node_fed_by_test" not in _camera_subscribers(ros_master.uri)
+    # The node unsubscribes in a thread after the answer (the caller need not wait on the
+    # master's unregistering), so the subscription goes away soon after the call, not at once.
+    deadline = time.monotonic() + 10.0
+    while "/vision_node_fed_by_test" in _camera_subscribers(ros_master.uri):
+        assert time.monotonic() < deadline, "vision_node still listens to the camera 10 s after the call"
+        time.sleep(0.05)
 
 
 def test_rosservice_call_from_the_shell_reports_the_failure(ros_master, camera_and_node):
