@@ -229,3 +229,23 @@ def test_a_prepared_render_serves_the_next_capture_until_the_scene_changes(sim):
     fresh = sim.capture(segmentation=False)
     assert np.array_equal(fresh.rgb, moved.rgb)
     assert np.array_equal(np.isnan(fresh.points_cam[..., 2]), np.isnan(moved.points_cam[..., 2]))
+
+
+def test_a_prepared_frame_serves_one_capture_then_fresh_noise(sim):
+    sim.reset(seed=10, n_blocks=3)
+    sim.reset_arm(world.HOME_Q_RAD, [0.02, 0.02])
+    sim.step(120)
+    sim.prepare_render()
+    sim.step(5)
+    first = sim.capture(segmentation=False)            # the prepared frame, stamped now
+    assert first.stamp_s == pytest.approx(sim.time_s)
+    second = sim.capture(segmentation=False)           # the same render, new noise
+    assert np.array_equal(first.rgb, second.rgb)
+    z1, z2 = first.points_cam[..., 2], second.points_cam[..., 2]
+    both = np.isfinite(z1) & np.isfinite(z2)
+    assert both.mean() > 0.5 and not np.allclose(z1[both], z2[both])
+    sim.prepare_render()
+    sim.place_block(0, 0.7, 0.35, 0.4)                 # changed after the preparing: not served
+    sim.step(60)
+    moved = sim.capture(segmentation=False)
+    assert not np.array_equal(moved.rgb, first.rgb)

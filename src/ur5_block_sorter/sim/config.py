@@ -36,7 +36,9 @@ class SimConfig:
     base_clearance_m: float = 0.16         # block centres at least this far from the base axis
     min_gap_m: float = 0.03                # preferred gap between footprints ...
     hard_min_gap_m: float = 0.01           # ... never less than this when a scene is crowded
-    settle_steps: int = 24                 # physics steps after spawning
+    # Physics steps after spawning: the blocks sink into their contacts and tilt by a few
+    # hundredths of a degree over the first ~50 steps, then lie still (or sleep).
+    settle_steps: int = 100
 
     def __post_init__(self) -> None:
         if self.image_width < 16 or self.image_height < 16:

@@ -7,6 +7,8 @@ by 1 / physics_hz per step and never goes back (reset keeps the clock running, a
 """
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from typing import Sequence
 
@@ -60,6 +62,7 @@ class SimWorld:
         self._noise_table: np.ndarray | None = None
         self._render_cache_key: tuple | None = None
         self._render_cache: tuple | None = None
+        self._prepared_frame: tuple[tuple, CameraFrame] | None = None   # (render key, frame)
         self._scene_serial = 0
         self.seed: int | None = None
 
@@ -262,11 +265,16 @@ class SimWorld:
         else from the world's own seeded generator. A scene that has not changed since the
         last capture is not rendered again (same image, fresh noise). segmentation=False skips
         the segmentation pass (about 20 % of the render; sim_node does not need it): the
-        frame's segmentation is then None."""
+        frame's segmentation is then None; such a capture of the nominal camera returns the
+        frame prepare_render made, if the scene has not changed since, stamped now."""
         self._check_open()
         r, t = self.camera_pose(rng)
-        w, h = self.pinhole.width, self.pinhole.height
         light = dict(NOMINAL_LIGHT)
+        if rng is None and not segmentation and self._prepared_frame is not None:
+            key, frame = self._prepared_frame
+            self._prepared_frame = None   # each prepared frame (its noise) serves one capture
+            if self._same_render(self._render_key(r, t, light, False)) and key is self._render_cache_key:
+                return dataclasses.replace(frame, stamp_s=self.time_s)
         if rng is not None:
             d = rng.normal(size=3)
             d[2] = abs(d[2]) + 0.5
@@ -280,9 +288,16 @@ class SimWorld:
             rgb = _relight(rgb, rng)
         else:
             rgb = rgb.copy()
+        return self._compose_frame(rgb, z_clean, seg, rng if rng is not None else self._noise_rng)
+
+    def _compose_frame(self, rgb: np.ndarray, z_clean: np.ndarray, seg: np.ndarray | None,
+                       noise_rng: np.random.Generator) -> CameraFrame:
+        """The frame of a render: depth noise (cfg.depth_noise_sigma_m on camera z, drawn from
+        noise_rng), the organised cloud, stamped now."""
+        h, w = z_clean.shape
         sigma = self.cfg.depth_noise_sigma_m
         if sigma > 0:
-            z = z_clean + np.float32(sigma) * self._noise_field(rng if rng is not None else self._noise_rng)
+            z = z_clean + np.float32(sigma) * self._noise_field(noise_rng)
         else:
             z = z_clean
         # The organised cloud as PointCloud2 lays it out: x, y, z, rgb float32 per pixel, rgb
@@ -300,12 +315,17 @@ class SimWorld:
                            stamp_s=self.time_s, cloud_xyzrgb=cloud)
 
     def prepare_render(self) -> bool:
-        """Render the nominal camera view now, without noise or a frame, so that the next
-        capture of an unchanged scene costs only its noise and packing (a render is 50-100 ms
-        here). True when it rendered, False when the last render still shows the scene."""
+        """Make the next frame of the nominal camera ahead, unsent: render the view (unless the
+        last render still shows the scene) and draw the next frame's depth noise and cloud, so
+        that the next capture(segmentation=False) of an unchanged scene only stamps it (a render
+        is 50-100 ms here, the noise and the cloud 10-30). True when it rendered, False when the
+        last render still showed the scene."""
         self._check_open()
         before = self._render_cache
-        self._render(*self.camera_pose(None), NOMINAL_LIGHT, False)
+        rgb, z_clean, _ = self._render(*self.camera_pose(None), NOMINAL_LIGHT, False)
+        if self._prepared_frame is None or self._prepared_frame[0] is not self._render_cache_key:
+            self._prepared_frame = (self._render_cache_key,
+                                    self._compose_frame(rgb.copy(), z_clean, None, self._noise_rng))
         return self._render_cache is not before
 
     def _render(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool
