@@ -25,6 +25,9 @@ from ur5_block_sorter.vision.vertices import wrap_half_pi
 
 
 MAX_TOP_POINTS: int = 400
+#: Gauss-Newton steps of every starting pose, and in all for the best of them.
+SCOUT_ITERATIONS: int = 3
+FIT_ITERATIONS: int = 10
 #: Points within this distance of the fitted rectangle are its inliers (metres).
 INLIER_M: float = 0.005
 #: A point this far outside the fitted rectangle belongs to something the rectangle does not
@@ -151,12 +154,12 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
         inits.append((rcx, rcy, angle + turn))
     inits.extend(extra_inits or [])
 
-    best: tuple[np.ndarray, float] | None = None
-    for init in inits:
-        params, cost = _gauss_newton(np.array(init, dtype=float), xy, is_side, half, huber_m)
-        if best is None or cost < best[1]:
-            best = (params, cost)
-    params, _ = best
+    # Every start takes a few steps; only the best goes on to converge (a start in the wrong
+    # quarter turn is far behind after three steps, and each step costs the same for all).
+    starts = [_gauss_newton(np.array(init, dtype=float), xy, is_side, half, huber_m, SCOUT_ITERATIONS)
+              for init in inits]
+    best = min(starts, key=lambda pc: pc[1])[0]
+    params, _ = _gauss_newton(best, xy, is_side, half, huber_m, FIT_ITERATIONS - SCOUT_ITERATIONS)
     r_all, _ = _residuals_and_jacobian(params, pts[:, :2], is_side_all, half)
     inliers = np.abs(r_all) <= INLIER_M
     cs, sn = math.cos(params[2]), math.sin(params[2])
