@@ -4,17 +4,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, ExecutionFailed,
+from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, Execution, ExecutionFailed,
                                      PlanFailed, VisionAnswer, VisionFailed)
 from ur5_block_sorter.client.cascade import summary_lines
-from ur5_block_sorter.client.joint_moves import arrived, joint_move, starts_finger_move
+from ur5_block_sorter.client.joint_moves import (arrived, holds_block, joint_move, opens_fingers,
+                                                 starts_finger_move)
 
 
 class TableModel:
     """Blocks on a table; vision returns those not held back; execute removes a block."""
 
-    def __init__(self, names, held_back=(), unplannable=(), vision_failures=0, drop_once=()):
+    def __init__(self, names, held_back=(), unplannable=(), vision_failures=0, drop_once=(),
+                 seen_as=None):
         self.on_table = list(names)
+        self.seen_as = dict(seen_as or {})   # true name -> the class vision gives it
         self.held_back = set(held_back)
         self.unplannable = set(unplannable)
         self.vision_failures = vision_failures
@@ -26,7 +29,7 @@ class TableModel:
         if self.vision_failures:
             self.vision_failures -= 1
             raise VisionFailed("no camera frame within 5 s")
-        blocks = tuple(DetectedBlock(n, (0.3 + 0.05 * i, 0.5, 0.9), 0.1)
+        blocks = tuple(DetectedBlock(self.seen_as.get(n, n), (0.3 + 0.05 * i, 0.5, 0.9), 0.1)
                        for i, n in enumerate(self.on_table) if n not in self.held_back)
         return VisionAnswer(blocks, finished=not self.on_table)
 
@@ -34,18 +37,19 @@ class TableModel:
         self.calls.append(f"plan {block.class_name}")
         if block.class_name in self.unplannable:
             raise PlanFailed("pose out of reach")
-        return block.class_name
+        true = [n for n in self.on_table if self.seen_as.get(n, n) == block.class_name]
+        return true[0]
 
     def clear_view(self):
         self.calls.append("clear")
 
     def execute(self, path):
         self.calls.append(f"execute {path}")
-        if path in self.drop_once:  # the block falls back on the table once
+        if path in self.drop_once:  # the block falls out of the gripper on the way, once
             self.drop_once.discard(path)
-            return 4.0
+            return Execution(4.0, held_at_release=False)
         self.on_table.remove(path)
-        return 5.0
+        return Execution(5.0, held_at_release=True)
 
 
 def run(model, **config):
@@ -96,6 +100,47 @@ def test_a_block_that_falls_back_is_found_again_in_a_later_round():
     result, _ = run(model)
     assert result.finished and result.rounds == 3
     assert [r.round_index for r in result.records] == [1, 2]
+
+
+def test_a_block_given_the_class_of_a_filled_slot_is_left_on_the_table_and_reported():
+    # The far X1-Y3-Z2-FILLET looks like an X1-Y2-Z2, which already stands in its slot.
+    model = TableModel(["X1-Y2-Z2", "X1-Y3-Z2-FILLET"], seen_as={"X1-Y3-Z2-FILLET": "X1-Y2-Z2"})
+    result, lines = run(model, max_rounds_without_progress=2)
+    assert not result.finished
+    assert [r.block.class_name for r in result.placed] == ["X1-Y2-Z2"]
+    assert model.on_table == ["X1-Y3-Z2-FILLET"]           # never moved onto the filled slot
+    refused = [r for r in result.records if not r.placed]
+    # refused in round 1 right after the first placement, then in the two idle rounds
+    assert [r.round_index for r in refused] == [1, 2, 3]
+    assert all("its slot is filled (a block placed in round 1)" in r.message for r in refused)
+    assert result.blocks_left == ["X1-Y2-Z2"]
+    assert sum("SKIPPED" in line for line in lines) == 3
+
+
+def test_a_robot_that_cannot_tell_what_it_held_leaves_slots_open():
+    class Unaware(TableModel):
+        def execute(self, path):
+            done = super().execute(path)
+            return Execution(done.motion_s, held_at_release=None)
+
+    model = Unaware(["X1-Y2-Z2"], drop_once={"X1-Y2-Z2"})
+    result, _ = run(model)
+    assert result.finished and len(result.placed) == 2
+
+
+def test_fingers_stopped_short_of_their_closed_target_hold_a_block():
+    closed = np.array([0.0125, 0.0125])           # sent to: a 31 mm block, squeezed by 3 mm
+    assert holds_block(closed + 0.0029, closed)   # the pads stopped at the block's faces
+    assert not holds_block(closed + 0.0002, closed)   # closed on nothing
+    assert not holds_block(closed, closed)
+
+
+def test_a_release_is_a_finger_move_outwards():
+    path = np.zeros((4, 8))
+    path[:, 6:] = [[0.03, 0.03], [0.0125, 0.0125], [0.0125, 0.0125], [0.03, 0.03]]
+    assert not opens_fingers(path, 1)     # closing
+    assert not opens_fingers(path, 2)     # still
+    assert opens_fingers(path, 3)
 
 
 def test_execution_failure_is_reported_and_not_counted_as_placed():

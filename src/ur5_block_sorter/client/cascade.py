@@ -6,6 +6,14 @@ ask vision again. A failed vision call is retried; a block whose plan or executi
 skipped for that round and reported; `max_rounds_without_progress` rounds in a row that place
 no block end the episode, naming the blocks left. Vision, planning and the robot are passed in
 as callables so that the same loop runs over ROS (scripts/client_node) or in a unit test.
+
+Each class has one slot. Once a block has been released there with the fingers still holding
+it (the robot tells: Execution.held_at_release), the slot counts as filled: a later block that
+vision gives the same class is not put on top of it (which would knock the first one off) but
+left on the table and reported. Such a block is misclassified (a far block whose sloping end
+faces away looks like the shorter class) or a second block of the class. A block that fell
+out of the gripper on the way (nothing held at the release) leaves its slot free: found on the
+table again, it is placed again.
 """
 from __future__ import annotations
 
@@ -44,6 +52,16 @@ class VisionAnswer:
     finished: bool
 
 
+@dataclass(frozen=True)
+class Execution:
+    """What the robot reports of a path it followed: the time it took (s, the robot's clock)
+    and whether the fingers still held something when they opened for the release (None: the
+    robot cannot tell)."""
+
+    motion_s: float
+    held_at_release: bool | None = None
+
+
 @dataclass
 class BlockRecord:
     """One attempt at one block."""
@@ -55,6 +73,7 @@ class BlockRecord:
     message: str = ""
     plan_wall_s: float = 0.0      # wall time of the movement service call
     motion_s: float = 0.0         # time the robot took (the robot's clock: simulation time)
+    held_at_release: bool | None = None
 
 
 @dataclass
@@ -74,9 +93,8 @@ class Robot(Protocol):
     def clear_view(self) -> None:
         """Move the arm where it leaves the camera's view of the table clear."""
 
-    def execute(self, path: Any) -> float:
-        """Follow `path` until the arm has arrived; return the time it took (s). Raises
-        ExecutionFailed."""
+    def execute(self, path: Any) -> Execution:
+        """Follow `path` until the arm has arrived. Raises ExecutionFailed."""
 
 
 @dataclass(frozen=True)
@@ -101,6 +119,7 @@ class Cascade:
         self._config = config
         self._log = log
         self._sleep = sleep
+        self._filled: dict[str, int] = {}   # class name -> round whose placement filled its slot
 
     def run(self) -> EpisodeResult:
         result = EpisodeResult(finished=False, rounds=0)
@@ -152,6 +171,11 @@ class Cascade:
     def _move_one(self, round_index: int, block: DetectedBlock) -> BlockRecord:
         slot = _slot_of(block.class_name)
         record = BlockRecord(round_index, block, slot, placed=False)
+        if block.class_name in self._filled:
+            record.message = (f"its slot is filled (a block placed in round {self._filled[block.class_name]}); "
+                              f"left on the table: misclassified, or a second {block.class_name}")
+            self._log(f"[round {round_index}] {format_move(block, slot)}  SKIPPED ({record.message})")
+            return record
         started = time.monotonic()
         try:
             path = self._plan(block)
@@ -161,13 +185,16 @@ class Cascade:
             return record
         record.plan_wall_s = time.monotonic() - started
         try:
-            record.motion_s = self._robot.execute(path)
+            done = self._robot.execute(path)
         except ExecutionFailed as err:
             record.message = f"execution failed: {err}"
             self._log(f"[round {round_index}] {format_move(block, slot)}  FAILED ({record.message})")
             return record
-        record.placed = True
-        self._log(f"[round {round_index}] {format_move(block, slot)}  {record.motion_s:5.2f} s")
+        record.placed, record.motion_s, record.held_at_release = True, done.motion_s, done.held_at_release
+        if done.held_at_release:
+            self._filled[block.class_name] = round_index
+        note = "  (nothing held at the release: it fell on the way)" if done.held_at_release is False else ""
+        self._log(f"[round {round_index}] {format_move(block, slot)}  {record.motion_s:5.2f} s{note}")
         return record
 
 

@@ -1,11 +1,11 @@
 """Joint-space moves the client makes itself (to the pose that clears the camera's view), the
-arrival test, and where a path's finger moves start. Positions: 6 arm joints (rad) then the 2
-finger joints (m)."""
+arrival test, where a path's finger moves start, and whether the fingers hold a block.
+Positions: 6 arm joints (rad) then the 2 finger joints (m)."""
 from __future__ import annotations
 
 import numpy as np
 
-from ur5_block_sorter.gripper import FINGER_SPEED_M_S
+from ur5_block_sorter.gripper import FINGER_SPEED_M_S, SQUEEZE_M
 from ur5_block_sorter.world import MAX_JOINT_SPEED_RAD_S
 
 
@@ -39,12 +39,13 @@ def arrived(measured: np.ndarray, target: np.ndarray, arm_tol_rad: float = 0.01,
     of `target` and, when `velocity` (8,) is given, every arm joint is slower than
     `arm_speed_tol_rad_s` and every finger slower than `finger_speed_tol_m_s` (the arm has
     stopped there, not just passing by). Fingers that close on a block stop at its faces,
-    gripper.SQUEEZE_M short of their target: `finger_tol_m` is larger than the squeeze so that a
-    grasp counts as arrived."""
+    gripper.SQUEEZE_M short of their target on average, one more and the other less when the
+    block sits off the tool axis: the fingers' mean is compared, and `finger_tol_m` is larger
+    than the squeeze so that a grasp counts as arrived."""
     measured = np.asarray(measured, dtype=float)
     target = np.asarray(target, dtype=float)
     arm_ok = bool(np.all(np.abs(measured[:6] - target[:6]) <= arm_tol_rad))
-    fingers_ok = bool(np.all(np.abs(measured[6:8] - target[6:8]) <= finger_tol_m))
+    fingers_ok = bool(abs(np.mean(measured[6:8]) - np.mean(target[6:8])) <= finger_tol_m)
     if velocity is not None:
         v = np.abs(np.asarray(velocity, dtype=float))
         arm_ok = arm_ok and bool(np.all(v[:6] <= arm_speed_tol_rad_s))
@@ -59,3 +60,22 @@ def starts_finger_move(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bo
     changes = bool(np.any(np.abs(positions[i, 6:] - positions[i - 1, 6:]) > tol_m))
     was_still = i < 2 or not np.any(np.abs(positions[i - 1, 6:] - positions[i - 2, 6:]) > tol_m)
     return changes and was_still
+
+
+def opens_fingers(positions: np.ndarray, i: int, tol_m: float = 1e-3) -> bool:
+    """True when row i (>= 1) of a path (N x 8) moves the fingers outwards from row i-1's (by
+    more than tol_m on average): a release, when row i-1 holds them closed on a block."""
+    return bool(np.mean(positions[i, 6:] - positions[i - 1, 6:]) > tol_m)
+
+
+#: Fingers closed on a block stop at its faces, SQUEEZE_M (3 mm) short of their target; closed
+#: on nothing they reach it (within a fraction of a millimetre).
+HELD_MARGIN_M: float = SQUEEZE_M / 2
+
+
+def holds_block(measured_fingers: np.ndarray, closed_target: np.ndarray) -> bool:
+    """True when the fingers (2,) stand, on average, more than HELD_MARGIN_M short of (wider
+    than) the closed position they were sent to: something between the pads stops them."""
+    measured = np.asarray(measured_fingers, dtype=float)
+    target = np.asarray(closed_target, dtype=float)
+    return bool(np.mean(measured - target) > HELD_MARGIN_M)

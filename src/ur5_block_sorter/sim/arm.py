@@ -113,9 +113,20 @@ class SimArm:
         self.setpoint_vel = np.zeros(8)
 
     # --- per step ---------------------------------------------------------------------------
+    def _goal(self) -> np.ndarray:
+        """Where the set-point travels: the target, except that fingers holding a block stop
+        at the block's faces (where they stood when the grasp formed), as real pads do: the
+        grasp turns the pads' collisions off, and without this the fingers would close into
+        the block and their positions tell nothing of what is held."""
+        if self.grasp_constraint is None:
+            return self.target
+        goal = self.target.copy()
+        goal[6:] = np.maximum(goal[6:], self._grasp_fingers)
+        return goal
+
     def before_step(self) -> None:
         """Advance the set-point within the speed limits and send it to the joint motors."""
-        err = self.target - self.setpoint
+        err = self._goal() - self.setpoint
         vel = np.zeros(8)
         arm_err = err[:6]
         worst = float(np.max(np.abs(arm_err)))
@@ -231,7 +242,7 @@ class SimArm:
 
     def moving(self) -> bool:
         """True while a set-point still travels towards its target."""
-        return bool(np.any(np.abs(self.target - self.setpoint) > 1e-9))
+        return bool(np.any(np.abs(self._goal() - self.setpoint) > 1e-9))
 
     def link_pose(self, link: int) -> np.ndarray:
         """4x4 world pose of a URDF link frame."""
