@@ -71,6 +71,8 @@ def test_a_block_knocked_out_of_the_gripper_is_let_go(sim):
     oracle.move_to(sim, down, closed_f, settle_steps=48)
     assert sim.grasped_block() == 0
     oracle.move_to(sim, oracle.tool_down_ik(x, y, zg + 0.1, s.yaw_rad, down), closed_f)
+    # Holding it, the pads stand on the block's faces, short of their closed target.
+    assert np.mean(sim.arm_state()[1]) == pytest.approx(cls.width_m / 2, abs=0.0015)
     sim.place_block(0, 0.25, 0.7, 0.0)
     sim.step(120)
     assert sim.grasped_block() is None
