@@ -110,14 +110,11 @@ def test_a_block_given_the_class_of_a_filled_slot_is_left_on_the_table_and_repor
     assert [r.block.class_name for r in result.placed] == ["X1-Y2-Z2"]
     assert model.on_table == ["X1-Y3-Z2-FILLET"]           # never moved onto the filled slot
     refused = [r for r in result.records if not r.placed]
-    # refused in round 1 right after the first placement, then in round 2, where it is all
-    # vision sees: nothing moves any more, and the episode ends there
-    assert [r.round_index for r in refused] == [1, 2] and all(r.refused for r in refused)
+    # refused in round 1 right after the first placement, then in the two idle rounds
+    assert [r.round_index for r in refused] == [1, 2, 3]
     assert all("its slot is filled (a block placed in round 1)" in r.message for r in refused)
-    assert result.rounds == 2
     assert result.blocks_left == ["X1-Y2-Z2"]
-    assert "only blocks of classes whose slots are filled are left: X1-Y2-Z2" in result.reason
-    assert sum("SKIPPED" in line for line in lines) == 2
+    assert sum("SKIPPED" in line for line in lines) == 3
 
 
 def test_a_robot_that_cannot_tell_what_it_held_leaves_slots_open():

@@ -13,8 +13,7 @@ vision gives the same class is not put on top of it (which would knock the first
 left on the table and reported. Such a block is misclassified (a far block whose sloping end
 faces away looks like the shorter class) or a second block of the class. A block that fell
 out of the gripper on the way (nothing held at the release) leaves its slot free: found on the
-table again, it is placed again. A round in which every block vision returns is refused ends
-the episode at once (nothing moved, so the next round would see the same).
+table again, it is placed again.
 """
 from __future__ import annotations
 
@@ -75,7 +74,6 @@ class BlockRecord:
     plan_wall_s: float = 0.0      # wall time of the movement service call
     motion_s: float = 0.0         # time the robot took (the robot's clock: simulation time)
     held_at_release: bool | None = None
-    refused: bool = False         # not tried: its class's slot was filled earlier
 
 
 @dataclass
@@ -139,7 +137,7 @@ class Cascade:
                 result.reason = "the table is empty"
                 self._log(f"[round {result.rounds}] vision: the table is empty")
                 return result
-            placed_now = refused_now = 0
+            placed_now = 0
             if answer is not None:
                 last_seen = [b.class_name for b in answer.blocks]
                 self._log(f"[round {result.rounds}] vision: {len(answer.blocks)} block(s) "
@@ -148,14 +146,6 @@ class Cascade:
                     record = self._move_one(result.rounds, block)
                     result.records.append(record)
                     placed_now += record.placed
-                    refused_now += record.refused
-            if answer is not None and answer.blocks and refused_now == len(answer.blocks):
-                # Nothing was tried, so nothing on the table moved: vision would say the same again.
-                result.blocks_left = last_seen
-                result.reason = (f"only blocks of classes whose slots are filled are left: "
-                                 f"{', '.join(result.blocks_left)}")
-                self._log(f"[round {result.rounds}] giving up: {result.reason}")
-                return result
             idle_rounds = 0 if placed_now else idle_rounds + 1
             if idle_rounds >= self._config.max_rounds_without_progress:
                 result.blocks_left = last_seen or ["blocks on the table that vision did not return"]
@@ -182,7 +172,6 @@ class Cascade:
         slot = _slot_of(block.class_name)
         record = BlockRecord(round_index, block, slot, placed=False)
         if block.class_name in self._filled:
-            record.refused = True
             record.message = (f"its slot is filled (a block placed in round {self._filled[block.class_name]}); "
                               f"left on the table: misclassified, or a second {block.class_name}")
             self._log(f"[round {round_index}] {format_move(block, slot)}  SKIPPED ({record.message})")
