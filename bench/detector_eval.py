@@ -18,7 +18,8 @@ map50_95_one_class_per_place. Class
 accuracy of the detections with confidence >= 0.65 (the report's threshold) matched to a
 ground-truth box at IoU >= 0.5 (class-agnostic, best confidence first); recall at that
 threshold; median time of one predict() call (crop, network, NMS) at the default confidence,
-timed over the rendered images after the simulation is closed.
+timed over the rendered images after the simulation is closed, on one torch thread by default
+(as vision_node runs it).
 Writes confusion_matrix.png (rows: true class, normalised) and precision_confidence.png to
 --out (default bench/out/). Last line: one JSON object.
 """
@@ -117,7 +118,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--images", type=int, default=100)
     ap.add_argument("--weights", default=None, help="weights file (default: the shipped weights)")
-    ap.add_argument("--threads", type=int, default=2, help="torch CPU threads")
+    # One thread, as vision_node runs the detector (~detector_threads: the cloud is processed on
+    # the other core). Two threads with OpenMP's passive waiting (the package's default, against
+    # spinning threads fighting other processes) took 36-55 ms here, one thread 21-28 ms.
+    ap.add_argument("--threads", type=int, default=1, help="torch CPU threads (1: as vision_node runs it)")
     ap.add_argument("--out", default="bench/out")
     a = ap.parse_args(argv)
     try:
