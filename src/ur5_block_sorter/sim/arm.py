@@ -10,7 +10,9 @@ The grasp: contact and friction, plus a fixed constraint between the flange and 
 is created only while both finger pads touch that same block and the fingers are not being
 opened, and removed as soon as the fingers are commanded open (as the course's Gazebo grasp
 plugin did). The block is held where it was when the pads closed on it, turned square to the
-pads about the tool axis (as a squeeze between flat pads leaves it; see _squared_to_pads).
+pads about the tool axis (as a squeeze between flat pads leaves it; see _squared_to_pads), and
+the fingers stay on its faces while it is held, short of a closed target: what a client reads
+of the fingers tells it whether it holds a block.
 """
 from __future__ import annotations
 

@@ -8,7 +8,6 @@ by 1 / physics_hz per step and never goes back (reset keeps the clock running, a
 from __future__ import annotations
 
 import dataclasses
-
 import math
 from typing import Sequence
 
