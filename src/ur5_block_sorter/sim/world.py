@@ -61,7 +61,7 @@ class SimWorld:
         self._noise_table: np.ndarray | None = None
         self._render_cache_key: tuple | None = None
         self._render_cache: tuple | None = None
-        self._prepared_frame: tuple[tuple, CameraFrame] | None = None   # (render key, frame)
+        self._prepared_frame: CameraFrame | None = None   # of the cached render; see prepare_render
         self._scene_serial = 0
         self.seed: int | None = None
 
@@ -270,9 +270,8 @@ class SimWorld:
         r, t = self.camera_pose(rng)
         light = dict(NOMINAL_LIGHT)
         if rng is None and not segmentation and self._prepared_frame is not None:
-            key, frame = self._prepared_frame
-            self._prepared_frame = None   # each prepared frame (its noise) serves one capture
-            if self._same_render(self._render_key(r, t, light, False)) and key is self._render_cache_key:
+            frame, self._prepared_frame = self._prepared_frame, None   # its noise serves one capture
+            if self._same_render(self._render_key(r, t, light, False)):
                 return dataclasses.replace(frame, stamp_s=self.time_s)
         if rng is not None:
             d = rng.normal(size=3)
@@ -322,9 +321,8 @@ class SimWorld:
         self._check_open()
         before = self._render_cache
         rgb, z_clean, _ = self._render(*self.camera_pose(None), NOMINAL_LIGHT, False)
-        if self._prepared_frame is None or self._prepared_frame[0] is not self._render_cache_key:
-            self._prepared_frame = (self._render_cache_key,
-                                    self._compose_frame(rgb.copy(), z_clean, None, self._noise_rng))
+        if self._prepared_frame is None:
+            self._prepared_frame = self._compose_frame(rgb.copy(), z_clean, None, self._noise_rng)
         return self._render_cache is not before
 
     def _render(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool
@@ -350,6 +348,7 @@ class SimWorld:
                 z[depth >= 1.0 - 1e-7] = np.nan
                 seg = None
             self._render_cache_key, self._render_cache = key, (rgb, z, seg)
+            self._prepared_frame = None   # made from the render this one replaces
         return self._render_cache
 
     def _render_key(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool) -> tuple:
