@@ -76,3 +76,22 @@ def test_resumed_run_ends_with_the_weights_of_the_uninterrupted_run(tmp_path):
         assert torch.allclose(a.float(), b.float(), atol=1e-5), k
     model, _ = load_model(tmp_path / "part" / "best_ema.pt")
     assert model.cfg.width == 0.125
+
+
+def test_a_run_initialised_from_weights_starts_from_them_with_a_fresh_schedule(tmp_path):
+    _write_dataset(tmp_path / "ds")
+    first = Trainer(_config(tmp_path / "ds", tmp_path / "first"), log=lambda m: None)
+    first.run()
+    tuned = Trainer(_config(tmp_path / "ds", tmp_path / "tuned"), log=lambda m: None)
+    tuned.init_from(tmp_path / "first" / "best_ema.pt")
+    trained, _ = load_model(tmp_path / "first" / "best_ema.pt")
+    for (k, a), b in zip(trained.state_dict().items(), tuned.model.state_dict().values()):
+        assert torch.equal(a.float(), b.float()), k
+    for a, b in zip(tuned.model.state_dict().values(), tuned.ema.ema.state_dict().values()):
+        assert torch.equal(a, b)                 # the EMA starts at the loaded weights
+    assert tuned.start_epoch == 0 and tuned.history == [] and tuned.ema.updates == 0
+
+    other = _config(tmp_path / "ds", tmp_path / "wide")
+    other.model = ModelConfig(width=0.25, head_channels=16)
+    with pytest.raises(ValueError, match="holds a network"):
+        Trainer(other, log=lambda m: None).init_from(tmp_path / "first" / "best_ema.pt")

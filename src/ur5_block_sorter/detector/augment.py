@@ -25,6 +25,11 @@ class AugmentConfig:
     hsv_s: float = 0.6                          # relative saturation gain range
     hsv_v: float = 0.4                          # relative value gain range
     min_visible: float = 0.4
+    # Tiles keep their place: each is cut from where it lands in the mosaic, so a block stays
+    # where the camera saw it. The camera is fixed, so where a block lies in the image says how
+    # large it looks; with a narrow `scale` this keeps the size cue that tells a 1x1 block from a
+    # far 1x2 with a sloped end (object_centred does not apply then).
+    mosaic_in_place: bool = False
 
 
 def hsv_jitter(img: np.ndarray, rng: np.random.Generator, h: float, s: float, v: float) -> np.ndarray:
@@ -65,12 +70,16 @@ def clip_boxes(boxes: np.ndarray, classes: np.ndarray, w: int, h: int, min_visib
 
 
 def _tile(img: np.ndarray, boxes: np.ndarray, classes: np.ndarray, tw: int, th: int,
-          rng: np.random.Generator, cfg: AugmentConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A tw x th tile cut from img at a random zoom, centred near a random object most times."""
+          rng: np.random.Generator, cfg: AugmentConfig, place: tuple[float, float] | None = None
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A tw x th tile cut from img at a random zoom, centred near a random object most times,
+    or centred at `place` (source pixels) when given."""
     h, w = img.shape[:2]
     s = float(np.exp(rng.uniform(np.log(cfg.scale[0]), np.log(cfg.scale[1]))))
     sw, sh = min(w, tw / s), min(h, th / s)                 # source window size (pixels)
-    if len(boxes) and rng.random() < cfg.object_centred:
+    if place is not None:
+        cx, cy = place
+    elif len(boxes) and rng.random() < cfg.object_centred:
         b = boxes[rng.integers(len(boxes))]
         cx = (b[0] + b[2]) / 2 + rng.uniform(-0.4, 0.4) * sw
         cy = (b[1] + b[3]) / 2 + rng.uniform(-0.4, 0.4) * sh
@@ -99,7 +108,10 @@ def mosaic(samples: list[tuple[np.ndarray, np.ndarray, np.ndarray]], out_w: int,
     all_b, all_c = [], []
     for (img, boxes, classes), (x0, y0, x1, y1) in zip(
             samples, ((0, 0, cx, cy), (cx, 0, out_w, cy), (0, cy, cx, out_h), (cx, cy, out_w, out_h))):
-        tile, b, c = _tile(img, boxes, classes, x1 - x0, y1 - y0, rng, cfg)
+        place = None
+        if cfg.mosaic_in_place:   # the quadrant's centre, in the source image's pixels
+            place = ((x0 + x1) / 2 * img.shape[1] / out_w, (y0 + y1) / 2 * img.shape[0] / out_h)
+        tile, b, c = _tile(img, boxes, classes, x1 - x0, y1 - y0, rng, cfg, place)
         out[y0:y1, x0:x1] = tile
         b = b + np.array([x0, y0, x0, y0], dtype=b.dtype)
         all_b.append(b)

@@ -188,6 +188,20 @@ class Trainer:
         log(f"resumed from {path} after epoch {t.start_epoch}, continuing to epoch {cfg.epochs}")
         return t
 
+    def init_from(self, path: str | Path) -> None:
+        """Start this (new) run from the weights in `path`: a weights file or a checkpoint (its EMA).
+        Only the weights come over; optimiser, schedule, EMA warm-up and history start afresh, as
+        when fine-tuning on new data. The network's configuration must match this run's."""
+        from ur5_block_sorter.detector.inference import load_model
+
+        model, blob = load_model(path)
+        if model.cfg.to_dict() != self.cfg.model.to_dict():
+            raise ValueError(f"{path} holds a network {model.cfg.to_dict()}, this run builds "
+                             f"{self.cfg.model.to_dict()}")
+        self.model.load_state_dict(model.state_dict())
+        self.ema = ModelEMA(self.model, self.cfg.ema_decay, self.cfg.ema_tau)
+        self.log(f"initialised from the weights in {path}")
+
     # --- training ------------------------------------------------------------------------
     def load_data(self) -> None:
         if self.train_data is None:
