@@ -40,7 +40,7 @@ import torch  # noqa: E402
 from ur5_block_sorter.block_classes import CLASS_NAMES  # noqa: E402
 from ur5_block_sorter.detector import Detector  # noqa: E402
 from ur5_block_sorter.detector.inference import image_boxes, postprocess_multi_label  # noqa: E402
-from ur5_block_sorter.detector.metrics import DetectionEvaluator, iou_matrix  # noqa: E402
+from ur5_block_sorter.detector.metrics import ClassAccuracy, DetectionEvaluator  # noqa: E402
 from ur5_block_sorter.detector.scenes import render_scene  # noqa: E402
 
 CONF_REPORT = 0.65
@@ -55,22 +55,6 @@ def bench_seeds(seed: int, images: int) -> list[int]:
     if seeds[-1] >= FIRST_DATASET_SEED:
         raise ValueError(f"--seed {seed} reaches the data set's seeds (>= {FIRST_DATASET_SEED}); use 0..9")
     return seeds
-
-
-def match_agnostic(pred_boxes: np.ndarray, gt_boxes: np.ndarray, iou_thr: float = 0.5) -> list[tuple[int, int]]:
-    """Greedy one-to-one matching of predictions (sorted by confidence) to ground truth, any class."""
-    if len(pred_boxes) == 0 or len(gt_boxes) == 0:
-        return []
-    ious = iou_matrix(pred_boxes, gt_boxes)
-    taken = np.zeros(len(gt_boxes), bool)
-    pairs = []
-    for i in range(len(pred_boxes)):
-        cand = np.where(taken, -1.0, ious[i])
-        j = int(cand.argmax())
-        if cand[j] >= iou_thr:
-            taken[j] = True
-            pairs.append((i, j))
-    return pairs
 
 
 def plot(conf: np.ndarray, pc_thr: np.ndarray, pc_class: np.ndarray, pc_all: np.ndarray, out: Path) -> None:
@@ -139,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     conf = np.zeros((nc + 1, nc + 1), np.int64)
     times: list[float] = []
     images: list[np.ndarray] = []
-    n_gt = n_matched = n_correct = 0
+    accuracy = ClassAccuracy(CONF_REPORT)
     try:
         for k, s in enumerate(seeds):
             scene = render_scene(world, s)
@@ -154,14 +138,11 @@ def main(argv: list[str] | None = None) -> int:
             ev.add(image_boxes(tf, mb, scene.rgb.shape), ms, mc, gt_b, gt_c)
             images.append(scene.rgb)
             hi = ps >= CONF_REPORT
-            pairs = match_agnostic(pb[hi], gt_b)
-            n_gt += len(gt_b)
-            n_matched += len(pairs)
+            pairs = accuracy.add(pb, ps, pcl, gt_b, gt_c)
             hi_cls = pcl[hi]
             matched_gt = set()
             for i, j in pairs:
                 conf[gt_c[j], hi_cls[i]] += 1
-                n_correct += int(hi_cls[i] == gt_c[j])
                 matched_gt.add(j)
             for j in range(len(gt_b)):
                 if j not in matched_gt:
@@ -192,11 +173,11 @@ def main(argv: list[str] | None = None) -> int:
               f"AP50-95 {ap5095 if ap5095 is None else round(ap5095, 3)}")
     result = {
         "map50": round(summary["map50"], 4), "map50_95": round(summary["map50_95"], 4),
-        "class_accuracy": round(n_correct / max(n_matched, 1), 4),
+        "class_accuracy": round(accuracy.accuracy, 4),
         "infer_ms_median": round(float(np.median(times)), 1), "images": len(seeds),
         "map50_one_class_per_place": round(deployed["map50"], 4),
         "map50_95_one_class_per_place": round(deployed["map50_95"], 4),
-        "recall_at_065": round(n_matched / max(n_gt, 1), 4), "boxes": n_gt, "seed": a.seed,
+        "recall_at_065": round(accuracy.recall, 4), "boxes": accuracy.ground_truth, "seed": a.seed,
         "threads": a.threads, "weights": str(det.weights_path),
         "ap50_per_class": dict(zip(CLASS_NAMES, summary["ap50_per_class"])),
         "ap50_95_per_class": dict(zip(CLASS_NAMES, summary["ap50_95_per_class"])),

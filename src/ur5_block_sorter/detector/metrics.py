@@ -22,6 +22,55 @@ def iou_matrix(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return inter / np.maximum(area_a[:, None] + area_b[None] - inter, 1e-12)
 
 
+def match_agnostic(pred_boxes: np.ndarray, gt_boxes: np.ndarray, iou_thr: float = 0.5) -> list[tuple[int, int]]:
+    """Greedy one-to-one matching of predictions (sorted by confidence) to ground truth, any
+    class: [(prediction index, ground-truth index)] with IoU >= iou_thr."""
+    if len(pred_boxes) == 0 or len(gt_boxes) == 0:
+        return []
+    ious = iou_matrix(pred_boxes, gt_boxes)
+    taken = np.zeros(len(gt_boxes), bool)
+    pairs = []
+    for i in range(len(pred_boxes)):
+        cand = np.where(taken, -1.0, ious[i])
+        j = int(cand.argmax())
+        if cand[j] >= iou_thr:
+            taken[j] = True
+            pairs.append((i, j))
+    return pairs
+
+
+@dataclass
+class ClassAccuracy:
+    """The report's class accuracy: of the detections with confidence >= conf_threshold matched
+    to a ground-truth box (IoU >= 0.5, any class), the fraction with the right class; and the
+    recall at that threshold. Feed it one image at a time, predictions sorted by confidence."""
+
+    conf_threshold: float = 0.65
+    matched: int = 0
+    correct: int = 0
+    ground_truth: int = 0
+
+    def add(self, boxes: np.ndarray, scores: np.ndarray, classes: np.ndarray,
+            gt_boxes: np.ndarray, gt_classes: np.ndarray) -> list[tuple[int, int]]:
+        """Count one image; returns the matched pairs (index among the confident predictions,
+        ground-truth index)."""
+        hi = np.asarray(scores) >= self.conf_threshold
+        pairs = match_agnostic(np.asarray(boxes).reshape(-1, 4)[hi], gt_boxes)
+        confident = np.asarray(classes)[hi]
+        self.ground_truth += len(gt_boxes)
+        self.matched += len(pairs)
+        self.correct += sum(int(confident[i] == gt_classes[j]) for i, j in pairs)
+        return pairs
+
+    @property
+    def accuracy(self) -> float:
+        return self.correct / max(self.matched, 1)
+
+    @property
+    def recall(self) -> float:
+        return self.matched / max(self.ground_truth, 1)
+
+
 def interpolated_ap(tp: np.ndarray, scores: np.ndarray, n_gt: int) -> float:
     """AP of detections (tp flags, scores) against n_gt boxes: precision made monotone, then
     averaged at 101 recall points (COCO)."""

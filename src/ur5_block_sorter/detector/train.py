@@ -25,7 +25,7 @@ from ur5_block_sorter.detector.augment import AugmentConfig
 from ur5_block_sorter.detector.dataset import BlockDataset, collate
 from ur5_block_sorter.detector.inference import postprocess, save_weights
 from ur5_block_sorter.detector.loss import DetectionLoss
-from ur5_block_sorter.detector.metrics import DetectionEvaluator
+from ur5_block_sorter.detector.metrics import ClassAccuracy, DetectionEvaluator
 from ur5_block_sorter.detector.model import ModelConfig, YoloDetector, count_parameters
 
 
@@ -116,9 +116,11 @@ def make_optimizer(model: nn.Module, cfg: TrainConfig) -> torch.optim.Optimizer:
 @torch.no_grad()
 def evaluate(model: nn.Module, data: BlockDataset, device: torch.device, limit: int | None = None,
              conf_threshold: float = 0.001, iou_threshold: float = 0.6, batch: int = 8) -> dict:
-    """mAP of `model` on a data set split (no augmentation): the summary of DetectionEvaluator."""
+    """mAP of `model` on a data set split (no augmentation): the summary of DetectionEvaluator,
+    plus the report's class accuracy at confidence 0.65 ("class_accuracy", "recall_065")."""
     model.eval()
     ev = DetectionEvaluator(len(CLASS_NAMES))
+    acc = ClassAccuracy(0.65)
     n = len(data) if limit is None else min(limit, len(data))
     for start in range(0, n, batch):
         idx = list(range(start, min(n, start + batch)))
@@ -127,7 +129,8 @@ def evaluate(model: nn.Module, data: BlockDataset, device: torch.device, limit: 
         for k, i in enumerate(idx):
             b, s, c = postprocess(boxes[k], probs[k], conf_threshold, iou_threshold, max_det=100)
             ev.add(b, s, c, data.boxes[i], data.classes[i])
-    return ev.summary()
+            acc.add(b, s, c, data.boxes[i], data.classes[i])
+    return {**ev.summary(), "class_accuracy": acc.accuracy, "recall_065": acc.recall}
 
 
 class Trainer:
@@ -256,7 +259,8 @@ class Trainer:
             best = False
             if (epoch + 1) % cfg.eval_every == 0 or last or stopping:
                 s = evaluate(self.ema.ema, self.val_data, self.device)
-                rec.update(map50=round(s["map50"], 4), map50_95=round(s["map50_95"], 4))
+                rec.update(map50=round(s["map50"], 4), map50_95=round(s["map50_95"], 4),
+                           class_accuracy=round(s["class_accuracy"], 4))
                 fitness = 0.1 * s["map50"] + 0.9 * s["map50_95"]
                 best = fitness > self.best_fitness
                 if best:
@@ -266,7 +270,8 @@ class Trainer:
             line = (f"epoch {epoch + 1}/{cfg.epochs} box {rec['box']:.3f} cls {rec['cls']:.3f} dfl {rec['dfl']:.3f} "
                     f"{rec['seconds']:.0f}s")
             if "map50" in rec:
-                line += f" | val mAP50 {rec['map50']:.3f} mAP50-95 {rec['map50_95']:.3f}" + (" (best)" if best else "")
+                line += (f" | val mAP50 {rec['map50']:.3f} mAP50-95 {rec['map50_95']:.3f} "
+                         f"class accuracy {rec['class_accuracy']:.3f}" + (" (best)" if best else ""))
             self.log(line)
             if stopping and not last:
                 self.log(f"stopping early at the time limit after epoch {epoch + 1}; resume with --resume")
