@@ -28,7 +28,8 @@ class AugmentConfig:
     # Tiles keep their place: each is cut from where it lands in the mosaic, so a block stays
     # where the camera saw it. The camera is fixed, so where a block lies in the image says how
     # large it looks; with a narrow `scale` this keeps the size cue that tells a 1x1 block from a
-    # far 1x2 with a sloped end (object_centred does not apply then).
+    # far 1x2 with a sloped end (object_centred does not apply then). Tried for the shipped
+    # weights with scale 0.9-1.1: no gain over the default (models/detector/MODEL_CARD.md).
     mosaic_in_place: bool = False
 
 
