@@ -40,10 +40,10 @@ import torch  # noqa: E402
 from ur5_block_sorter.block_classes import CLASS_NAMES  # noqa: E402
 from ur5_block_sorter.detector import Detector  # noqa: E402
 from ur5_block_sorter.detector.inference import image_boxes, postprocess_multi_label  # noqa: E402
-from ur5_block_sorter.detector.metrics import ClassAccuracy, DetectionEvaluator  # noqa: E402
+from ur5_block_sorter.detector.metrics import REPORT_CONFIDENCE, ClassAccuracy, DetectionEvaluator  # noqa: E402
 from ur5_block_sorter.detector.scenes import render_scene  # noqa: E402
 
-CONF_REPORT = 0.65
+CONF_REPORT = REPORT_CONFIDENCE
 FIRST_DATASET_SEED = 1_000_000
 
 

@@ -39,13 +39,17 @@ def match_agnostic(pred_boxes: np.ndarray, gt_boxes: np.ndarray, iou_thr: float 
     return pairs
 
 
+#: The report's confidence threshold of a "well detected" block.
+REPORT_CONFIDENCE: float = 0.65
+
+
 @dataclass
 class ClassAccuracy:
     """The report's class accuracy: of the detections with confidence >= conf_threshold matched
     to a ground-truth box (IoU >= 0.5, any class), the fraction with the right class; and the
     recall at that threshold. Feed it one image at a time, predictions sorted by confidence."""
 
-    conf_threshold: float = 0.65
+    conf_threshold: float = REPORT_CONFIDENCE
     matched: int = 0
     correct: int = 0
     ground_truth: int = 0

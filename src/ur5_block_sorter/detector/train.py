@@ -23,7 +23,7 @@ from torch import nn
 from ur5_block_sorter.block_classes import CLASS_NAMES
 from ur5_block_sorter.detector.augment import AugmentConfig
 from ur5_block_sorter.detector.dataset import BlockDataset, collate
-from ur5_block_sorter.detector.inference import postprocess, save_weights
+from ur5_block_sorter.detector.inference import load_model, postprocess, save_weights
 from ur5_block_sorter.detector.loss import DetectionLoss
 from ur5_block_sorter.detector.metrics import ClassAccuracy, DetectionEvaluator
 from ur5_block_sorter.detector.model import ModelConfig, YoloDetector, count_parameters
@@ -120,7 +120,7 @@ def evaluate(model: nn.Module, data: BlockDataset, device: torch.device, limit: 
     plus the report's class accuracy at confidence 0.65 ("class_accuracy", "recall_065")."""
     model.eval()
     ev = DetectionEvaluator(len(CLASS_NAMES))
-    acc = ClassAccuracy(0.65)
+    acc = ClassAccuracy()
     n = len(data) if limit is None else min(limit, len(data))
     for start in range(0, n, batch):
         idx = list(range(start, min(n, start + batch)))
@@ -195,9 +195,7 @@ class Trainer:
         """Start this (new) run from the weights in `path`: a weights file or a checkpoint (its EMA).
         Only the weights come over; optimiser, schedule, EMA warm-up and history start afresh, as
         when fine-tuning on new data. The network's configuration must match this run's."""
-        from ur5_block_sorter.detector.inference import load_model
-
-        model, blob = load_model(path)
+        model, _ = load_model(path)
         if model.cfg.to_dict() != self.cfg.model.to_dict():
             raise ValueError(f"{path} holds a network {model.cfg.to_dict()}, this run builds "
                              f"{self.cfg.model.to_dict()}")
