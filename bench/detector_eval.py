@@ -1,23 +1,27 @@
 #!/usr/bin/env python3
 """detector_eval: the shipped detector on freshly rendered scenes.
 
-    python bench/detector_eval.py --seed 1 --images 100 [--weights PATH] [--threads 2]
+    python bench/detector_eval.py --seed 1 --images 100 [--weights PATH] [--classifier PATH | --no-classifier]
 
 Scene i has seed S * 100000 + i (S in 0..9, i < 100000: never a data set seed, which start at
 1,000,000), 1 to 11 random blocks, the default spawner (as an episode starts), randomised light
 and camera jitter, rendered at 1280 x 720. Ground truth: the boxes of the visible pixels of the
 blocks that are not mostly hidden (the data set's rule). Predictions: Detector.predict on the
-full image (boxes in full-image pixels).
+full image (boxes in full-image pixels), as the system runs it: the network, then the box
+classifier re-reading each box's class (classifier.py), unless --no-classifier.
 
 Figures: COCO-style mAP@0.5 and mAP@0.5:0.95 (101-point interpolation), AP per class, by the
 validation protocol of YOLOv8's own tooling, which measured the report's model: every (place,
 class) pair above confidence 0.001 is a candidate, class-aware NMS at IoU 0.7, at most 300 boxes
-an image (`postprocess_multi_label`). Also the mAP of what the system gets, one class per place
+an image (`postprocess_multi_label`); this protocol scores the network's own outputs (the first
+stage: the classifier sees only the boxes that survive NMS). Also the mAP of what the system
+gets, one class per place
 (`Detector.predict`, class-agnostic NMS at IoU 0.6): map50_one_class_per_place and
 map50_95_one_class_per_place. Class
 accuracy of the detections with confidence >= 0.65 (the report's threshold) matched to a
 ground-truth box at IoU >= 0.5 (class-agnostic, best confidence first); recall at that
-threshold; median time of one predict() call (crop, network, NMS) at the default confidence,
+threshold (class_accuracy; class_accuracy_first_stage: the network's classes alone, same boxes);
+median time of one predict() call (crop, network, NMS, classifier) at the default confidence,
 timed over the rendered images after the simulation is closed, on one torch thread by default
 (as vision_node runs it).
 Writes confusion_matrix.png (rows: true class, normalised) and precision_confidence.png to
@@ -39,6 +43,7 @@ import torch  # noqa: E402
 
 from ur5_block_sorter.block_classes import CLASS_NAMES  # noqa: E402
 from ur5_block_sorter.detector import Detector  # noqa: E402
+from ur5_block_sorter.detector.classifier import DEFAULT_CLASSIFIER_WEIGHTS  # noqa: E402
 from ur5_block_sorter.detector.inference import image_boxes, postprocess_multi_label  # noqa: E402
 from ur5_block_sorter.detector.metrics import REPORT_CONFIDENCE, ClassAccuracy, DetectionEvaluator  # noqa: E402
 from ur5_block_sorter.detector.scenes import render_scene  # noqa: E402
@@ -102,6 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--images", type=int, default=100)
     ap.add_argument("--weights", default=None, help="weights file (default: the shipped weights)")
+    ap.add_argument("--classifier", default=str(DEFAULT_CLASSIFIER_WEIGHTS),
+                    help="box classifier weights (default: the shipped ones)")
+    ap.add_argument("--no-classifier", action="store_true", help="the network alone (first stage)")
     # One thread, as vision_node runs the detector (~detector_threads: the cloud is processed on
     # the other core). Two threads with OpenMP's passive waiting (the package's default, against
     # spinning threads fighting other processes) took 36-55 ms here, one thread 21-28 ms.
@@ -115,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(a.threads)
     from ur5_block_sorter.sim import SimConfig, SimWorld
 
-    det = Detector(a.weights)
+    det = Detector(a.weights, classifier_path=None if a.no_classifier else a.classifier)
     world = SimWorld(SimConfig(image_width=1280, image_height=720))
     ev = DetectionEvaluator(len(CLASS_NAMES))             # the validation protocol (multi-label)
     ev_deployed = DetectionEvaluator(len(CLASS_NAMES))    # predict(): one class per place
@@ -124,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     times: list[float] = []
     images: list[np.ndarray] = []
     accuracy = ClassAccuracy(CONF_REPORT)
+    accuracy_first = ClassAccuracy(CONF_REPORT)           # the same boxes, the network's classes
     try:
         for k, s in enumerate(seeds):
             scene = render_scene(world, s)
@@ -133,6 +142,10 @@ def main(argv: list[str] | None = None) -> int:
             ps = np.array([d.confidence for d in dets])
             pcl = np.array([CLASS_NAMES.index(d.class_name) for d in dets], int)
             ev_deployed.add(pb, ps, pcl, gt_b, gt_c)
+            first = det.predict(scene.rgb, conf_threshold=0.001, refine_classes=False)
+            accuracy_first.add(np.array([d.box_xyxy for d in first]).reshape(-1, 4),
+                               np.array([d.confidence for d in first]),
+                               np.array([CLASS_NAMES.index(d.class_name) for d in first], int), gt_b, gt_c)
             raw_boxes, raw_probs, tf = det.raw_outputs(scene.rgb)
             mb, ms, mc = postprocess_multi_label(raw_boxes, raw_probs)
             ev.add(image_boxes(tf, mb, scene.rgb.shape), ms, mc, gt_b, gt_c)
@@ -174,11 +187,13 @@ def main(argv: list[str] | None = None) -> int:
     result = {
         "map50": round(summary["map50"], 4), "map50_95": round(summary["map50_95"], 4),
         "class_accuracy": round(accuracy.accuracy, 4),
+        "class_accuracy_first_stage": round(accuracy_first.accuracy, 4),
         "infer_ms_median": round(float(np.median(times)), 1), "images": len(seeds),
         "map50_one_class_per_place": round(deployed["map50"], 4),
         "map50_95_one_class_per_place": round(deployed["map50_95"], 4),
         "recall_at_065": round(accuracy.recall, 4), "boxes": accuracy.ground_truth, "seed": a.seed,
         "threads": a.threads, "weights": str(det.weights_path),
+        "classifier": None if det.classifier is None else str(det.classifier.weights_path),
         "ap50_per_class": dict(zip(CLASS_NAMES, summary["ap50_per_class"])),
         "ap50_95_per_class": dict(zip(CLASS_NAMES, summary["ap50_95_per_class"])),
     }

@@ -1,4 +1,5 @@
-"""The shipped detector weights: they load, and find the blocks of freshly rendered scenes."""
+"""The shipped detector weights (network and box classifier): they load, find the blocks of
+freshly rendered scenes, and the second stage changes classes only, never boxes or confidences."""
 import cv2
 import numpy as np
 import pytest
@@ -6,6 +7,8 @@ import torch
 
 from ur5_block_sorter.block_classes import CLASS_NAMES
 from ur5_block_sorter.detector import DEFAULT_WEIGHTS, Detection, Detector
+from ur5_block_sorter.detector.classifier import DEFAULT_CLASSIFIER_WEIGHTS, BoxClassifier
+from ur5_block_sorter.detector.crop import crop_table
 from ur5_block_sorter.detector.metrics import iou_matrix
 
 pytestmark = pytest.mark.skipif(not DEFAULT_WEIGHTS.exists(),
@@ -47,6 +50,42 @@ def _recall(dets: list[Detection], gt_boxes: np.ndarray, scale: float = 1.0) -> 
 
 def test_shipped_weights_are_small_and_load():
     assert DEFAULT_WEIGHTS.stat().st_size < 20e6
+    assert DEFAULT_CLASSIFIER_WEIGHTS.stat().st_size < 5e6
+
+
+def test_the_detector_runs_both_stages_by_default(detector):
+    assert detector.classifier is not None
+    assert detector.classifier.weights_path == DEFAULT_CLASSIFIER_WEIGHTS
+    assert Detector(classifier_path=None).classifier is None
+
+
+def test_the_second_stage_changes_classes_only(detector, scenes):
+    for scene in scenes:
+        two = detector.predict(scene.rgb, conf_threshold=0.05)
+        one = detector.predict(scene.rgb, conf_threshold=0.05, refine_classes=False)
+        assert [d.box_xyxy for d in two] == [d.box_xyxy for d in one]
+        assert [d.confidence for d in two] == [d.confidence for d in one]
+
+
+def test_the_shipped_classifier_names_the_labelled_boxes_of_fresh_scenes():
+    from ur5_block_sorter.detector.scenes import render_scene
+    from ur5_block_sorter.sim import SimConfig, SimWorld
+
+    classifier = BoxClassifier()
+    right = total = 0
+    world = SimWorld(SimConfig(image_width=1280, image_height=720))
+    try:
+        for seed in (990_011, 990_012, 990_013, 990_014):
+            scene = render_scene(world, seed, n_blocks=10)
+            crop, tf = crop_table(scene.rgb)
+            boxes = tf.to_input(scene.labels.boxes)
+            pred = classifier.probs(crop, boxes).argmax(1)
+            right += int((pred == scene.labels.classes).sum())
+            total += len(boxes)
+    finally:
+        world.close()
+    assert total >= 25
+    assert right / total >= 0.9, f"{right}/{total} right"
 
 
 def test_shipped_weights_find_the_blocks_of_fresh_scenes(detector, scenes):

@@ -1,5 +1,6 @@
 """Inference: load the weights once, crop the table region, run the network, decode and
-suppress duplicates with OpenCV's NMS. No ROS here.
+suppress duplicates with OpenCV's NMS, then let the box classifier re-read each box's class
+(classifier.py). No ROS here.
 
     det = Detector()                  # the shipped weights, CPU
     dets = det.predict(image_rgb)     # list[Detection], boxes in full-image pixels, best first
@@ -14,6 +15,8 @@ import numpy as np
 import torch
 
 from ur5_block_sorter.block_classes import CLASS_NAMES
+from ur5_block_sorter.detector.classifier import (DEFAULT_CLASSIFIER_WEIGHTS, BoxClassifier,
+                                                  fuse_class_probs)
 from ur5_block_sorter.detector.crop import CROP_NORM, INPUT_SIZE, CropTransform, crop_table
 from ur5_block_sorter.detector.model import ModelConfig, YoloDetector, fuse_conv_bn
 
@@ -57,29 +60,41 @@ def load_model(path: str | Path, device: str | torch.device = "cpu") -> tuple[Yo
     return model.to(device).eval(), blob
 
 
-def postprocess(boxes: torch.Tensor, probs: torch.Tensor, conf_threshold: float, iou_threshold: float,
-                max_det: int = 100, pre_nms: int = 1000, agnostic: bool = True
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One image's decoded outputs boxes (A, 4) xyxy px, probs (A, C) -> kept (boxes (K, 4),
-    scores (K,), classes (K,)) sorted by score, after confidence filter and NMS (OpenCV; one box
-    per place whatever its class when agnostic, else per class)."""
+def select_boxes(boxes: torch.Tensor, probs: torch.Tensor, conf_threshold: float, iou_threshold: float,
+                 max_det: int = 100, pre_nms: int = 1000, agnostic: bool = True) -> np.ndarray:
+    """One image's decoded outputs boxes (A, 4) xyxy px, probs (A, C) -> the indices (K,) of the
+    kept anchors, best score first, after the confidence filter and NMS (OpenCV; one box per
+    place whatever its class when agnostic, else per class)."""
     scores, classes = probs.max(-1)
-    keep = scores >= conf_threshold
-    b, s, c = boxes[keep].float().cpu().numpy(), scores[keep].float().cpu().numpy(), classes[keep].cpu().numpy()
+    cand = torch.nonzero(scores >= conf_threshold).reshape(-1).cpu().numpy()
+    s = scores[cand].float().cpu().numpy()
     if len(s) > pre_nms:
         top = np.argpartition(-s, pre_nms)[:pre_nms]
-        b, s, c = b[top], s[top], c[top]
+        cand, s = cand[top], s[top]
     if len(s) == 0:
-        return np.zeros((0, 4), np.float32), np.zeros(0, np.float32), np.zeros(0, np.int64)
+        return np.zeros(0, np.int64)
+    b = boxes[cand].float().cpu().numpy()
     xywh = np.concatenate((b[:, :2], b[:, 2:] - b[:, :2]), 1).astype(np.float32)
     if agnostic:
         idx = cv2.dnn.NMSBoxes(xywh.tolist(), s.tolist(), conf_threshold, iou_threshold)
     else:
+        c = classes[cand].cpu().numpy()
         idx = cv2.dnn.NMSBoxesBatched(xywh.tolist(), s.tolist(), c.astype(np.int32).tolist(),
                                       conf_threshold, iou_threshold)
     idx = np.asarray(idx, dtype=np.int64).reshape(-1)
     idx = idx[np.argsort(-s[idx], kind="stable")][:max_det]
-    return b[idx], s[idx], c[idx].astype(np.int64)
+    return cand[idx].astype(np.int64)
+
+
+def postprocess(boxes: torch.Tensor, probs: torch.Tensor, conf_threshold: float, iou_threshold: float,
+                max_det: int = 100, pre_nms: int = 1000, agnostic: bool = True
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One image's decoded outputs boxes (A, 4) xyxy px, probs (A, C) -> kept (boxes (K, 4),
+    scores (K,), classes (K,)) sorted by score (the anchors of `select_boxes`)."""
+    keep = select_boxes(boxes, probs, conf_threshold, iou_threshold, max_det, pre_nms, agnostic)
+    scores, classes = probs[keep].max(-1)
+    return (boxes[keep].float().cpu().numpy().reshape(-1, 4), scores.float().cpu().numpy(),
+            classes.cpu().numpy().astype(np.int64))
 
 
 def postprocess_multi_label(boxes: torch.Tensor, probs: torch.Tensor, conf_threshold: float = 0.001,
@@ -117,10 +132,15 @@ def image_boxes(tf: CropTransform, input_boxes: np.ndarray, image_shape: tuple[i
 
 
 class Detector:
-    """The block detector. Loads its weights once; `predict` takes a full camera image."""
+    """The block detector. Loads its weights once; `predict` takes a full camera image.
+
+    Two stages by default: the YOLO network finds the boxes, and the box classifier
+    (classifier.py) re-reads each kept box's class with it (the class is the vote of the two,
+    the confidence stays the network's). `classifier_path=None` runs the network alone."""
 
     def __init__(self, weights_path: str | Path | None = None, conf_threshold: float = 0.25,
-                 iou_threshold: float = 0.6, device: str = "cpu", num_threads: int | None = None):
+                 iou_threshold: float = 0.6, device: str = "cpu", num_threads: int | None = None,
+                 classifier_path: str | Path | None = DEFAULT_CLASSIFIER_WEIGHTS):
         if not 0.0 <= conf_threshold <= 1.0 or not 0.0 < iou_threshold <= 1.0:
             raise ValueError(f"thresholds out of range: conf {conf_threshold}, iou {iou_threshold}")
         if num_threads is not None:
@@ -132,6 +152,7 @@ class Detector:
         self.info: dict = blob.get("extra", {})
         self.device = torch.device(device)
         self.conf_threshold, self.iou_threshold = conf_threshold, iou_threshold
+        self.classifier = BoxClassifier(classifier_path, device) if classifier_path is not None else None
 
     @torch.inference_mode()
     def _decode(self, input_rgb: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
@@ -141,26 +162,37 @@ class Detector:
         boxes, probs = self.model.decode(*self.model(x))
         return boxes[0], probs[0]
 
-    def predict_input(self, input_rgb: np.ndarray, conf_threshold: float | None = None
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Run on a network-input crop (h, w, 3) uint8 -> (boxes (K, 4) input px, scores, classes)."""
+    def predict_input(self, input_rgb: np.ndarray, conf_threshold: float | None = None,
+                      refine_classes: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Run on a network-input crop (h, w, 3) uint8 -> (boxes (K, 4) input px, scores, classes).
+        With refine_classes (and a classifier loaded) the classes are the two stages' vote."""
         boxes, probs = self._decode(input_rgb)
         conf = self.conf_threshold if conf_threshold is None else conf_threshold
-        return postprocess(boxes, probs, conf, self.iou_threshold)
+        keep = select_boxes(boxes, probs, conf, self.iou_threshold)
+        kept_probs = probs[keep].float().cpu().numpy().reshape(-1, probs.shape[-1])
+        kept_boxes = boxes[keep].float().cpu().numpy().reshape(-1, 4)
+        scores = kept_probs.max(1) if len(keep) else np.zeros(0, np.float32)
+        classes = kept_probs.argmax(1).astype(np.int64)
+        if refine_classes and self.classifier is not None and len(keep):
+            classes = fuse_class_probs(self.classifier.probs(input_rgb, kept_boxes), kept_probs).astype(np.int64)
+        return kept_boxes, scores.astype(np.float32), classes
 
     def raw_outputs(self, image_rgb: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, CropTransform]:
         """The network's decoded outputs for a full camera image before any filtering: boxes
         (A, 4) xyxy in input pixels, class probabilities (A, C), and the crop's transform
-        (`to_full` maps input-pixel boxes to the image). For evaluation protocols."""
+        (`to_full` maps input-pixel boxes to the image). For evaluation protocols; the first
+        stage only (no classifier)."""
         crop, tf = crop_table(image_rgb, self.input_size)
         boxes, probs = self._decode(crop)
         return boxes, probs, tf
 
-    def predict(self, image_rgb: np.ndarray, conf_threshold: float | None = None) -> list[Detection]:
+    def predict(self, image_rgb: np.ndarray, conf_threshold: float | None = None,
+                refine_classes: bool = True) -> list[Detection]:
         """Detect the blocks of a full camera image (H, W, 3) uint8 RGB with the default field of
-        view, any size. Returns detections sorted by confidence, descending, boxes in its pixels."""
+        view, any size. Returns detections sorted by confidence, descending, boxes in its pixels.
+        refine_classes=False gives the first stage's classes (for comparison)."""
         crop, tf = crop_table(image_rgb, self.input_size)
-        boxes, scores, classes = self.predict_input(crop, conf_threshold)
+        boxes, scores, classes = self.predict_input(crop, conf_threshold, refine_classes)
         full = image_boxes(tf, boxes, np.asarray(image_rgb).shape)
         return [Detection(CLASS_NAMES[int(c)], float(s), tuple(float(v) for v in b))
                 for b, s, c in zip(full, scores, classes)]
