@@ -14,6 +14,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from ros_harness import NodeProcess, RosMaster  # noqa: E402
 
 
+@pytest.fixture
+def one_torch_thread():
+    """One torch thread for the test (opt in: pytestmark = pytest.mark.usefixtures(...)): on the
+    shared 2-core machine OpenMP threads waiting for each other cost more than they bring, for
+    the tiny tensors of these tests."""
+    import torch
+
+    saved = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(saved)
+
+
 @pytest.fixture(scope="session")
 def ros_master(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RosMaster]:
     """A roscore on a free port for the whole session (rospy can join only one master per

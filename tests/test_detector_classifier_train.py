@@ -17,12 +17,7 @@ from ur5_block_sorter.detector.dataset import BlockDataset, format_labels
 COLOURS = [(230, 30, 30), (30, 200, 30), (30, 30, 230)]   # class k is drawn in colour k
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    saved = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(saved)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _write_dataset(root: Path, n_train: int = 12, n_val: int = 4) -> None:

@@ -22,14 +22,7 @@ def _synthetic_batch(n: int, h: int, w: int, seed: int):
     return imgs, np.array(rows, np.float32)
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    """One thread: on the shared 2-core machine OpenMP threads waiting for each other cost more
-    than they bring, for these tiny tensors."""
-    saved = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(saved)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def test_output_shapes_on_a_random_tensor():

@@ -16,12 +16,7 @@ from ur5_block_sorter.detector.model import ModelConfig
 from ur5_block_sorter.detector.train import TrainConfig, Trainer
 
 
-@pytest.fixture(autouse=True)
-def one_torch_thread():
-    saved = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(saved)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def _write_dataset(root: Path) -> None:
