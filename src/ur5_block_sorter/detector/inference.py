@@ -162,20 +162,32 @@ class Detector:
         boxes, probs = self.model.decode(*self.model(x))
         return boxes[0], probs[0]
 
-    def predict_input(self, input_rgb: np.ndarray, conf_threshold: float | None = None,
-                      refine_classes: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Run on a network-input crop (h, w, 3) uint8 -> (boxes (K, 4) input px, scores, classes).
-        With refine_classes (and a classifier loaded) the classes are the two stages' vote."""
+    def first_stage(self, input_rgb: np.ndarray, conf_threshold: float | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The network on a network-input crop (h, w, 3) uint8 -> the kept boxes (K, 4) input px,
+        their scores (K,) and class probabilities (K, C), best first."""
         boxes, probs = self._decode(input_rgb)
         conf = self.conf_threshold if conf_threshold is None else conf_threshold
         keep = select_boxes(boxes, probs, conf, self.iou_threshold)
         kept_probs = probs[keep].float().cpu().numpy().reshape(-1, probs.shape[-1])
         kept_boxes = boxes[keep].float().cpu().numpy().reshape(-1, 4)
         scores = kept_probs.max(1) if len(keep) else np.zeros(0, np.float32)
-        classes = kept_probs.argmax(1).astype(np.int64)
-        if refine_classes and self.classifier is not None and len(keep):
-            classes = fuse_class_probs(self.classifier.probs(input_rgb, kept_boxes), kept_probs).astype(np.int64)
-        return kept_boxes, scores.astype(np.float32), classes
+        return kept_boxes, scores.astype(np.float32), kept_probs
+
+    def second_stage(self, input_rgb: np.ndarray, boxes: np.ndarray, probs: np.ndarray) -> np.ndarray:
+        """The classes (K,) of the first stage's boxes (K, 4) and probabilities (K, C): the two
+        stages' vote, or the network's own classes when no classifier is loaded."""
+        if self.classifier is None or len(boxes) == 0:
+            return probs.argmax(1).astype(np.int64)
+        return fuse_class_probs(self.classifier.probs(input_rgb, boxes), probs).astype(np.int64)
+
+    def predict_input(self, input_rgb: np.ndarray, conf_threshold: float | None = None,
+                      refine_classes: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Run on a network-input crop (h, w, 3) uint8 -> (boxes (K, 4) input px, scores, classes).
+        With refine_classes (and a classifier loaded) the classes are the two stages' vote."""
+        boxes, scores, probs = self.first_stage(input_rgb, conf_threshold)
+        classes = self.second_stage(input_rgb, boxes, probs) if refine_classes else probs.argmax(1).astype(np.int64)
+        return boxes, scores, classes
 
     def raw_outputs(self, image_rgb: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, CropTransform]:
         """The network's decoded outputs for a full camera image before any filtering: boxes
