@@ -14,8 +14,13 @@
 
 namespace ur5 {
 
-constexpr double kUnitXYM = 0.031;        // footprint unit (m)
-constexpr double kUnitZM = 0.019;         // height unit (m)
+// The course's blocks: a side of n units is n * kUnitXYM - kSideGapM, a body of n units
+// n * kUnitZM - kHeightGapM; studs (not part of the body height) stand kStudHeightM on top.
+constexpr double kUnitXYM = 0.032;        // footprint pitch (m)
+constexpr double kSideGapM = 0.001;       // what a side lacks of whole pitches (m)
+constexpr double kUnitZM = 0.019;         // height pitch (m)
+constexpr double kHeightGapM = 0.0005;    // what a body lacks of whole pitches (m)
+constexpr double kStudHeightM = 0.0195;   // stud height above the body (m)
 constexpr double kTableTopZM = 0.87;      // world z of the table top
 constexpr double kStripTopZM = 1.025;     // world z of the elevated strip's top
 constexpr double kStripXMinM = 0.0, kStripXMaxM = 1.0;    // strip footprint, world x
@@ -29,9 +34,9 @@ struct BlockClassInfo {
   int index;         // 0-based, the slot number
   std::string name;  // e.g. "X1-Y2-Z2-CHAMFER"
   int nx, ny, nz;    // footprint units (short side, long side), height units
-  double widthM() const { return nx * kUnitXYM; }    // short side (m)
-  double lengthM() const { return ny * kUnitXYM; }   // long side (m)
-  double heightM() const { return nz * kUnitZM; }    // body height without studs (m)
+  double widthM() const { return nx * kUnitXYM - kSideGapM; }    // short side (m)
+  double lengthM() const { return ny * kUnitXYM - kSideGapM; }   // long side (m)
+  double heightM() const { return nz * kUnitZM - kHeightGapM; }  // body height without studs (m)
   // The footprint looks the same after this turn about z: pi/2 for squares, pi otherwise.
   double yawSymmetryRad() const { return nx == ny ? M_PI / 2 : M_PI; }
   // True for a CHAMFER, FILLET or TWINFILLET top (a name of four parts).

@@ -397,7 +397,7 @@ class Planner {
   // episodes saw such releases push the neighbour off its slot.
   bool fingersReachNeighbourSlots(double yaw, double open) const {
     constexpr double kNeighbourClearanceM = 0.015;
-    const double room_m = 1.0 / kNumBlockClasses - kUnitXYM - kNeighbourClearanceM;
+    const double room_m = 1.0 / kNumBlockClasses - (kUnitXYM - kSideGapM) - kNeighbourClearanceM;
     const bool along_strip = std::abs(std::sin(yaw)) > std::abs(std::cos(yaw));  // flange y ~ world x
     return cls_.nx == cls_.ny && along_strip && open + kPadThicknessM > room_m;
   }

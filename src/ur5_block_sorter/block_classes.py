@@ -1,8 +1,11 @@
 """The 11 block classes of SPEC.md: names, sizes, symmetry and final slots.
 
-A class name reads X<n>-Y<n>-Z<n>[-TOP]: the footprint is Xn x Yn units of 0.031 m, the body
-height Zn units of 0.019 m (studs stand on top of the body, see STUD_HEIGHT_M); TOP is the
-shape of the top face (CHAMFER, FILLET, TWINFILLET) or absent for a plain studded top.
+A class name reads X<n>-Y<n>-Z<n>[-TOP]: the footprint is Xn x Yn units, the body height Zn
+units; TOP is the shape of the top face (CHAMFER, FILLET, TWINFILLET) or absent for a plain
+studded top. Sizes are the course's own block models (locosim's Gazebo meshes, as measured in
+the project's docs/blocks.md): a side of n units is n * 32 mm - 1 mm (31, 63, 95, 127 mm), a
+body of n units n * 19 mm - 0.5 mm (18.5, 37.5 mm); the studs (26.6 mm across, 19.5 mm tall,
+on a 32 mm pitch at the unit centres) stand on the body and are not part of height_m.
 
 Block frame: origin at the centre of the body, local x along the long side (Yn units),
 local y along the short side (Xn units), z up. A block's yaw is the angle of its local x
@@ -22,9 +25,13 @@ from dataclasses import dataclass
 
 from ur5_block_sorter import world
 
-UNIT_XY_M: float = 0.031     # footprint unit (m)
-UNIT_Z_M: float = 0.019      # height unit (m)
-STUD_HEIGHT_M: float = 0.004  # studs on top of the body (m); not part of height_m
+UNIT_XY_M: float = 0.032        # footprint pitch (m): a side of n units is n * UNIT_XY_M - SIDE_GAP_M
+SIDE_GAP_M: float = 0.001       # what a side lacks of a whole number of pitches (m)
+UNIT_Z_M: float = 0.019         # height pitch (m): a body of n units is n * UNIT_Z_M - HEIGHT_GAP_M
+HEIGHT_GAP_M: float = 0.0005
+STUD_HEIGHT_M: float = 0.0195   # studs on top of the body (m); not part of height_m
+STUD_RADIUS_M: float = 0.0133   # stud cylinder radius (m)
+STUD_CHAMFER_M: float = 0.003   # the stud's top edge is cut by this much, radially and in height
 SLOT_Y_M: float = 0.075       # world y of every slot centre (m)
 SLOT_YAW_RAD: float = math.pi / 2
 
@@ -50,17 +57,23 @@ class BlockClass:
     @property
     def length_m(self) -> float:
         """Long side (block-local x), metres."""
-        return self.ny * UNIT_XY_M
+        return self.ny * UNIT_XY_M - SIDE_GAP_M
 
     @property
     def width_m(self) -> float:
         """Short side (block-local y), metres."""
-        return self.nx * UNIT_XY_M
+        return self.nx * UNIT_XY_M - SIDE_GAP_M
 
     @property
     def height_m(self) -> float:
         """Body height without studs, metres."""
-        return self.nz * UNIT_Z_M
+        return self.nz * UNIT_Z_M - HEIGHT_GAP_M
+
+    @property
+    def top_of_studs_m(self) -> float:
+        """Height of the block's highest points (its stud tops) above its bottom, metres: every
+        class has at least one stud on the flat part of its top."""
+        return self.height_m + STUD_HEIGHT_M
 
     @property
     def yaw_symmetry_rad(self) -> float:

@@ -4,6 +4,10 @@ A scene of seed s: numpy default_rng(s) draws the number of blocks (1..11 unless
 with probability `slot_probability`, moves a few blocks into their slots on the strip (as
 later in an episode); the world spawns the blocks from the same seed; the capture uses the
 same generator for light and camera jitter. Labels come from the segmentation (sim_labels).
+
+Data set scenes use randomised block models as well as the project's own (model_variant_of):
+the detector must work on any mesh set of the course's blocks (the course's own files, a
+user's), which differ from ours in stud size, unit size and edge chamfers.
 """
 from __future__ import annotations
 
@@ -62,7 +66,33 @@ def render_scene(world, seed: int, n_blocks: int | None = None, slot_probability
     return LabelledScene(seed, frame.rgb, labels, crop, cc[keep], labels.classes[keep])
 
 
+#: Share of data set scenes rendered with the project's own models; the others with one of
+#: MODEL_VARIANTS randomised model sets (sim.block_models.random_params of seed 1000 + k).
+NOMINAL_SHARE: float = 0.3
+MODEL_VARIANTS: int = 24
+
+
+def model_variant_of(seed: int) -> int | None:
+    """The randomised model set (0 .. MODEL_VARIANTS - 1) of data set scene `seed`, or None for
+    the project's own models. Drawn from its own generator: the scene itself is unchanged."""
+    rng = np.random.default_rng([seed, 17])
+    return None if rng.random() < NOMINAL_SHARE else int(rng.integers(MODEL_VARIANTS))
+
+
+def variant_models_dir(root: str, k: int) -> str:
+    """The folder of randomised model set k under root (written on first use)."""
+    from pathlib import Path
+
+    from ur5_block_sorter.sim import block_models
+
+    folder = Path(root) / f"variant_{k:02d}"
+    if not (folder / "X2-Y2-Z2-FILLET.urdf").is_file():
+        block_models.generate(folder, block_models.random_params(np.random.default_rng(1000 + k)))
+    return str(folder)
+
+
 _WORKER_WORLD = None   # one SimWorld per data-making process, made on first use
+_WORKER_VARIANTS = None  # that process's folder of randomised model sets
 
 
 def split_of(i: int) -> str:
@@ -72,21 +102,33 @@ def split_of(i: int) -> str:
 
 
 def write_dataset_chunk(root: str, indices: list[int], seed0: int, width: int,
-                        slot_probability: float) -> list[tuple[int, int]]:
+                        slot_probability: float, block_meshes: str | None = None) -> list[tuple[int, int]]:
     """Render data set scenes `indices` (seeds seed0 + i) with this process's SimWorld (made once) and write
     images/<split>/<seed>.png (the crop) and labels/<split>/<seed>.txt under root.
-    Returns [(i, number of boxes)]."""
+    block_meshes: a user's mesh folder for every scene (sim.block_meshes) instead of the project's
+    models and their randomised variants. Returns [(i, number of boxes)]."""
     import cv2
 
     from ur5_block_sorter.detector.dataset import format_labels
     from ur5_block_sorter.sim import SimConfig, SimWorld
 
-    global _WORKER_WORLD
+    import tempfile
+
+    from ur5_block_sorter.sim import paths
+
+    global _WORKER_WORLD, _WORKER_VARIANTS
     out = []
     if _WORKER_WORLD is None or _WORKER_WORLD.cfg.image_width != width:
-        _WORKER_WORLD = SimWorld(SimConfig(image_width=width, image_height=width * 9 // 16, **DATASET_SPAWN))
+        _WORKER_WORLD = SimWorld(SimConfig(image_width=width, image_height=width * 9 // 16,
+                                           block_meshes=block_meshes, **DATASET_SPAWN))
+    if _WORKER_VARIANTS is None:
+        _WORKER_VARIANTS = tempfile.mkdtemp(prefix="ur5bs_block_variants_")
     world = _WORKER_WORLD
     for i in indices:
+        if not block_meshes:
+            k = model_variant_of(seed0 + i)
+            world.use_block_models(paths.models_dir() / "blocks" if k is None
+                                   else variant_models_dir(_WORKER_VARIANTS, k))
         scene = render_scene(world, seed0 + i, slot_probability=slot_probability)
         split, name = split_of(i), f"{seed0 + i:08d}"
         cv2.imwrite(f"{root}/images/{split}/{name}.png", cv2.cvtColor(scene.crop, cv2.COLOR_RGB2BGR))

@@ -12,6 +12,11 @@ class SimConfig:
 
     renderer: "auto" (the EGL plugin when it loads and renders, else the tiny renderer),
     "egl" (EGL or fail) or "tiny" (ER_TINY_RENDERER, CPU only).
+    block_meshes: a folder of the 11 classes' STL files (locosim's layout or flat, sim.block_meshes)
+    to use instead of the project's own models; checked, and turned into URDFs under
+    block_mesh_cache (None: runs/block_mesh_cache), when the world is made.
+    block_models_dir: a folder of <class>.urdf already made (sim.block_models.generate with other
+    dimensions); None: models/blocks. At most one of the two.
     """
 
     image_width: int = 1280
@@ -26,6 +31,9 @@ class SimConfig:
     with_arm: bool = True                  # load the UR5 + gripper
     ur5_model: str = "course"              # DH set of the arm: "course" or "cb3"
     grasp_constraint: bool = True          # hold a block by a fixed constraint while both pads touch it
+    block_meshes: str | None = None
+    block_mesh_cache: str | None = None
+    block_models_dir: str | None = None
     # Spawner: block centres inside these world ranges, footprints clear of the table edges.
     spawn_x_range_m: tuple[float, float] = (0.05, 0.95)
     # y >= 0.24 and 0.16 m from the base axis: nearer the strip or the axis the planner must lean
@@ -51,6 +59,8 @@ class SimConfig:
             raise ValueError(f"physics_hz must be > 0, got {self.physics_hz}")
         if not 0 < self.near_m < self.far_m:
             raise ValueError("need 0 < near_m < far_m")
+        if self.block_meshes and self.block_models_dir:
+            raise ValueError("give block_meshes or block_models_dir, not both")
 
 
 @dataclass

@@ -17,9 +17,9 @@ def models_dir() -> Path:
     return repo_root() / "models"
 
 
-def block_urdf_path(class_name: str) -> Path:
-    """URDF of one block class (models/blocks/<class>.urdf)."""
-    return models_dir() / "blocks" / f"{class_name}.urdf"
+def block_urdf_path(class_name: str, models: Path | None = None) -> Path:
+    """URDF of one block class: <models>/<class>.urdf, models/blocks by default."""
+    return (models_dir() / "blocks" if models is None else Path(models)) / f"{class_name}.urdf"
 
 
 def ur5_urdf_path() -> Path:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 from typing import Sequence
 
 import cv2
@@ -17,7 +18,7 @@ import pybullet as pb
 
 from ur5_block_sorter import block_classes, frames, gripper, world
 from ur5_block_sorter.sim import camera as cam
-from ur5_block_sorter.sim import paths, spawner
+from ur5_block_sorter.sim import block_meshes, paths, spawner
 from ur5_block_sorter.sim.arm import CommandError, SimArm
 from ur5_block_sorter.sim.config import BlockState, CameraFrame, SimConfig
 
@@ -36,6 +37,8 @@ class SimWorld:
 
     def __init__(self, cfg: SimConfig | None = None) -> None:
         self.cfg = cfg or SimConfig()
+        # The block models first: a bad mesh folder stops here, before any physics client exists.
+        self.block_models_dir = self._block_models_dir()
         self.client = pb.connect(pb.DIRECT)
         self._closed = False
         c = self.client
@@ -65,6 +68,25 @@ class SimWorld:
         self._scene_serial = 0
         self.seed: int | None = None
 
+    def _block_models_dir(self) -> Path:
+        """The folder of the blocks' URDFs: a user's meshes (checked first: MeshError), a given
+        model folder, or the project's own models."""
+        if self.cfg.block_meshes:
+            return block_meshes.prepare_model_set(self.cfg.block_meshes, self.cfg.block_mesh_cache).models_dir
+        folder = Path(self.cfg.block_models_dir) if self.cfg.block_models_dir else paths.models_dir() / "blocks"
+        missing = [n for n in block_classes.CLASS_NAMES if not paths.block_urdf_path(n, folder).is_file()]
+        if missing:
+            raise FileNotFoundError(f"block models missing in {folder}: {', '.join(missing)} "
+                                    "(python -m ur5_block_sorter.sim.block_models writes models/blocks)")
+        return folder
+
+    def use_block_models(self, models_dir: str | Path) -> None:
+        """Take the block URDFs of another folder from the next reset on (the data set's
+        randomised model sets)."""
+        self._check_open()
+        self.cfg = dataclasses.replace(self.cfg, block_meshes=None, block_models_dir=str(models_dir))
+        self.block_models_dir = self._block_models_dir()
+
     # --- scene --------------------------------------------------------------------------
     def reset(self, seed: int | None = 0, n_blocks: int = 8,
               classes: Sequence[str] | None = None) -> list[BlockState]:
@@ -90,7 +112,7 @@ class SimWorld:
         self._blocks = []
         for p in placements:
             cls = block_classes.block_class(p.class_name)
-            body = pb.loadURDF(str(paths.block_urdf_path(cls.name)),
+            body = pb.loadURDF(str(paths.block_urdf_path(cls.name, self.block_models_dir)),
                                basePosition=[p.x_m, p.y_m, cls.rest_centre_z_m + 1e-4],
                                baseOrientation=frames.yaw_to_quaternion(p.yaw_rad), physicsClientId=c)
             pb.changeVisualShape(body, -1, rgbaColor=list(p.colour_rgba), physicsClientId=c)
@@ -98,10 +120,8 @@ class SimWorld:
             # millimetres a minute. A touch (finger, arm, another block) wakes them.
             pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING,
                               physicsClientId=c)
-            if cls.top != "STUDS":
-                # Convex-hull meshes carry a ~1 mm collision margin that would float the block
-                # above the table; boxes keep theirs inside the shape.
-                pb.changeDynamics(body, -1, collisionMargin=0.0, physicsClientId=c)
+            # (Bullet's ~1 mm margin around convex hulls: the models' hulls are inset by it,
+            # sim.convex; it is left as it is, margin 0 would reach only some shapes.)
             self._blocks.append((body, cls.name, p.colour_rgba))
         self._block_bodies = {b for b, _, _ in self._blocks}
         # Segmentation look-up: body id -> block index; the last entry (-1) serves id -1.
