@@ -12,7 +12,11 @@ def test_eleven_classes_in_spec_order_with_their_sizes():
     assert len(bc.BLOCK_CLASSES) == 11
     assert bc.CLASS_NAMES[0] == "X1-Y1-Z2" and bc.CLASS_NAMES[-1] == "X2-Y2-Z2-FILLET"
     c = bc.block_class("X1-Y4-Z1")
-    assert (c.index, c.length_m, c.width_m, c.height_m) == pytest.approx((7, 0.124, 0.031, 0.019))
+    # the course's blocks: sides 32 n - 1 mm, bodies 19 n - 0.5 mm, studs 19.5 mm on top
+    assert (c.index, c.length_m, c.width_m, c.height_m) == pytest.approx((7, 0.127, 0.031, 0.0185))
+    assert c.top_of_studs_m == pytest.approx(0.038)
+    x2 = bc.block_class("X2-Y2-Z2-FILLET")
+    assert (x2.length_m, x2.width_m, x2.height_m, x2.top_of_studs_m) == pytest.approx((0.063, 0.063, 0.0375, 0.057))
     assert bc.block_class("X1-Y3-Z2-FILLET").top == "FILLET"
     assert bc.block_class("X1-Y2-Z2").top == "STUDS"
 

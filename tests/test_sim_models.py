@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ur5_block_sorter import block_classes, frames, gripper, ur5_motion
+from ur5_block_sorter import block_classes, block_shapes, frames, gripper, ur5_motion
 from ur5_block_sorter.sim import SimConfig, SimWorld, block_models, paths, table_model, ur5_urdf
 
 
@@ -24,27 +24,80 @@ def _read_obj(path):
 
 
 @pytest.mark.parametrize("name", block_classes.CLASS_NAMES)
-def test_block_mesh_has_the_class_size_and_outward_faces(name):
+def test_block_mesh_has_the_class_size_studs_and_outward_faces(name):
     cls = block_classes.block_class(name)
     v, n, faces = _read_obj(paths.models_dir() / "blocks" / f"{name}.obj")
     assert np.allclose(v.min(0), [-cls.length_m / 2, -cls.width_m / 2, -cls.height_m / 2], atol=1e-6)
-    top = cls.height_m / 2 + (block_classes.STUD_HEIGHT_M if block_models.stud_centres(cls) else 0.0)
-    assert np.allclose(v.max(0), [cls.length_m / 2, cls.width_m / 2, top], atol=1e-6)
+    assert np.allclose(v.max(0), [cls.length_m / 2, cls.width_m / 2, cls.top_of_studs_m - cls.height_m / 2],
+                       atol=1e-6)
     for face in faces:
         a, b, c = (v[i - 1] for i, _ in face)
         cross = np.cross(b - a, c - a)
         if np.linalg.norm(cross) > 1e-12:
-            assert cross @ n[face[0][1] - 1] > 0, f"{name}: a face winds against its normal"
+            assert cross @ n[face[0][1] - 1] > -1e-9, f"{name}: a face winds against its normal"
+    # the studs: 26.6 mm across at the unit centres, their top edge chamfered
+    top = v[v[:, 2] > cls.top_of_studs_m - cls.height_m / 2 - 1e-6]
+    for sx, sy in block_shapes.stud_centres_m(cls):
+        near = top[np.hypot(top[:, 0] - sx, top[:, 1] - sy) < block_classes.STUD_RADIUS_M + 1e-6]
+        assert len(near) > 0
+        radius = np.hypot(near[:, 0] - sx, near[:, 1] - sy).max()
+        assert radius == pytest.approx(block_classes.STUD_RADIUS_M - block_classes.STUD_CHAMFER_M, abs=1e-5)
 
 
-def test_shaped_tops_differ_from_the_plain_top():
-    plain = block_classes.block_class("X1-Y2-Z2")
+@pytest.mark.parametrize("name, studs_xy_mm", [
+    ("X1-Y1-Z2", [(0, 0)]), ("X1-Y2-Z2", [(-16, 0), (16, 0)]), ("X1-Y2-Z2-CHAMFER", [(16, 0)]),
+    ("X1-Y2-Z2-TWINFILLET", [(0, 0)]), ("X1-Y3-Z2-FILLET", [(32, 0)]),
+    ("X1-Y4-Z1", [(-48, 0), (-16, 0), (16, 0), (48, 0)]), ("X2-Y2-Z2-FILLET", [(16, -16), (16, 16)]),
+])
+def test_studs_stand_where_the_course_models_have_them(name, studs_xy_mm):
+    got = sorted((round(1e3 * x), round(1e3 * y)) for x, y in block_shapes.stud_centres_m(block_classes.block_class(name)))
+    assert got == sorted(studs_xy_mm)
+
+
+@pytest.mark.parametrize("name, x_mm, height_mm", [
+    ("X1-Y2-Z2-CHAMFER", 1.0, 37.5), ("X1-Y2-Z2-CHAMFER", -31.0, 19.3),
+    ("X1-Y3-Z2-FILLET", 3.0, 36.7), ("X1-Y3-Z2-FILLET", -25.0, 30.0), ("X1-Y3-Z2-FILLET", -47.5, 18.8),
+    ("X1-Y2-Z2-TWINFILLET", 23.0, 34.8), ("X1-Y2-Z2-TWINFILLET", -27.0, 31.4),
+    ("X2-Y2-Z2-FILLET", -21.0, 35.7), ("X2-Y2-Z2-FILLET", -31.0, 23.2), ("X1-Y2-Z2", -30.0, 37.5),
+])
+def test_the_tops_follow_the_measured_profiles(name, x_mm, height_mm):
+    cls = block_classes.block_class(name)
+    assert 1e3 * block_shapes.top_height_m(cls, x_mm / 1e3) == pytest.approx(height_mm, abs=0.3)
+
+
+def test_shaped_tops_are_lighter_than_the_plain_top():
+    plain = block_models.block_mass_kg(block_models.build_model(block_classes.block_class("X1-Y2-Z2")))
     for name in ("X1-Y2-Z2-CHAMFER", "X1-Y2-Z2-TWINFILLET"):
-        shaped = block_classes.block_class(name)
-        assert block_models.block_mass_kg(shaped) < block_models.block_mass_kg(plain)
-        assert len(block_models.stud_centres(shaped)) < len(block_models.stud_centres(plain))
-    assert len(block_models.stud_centres(block_classes.block_class("X1-Y4-Z2"))) == 4
-    assert len(block_models.stud_centres(block_classes.block_class("X2-Y2-Z2-FILLET"))) == 2
+        assert block_models.block_mass_kg(block_models.build_model(block_classes.block_class(name))) < plain
+
+
+@pytest.mark.parametrize("name", ["X1-Y2-Z1", "X1-Y2-Z2-CHAMFER", "X2-Y2-Z2-FILLET"])
+def test_a_block_rests_on_the_table_at_its_body_height(name):
+    # Collision hulls are inset by Bullet's margin: the block stands where the mesh says.
+    world = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36, with_arm=False))
+    try:
+        (b,) = world.reset(seed=1, classes=[name])
+        world.step(240)
+        b = world.ground_truth()[0]
+        assert b.position_m[2] == pytest.approx(block_classes.block_class(name).rest_centre_z_m, abs=2e-4)
+        assert b.tilt_rad < 1e-3
+    finally:
+        world.close()
+
+
+def test_randomised_model_sets_keep_the_bottom_and_change_the_studs():
+    rng = np.random.default_rng(3)
+    cls = block_classes.block_class("X1-Y3-Z2")
+    nominal = block_models.build_model(cls)
+    params = block_models.random_params(rng)
+    other = block_models.build_model(cls, params)
+    lo = min(p.vertices[:, 2].min() for p in other.pieces)
+    hi = max(p.vertices[:, 2].max() for p in other.pieces)
+    assert lo == pytest.approx(-cls.height_m / 2, abs=1e-9)
+    length, _, height = params.size_m(cls)
+    assert hi == pytest.approx(-cls.height_m / 2 + height + params.stud_height_m, abs=1e-6)
+    assert abs(length - cls.length_m) <= 0.02 * cls.length_m
+    assert not np.allclose(other.body.vertices.max(0), nominal.body.vertices.max(0))
 
 
 def test_committed_models_equal_the_generators_output(tmp_path):

@@ -11,8 +11,8 @@
     </contact>
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.030980"/>
-      <inertia ixx="6.1115e-06" ixy="0" ixz="0" iyy="1.3877e-05" iyz="0" izz="1.2728e-05"/>
+      <mass value="0.030990"/>
+      <inertia ixx="6.1135e-06" ixy="0" ixz="0" iyy="1.3882e-05" iyz="0" izz="1.2732e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

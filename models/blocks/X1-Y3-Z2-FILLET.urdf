@@ -11,8 +11,8 @@
     </contact>
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.044285"/>
-      <inertia ixx="8.7362e-06" ixy="0" ixz="0" iyy="3.8496e-05" iyz="0" izz="3.6853e-05"/>
+      <mass value="0.044286"/>
+      <inertia ixx="8.7363e-06" ixy="0" ixz="0" iyy="3.8496e-05" iyz="0" izz="3.6853e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

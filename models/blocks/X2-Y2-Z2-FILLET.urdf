@@ -11,8 +11,8 @@
     </contact>
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.064865"/>
-      <inertia ixx="2.9056e-05" ixy="0" ixz="0" iyy="2.9056e-05" iyz="0" izz="4.2909e-05"/>
+      <mass value="0.064874"/>
+      <inertia ixx="2.9060e-05" ixy="0" ixz="0" iyy="2.9060e-05" iyz="0" izz="4.2914e-05"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>

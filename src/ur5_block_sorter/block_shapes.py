@@ -17,10 +17,12 @@ Every body is convex; every class has at least one stud on the flat part of its 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
+from scipy.spatial import ConvexHull
 
 from ur5_block_sorter.block_classes import (HEIGHT_GAP_M, SIDE_GAP_M, STUD_CHAMFER_M, STUD_HEIGHT_M,
                                             STUD_RADIUS_M, UNIT_XY_M, UNIT_Z_M, BlockClass)
@@ -88,10 +90,11 @@ def _sloped_profile_mm(cls: BlockClass, length_mm: float, height_mm: float, scal
 
 
 def _curve(knots: np.ndarray) -> np.ndarray:
-    """The PCHIP curve through knots (x increasing or decreasing), CURVE_SAMPLES samples."""
+    """The PCHIP curve through knots (x increasing or decreasing): CURVE_SAMPLES samples and
+    the knots themselves."""
     order = np.argsort(knots[:, 0])
     xs, zs = knots[order, 0], knots[order, 1]
-    fine = np.linspace(xs[0], xs[-1], CURVE_SAMPLES + 1)
+    fine = np.union1d(np.linspace(xs[0], xs[-1], CURVE_SAMPLES + 1), xs)
     pts = np.column_stack([fine, PchipInterpolator(xs, zs)(fine)])
     return pts if knots[0, 0] < knots[-1, 0] else pts[::-1]
 
@@ -123,3 +126,42 @@ def stud_centres_m(cls: BlockClass, params: ShapeParams = NOMINAL) -> list[tuple
     elif cls.top != "STUDS":
         unit_x = [unit_x[-1]]                    # the sloped classes keep the +x unit's studs
     return [(x, y) for x in unit_x for y in unit_y]
+
+
+def body_halfspaces(cls: BlockClass, params: ShapeParams = NOMINAL) -> tuple[np.ndarray, np.ndarray]:
+    """The body as half-spaces in a frame centred on this model set's body: outward unit normals
+    (k, 3) and offsets (k,), inside where normals @ p <= offsets: the hull of the top profile
+    extruded across the width down to the bottom, cut by the edge chamfers of `params`."""
+    length, width, height = params.size_m(cls)
+    hl, hw, hh = length / 2, width / 2, height / 2
+    prof = top_profile(cls, params)
+    outline = np.vstack([prof, [[hl, -hh], [-hl, -hh]]])
+    pts = np.vstack([np.column_stack([outline[:, 0], np.full(len(outline), y), outline[:, 1]])
+                     for y in (-hw, hw)])
+    eq = ConvexHull(pts).equations
+    normals, offsets = [tuple(n) for n in eq[:, :3]], list(-eq[:, 3])
+    c = params.edge_chamfer_m
+    if c > 0:
+        r2 = math.sqrt(0.5)
+        for sx in (1, -1):
+            for sy in (1, -1):
+                normals.append((sx * r2, sy * r2, 0.0))
+                offsets.append((hl + hw - c) * r2)
+        for sy in (1, -1):
+            normals.append((0.0, sy * r2, r2))
+            offsets.append((hw + hh - c) * r2)
+    return np.array(normals, float), np.array(offsets, float)
+
+
+def low_end_height_m(cls: BlockClass, params: ShapeParams = NOMINAL) -> float:
+    """Height above the bottom (metres) of the lowest point of the body's top: the body height
+    for a flat top, the low end of a slope (about 19 mm) otherwise."""
+    prof = top_profile(cls, params)
+    _, _, height = params.size_m(cls)
+    return float(prof[:, 1].min() + height / 2)
+
+
+def stud_span_m(cls: BlockClass, params: ShapeParams = NOMINAL) -> tuple[float, float]:
+    """(lowest, highest) block-frame x (metres) covered by the studs (their radius included)."""
+    xs = [x for x, _ in stud_centres_m(cls, params)]
+    return min(xs) - params.stud_radius_m, max(xs) + params.stud_radius_m

@@ -279,3 +279,28 @@ def mesh_sizes_mm(mesh_dir: str | os.PathLike) -> dict[str, tuple[float, float, 
 __all__ = ["MeshError", "check_mesh", "check_mesh_dir", "find_mesh_files", "prepare_model_set",
            "read_stl", "to_block_frame", "expected_size_m", "mesh_sizes_mm", "PreparedMeshes",
            "SIZE_TOL_M"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m ur5_block_sorter.sim.block_meshes DIR`: check a mesh folder, print each class's
+    measured size beside the expected one; exit 1 with the reason if the folder is not usable."""
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(description="check a folder of block meshes (STL)")
+    ap.add_argument("mesh_dir")
+    a = ap.parse_args(argv)
+    try:
+        sizes = mesh_sizes_mm(a.mesh_dir)
+    except MeshError as exc:
+        print(f"block_meshes: {exc}", file=sys.stderr)
+        return 1
+    for cls in BLOCK_CLASSES:
+        want = " x ".join(f"{1e3 * v:.1f}" for v in expected_size_m(cls))
+        got = " x ".join(f"{v:.1f}" for v in sizes[cls.name])
+        print(f"{cls.name:22s} measured {got} mm, expected {want} mm (x, y, z)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
-from ur5_block_sorter.block_shapes import NOMINAL, ShapeParams, stud_centres_m, top_profile
+from ur5_block_sorter.block_shapes import NOMINAL, ShapeParams, body_halfspaces, stud_centres_m
 from ur5_block_sorter.sim import paths
 from ur5_block_sorter.sim.convex import hulls_obj_text, inset_hull
 
@@ -62,31 +62,6 @@ def _hull_piece(points: np.ndarray, round_axis_xy: tuple[float, float] | None = 
         radial /= np.linalg.norm(radial, axis=-1, keepdims=True)
         normals[side] = np.concatenate([radial, np.zeros(radial.shape[:-1] + (1,))], axis=-1)
     return ConvexPiece(verts, tris, normals)
-
-
-def body_halfspaces(cls: BlockClass, params: ShapeParams = NOMINAL) -> tuple[np.ndarray, np.ndarray]:
-    """The body as half-spaces in a frame centred on this model set's body: outward unit normals
-    (k, 3) and offsets (k,), inside where normals @ p <= offsets: the hull of the top profile
-    extruded across the width down to the bottom, cut by the edge chamfers of `params`."""
-    length, width, height = params.size_m(cls)
-    hl, hw, hh = length / 2, width / 2, height / 2
-    prof = top_profile(cls, params)
-    outline = np.vstack([prof, [[hl, -hh], [-hl, -hh]]])
-    pts = np.vstack([np.column_stack([outline[:, 0], np.full(len(outline), y), outline[:, 1]])
-                     for y in (-hw, hw)])
-    eq = ConvexHull(pts).equations
-    normals, offsets = [tuple(n) for n in eq[:, :3]], list(-eq[:, 3])
-    c = params.edge_chamfer_m
-    if c > 0:
-        r2 = math.sqrt(0.5)
-        for sx in (1, -1):
-            for sy in (1, -1):
-                normals.append((sx * r2, sy * r2, 0.0))
-                offsets.append((hl + hw - c) * r2)
-        for sy in (1, -1):
-            normals.append((0.0, sy * r2, r2))
-            offsets.append((hw + hh - c) * r2)
-    return np.array(normals, float), np.array(offsets, float)
 
 
 def _body_piece(cls: BlockClass, params: ShapeParams, dz: float) -> ConvexPiece:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ur5_block_sorter import block_classes, world
+from ur5_block_sorter import block_classes, block_shapes, world
 from ur5_block_sorter.vision.vertices import wrap_half_pi
 
 
@@ -112,11 +112,11 @@ def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half:
 
 def side_band_height_m(cls: block_classes.BlockClass) -> float:
     """Height above the table (m) below which a block's points can only be on its side faces:
-    4 mm under a flat top; for a CHAMFER/FILLET/TWINFILLET top (sloping down to 25 % of the body
-    height, sim.block_models) 1 mm under the low end of the slope."""
+    4 mm under a flat top; for a CHAMFER/FILLET/TWINFILLET top (sloping down to about half the
+    body height, block_shapes) 1 mm under the low end of the slope."""
     if cls.top == "STUDS":
         return cls.height_m - 0.004
-    return 0.25 * cls.height_m - 0.001
+    return block_shapes.low_end_height_m(cls) - 0.001
 
 
 def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band_m: float,

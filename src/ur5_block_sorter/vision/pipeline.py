@@ -27,10 +27,11 @@ from ur5_block_sorter.vision import cloud as cloud_mod
 from ur5_block_sorter.vision import clustering, footprint_fit, fusion, top_shape, vertices
 
 METHODS: tuple[str, ...] = ("fit", "report")
-#: The 95th percentile of a cluster's z minus (table + the class's body height) must lie in this
-#: range (metres). Measured on rendered scenes: -1.2 to +4.9 mm (studs 4 mm; TWINFILLET has no
-#: studs) at depth noise 2 and 7 mm; Z1 and Z2 differ by 19 mm.
-HEIGHT_TOL_M: tuple[float, float] = (-0.007, 0.010)
+#: The 95th percentile of a cluster's z minus (table + the class's top of studs) must lie in this
+#: range (metres). A block's highest points are its stud tops (every class has studs), so a Z1
+#: block's (38 mm) stand at a Z2 body's height and 19 mm below a Z2 block's (57 mm); the body's
+#: own top is what the grasp and the placement use (the class's body height).
+HEIGHT_TOL_M: tuple[float, float] = (-0.008, 0.008)
 #: A plausible fit (special case 3) shows at least this share of its class's length.
 PLAUSIBLE_MIN_LENGTH_SHARE: float = 0.6
 #: Footprint fit, low depth noise (the table's measured height noise below
@@ -317,13 +318,13 @@ class VisionPipeline:
                              and long_ext >= PLAUSIBLE_MIN_LENGTH_SHARE * cls.length_m
                              and fit.rms_m <= 0.0025 and fit.inside_share >= 0.8)
                 # The height is a dimension of the class too: the cluster's top (95th percentile
-                # of z; studs included) must stand at the class's body height. This rejects a
+                # of z: the stud tops) must stand at the class's top of studs. This rejects a
                 # patch of table points lifted by noise near a block's edge, and a Z1 block
                 # called Z2 (or the reverse) by the detector.
-                top = np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M - cls.height_m
+                top = np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M - cls.top_of_studs_m
                 tall = HEIGHT_TOL_M[0] <= top <= HEIGHT_TOL_M[1]
                 # The shape of the top: a CHAMFER called X1-Y2-Z2 (or the reverse) by the
-                # detector has the right footprint and height, but not the right ends.
+                # detector has the right footprint and height, but not its studs where they are.
                 shape_ok = (not self.config.top_shape_check
                             or top_shape.top_matches(info.points, fit.centre_xy, fit.yaw_rad, cls))
                 sides_ok, plausible = sides_ok and tall and shape_ok, plausible and tall and shape_ok

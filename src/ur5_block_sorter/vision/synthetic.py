@@ -3,7 +3,7 @@
 A small ray caster for tests and quick benchmarks that need neither PyBullet nor the detector:
 every pixel's ray (pinhole, camera optical frame x right, y down, z forward) is intersected with
 the table top (z = 0.87, slab x in [0, 1], y in [0, 0.8]) and with upright blocks (footprint
-length x width, body height, the top's shape of block_shapes; studs ignored). The hit point
+length x width, body height, the top's shape and the studs of block_shapes). The hit point
 is expressed in the camera frame and depth noise is added the way a stereo camera has it:
 Gaussian on the optical-frame depth z, the point moved along its ray. Pixels whose ray hits nothing are NaN, as in the simulation.
 """
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ur5_block_sorter import block_classes, frames, world
-from ur5_block_sorter.block_shapes import top_profile
+from ur5_block_sorter.block_shapes import body_halfspaces, stud_centres_m
 
 
 @dataclass(frozen=True)
@@ -41,10 +41,10 @@ class SynthBlock:
         return local @ rot.T + np.array([self.x_m, self.y_m])
 
     def corners_world(self) -> np.ndarray:
-        """(8, 3) world corners of the body box (bottom four, then top four)."""
+        """(8, 3) world corners of the block's box, studs included (bottom four, then top four)."""
         xy = self.footprint_corners_xy()
         z0 = world.TABLE_TOP_Z_M
-        z1 = z0 + self.cls.height_m
+        z1 = z0 + self.cls.top_of_studs_m
         return np.vstack([np.c_[xy, np.full(4, z0)], np.c_[xy, np.full(4, z1)]])
 
 
@@ -64,18 +64,35 @@ class SynthFrame:
 
 def body_planes(cls: block_classes.BlockClass) -> tuple[np.ndarray, np.ndarray]:
     """The body of a class (studs left out) as a convex polyhedron in the block frame: outward
-    unit normals (k, 3) and offsets (k,), inside where normals @ p <= offsets. The four sides,
-    the bottom and one plane per segment of the top profile (block_shapes.top_profile)."""
-    half_l, half_w, half_h = cls.length_m / 2, cls.width_m / 2, cls.height_m / 2
-    normals = [(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0)]
-    offsets = [half_l, half_l, half_w, half_w, half_h]
-    profile, _ = top_profile(cls)
-    for (x0, z0), (x1, z1) in zip(profile[:-1], profile[1:]):
-        n = np.array([-(z1 - z0), 0.0, x1 - x0])
-        n /= np.linalg.norm(n)
-        normals.append(tuple(n))
-        offsets.append(float(n @ np.array([x0, 0.0, z0])))
-    return np.array(normals), np.array(offsets)
+    unit normals (k, 3) and offsets (k,), inside where normals @ p <= offsets."""
+    return body_halfspaces(cls)
+
+
+def _stud_hits(o_local: np.ndarray, d_local: np.ndarray, cls: block_classes.BlockClass) -> np.ndarray:
+    """Ray parameter (n,) of the first hit on any stud of `cls` (inf for none): vertical
+    cylinders of block_classes' stud radius from the body's top up by STUD_HEIGHT_M (the
+    chamfer of their top edge left out)."""
+    r = block_classes.STUD_RADIUS_M
+    z0 = cls.height_m / 2
+    z1 = z0 + block_classes.STUD_HEIGHT_M
+    best = np.full(len(d_local), np.inf)
+    dx, dy, dz = d_local[:, 0], d_local[:, 1], d_local[:, 2]
+    a = dx * dx + dy * dy
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_cap = (z1 - o_local[2]) / dz
+        for sx, sy in stud_centres_m(cls):
+            ox, oy = o_local[0] - sx, o_local[1] - sy
+            b = 2 * (ox * dx + oy * dy)
+            c = ox * ox + oy * oy - r * r
+            disc = b * b - 4 * a * c
+            t_side = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2 * a)
+            z_side = o_local[2] + t_side * dz
+            side_ok = (disc >= 0) & (t_side > 0) & (z_side >= z0) & (z_side <= z1)
+            cx_, cy_ = ox + t_cap * dx, oy + t_cap * dy
+            cap_ok = (t_cap > 0) & (cx_ * cx_ + cy_ * cy_ <= r * r)
+            t = np.minimum(np.where(side_ok, t_side, np.inf), np.where(cap_ok, t_cap, np.inf))
+            best = np.minimum(best, t)
+    return best
 
 
 def intrinsics(width: int, height: int) -> tuple[float, float, float, float]:
@@ -133,8 +150,10 @@ def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
         # a ray parallel to a plane and outside it misses the body
         outside = np.any((denom == 0) & (o_local @ normals.T > offsets[None, :]), axis=1)
         t_far[outside] = -np.inf
-        hit = (t_near <= t_far) & (t_near > 0) & (t_near < best_t)
-        best_t[hit] = t_near[hit]
+        t_body = np.where((t_near <= t_far) & (t_near > 0), t_near, np.inf)
+        t_hit = np.minimum(t_body, _stud_hits(o_local, d_local, c))
+        hit = t_hit < best_t
+        best_t[hit] = t_hit[hit]
         seg[hit] = index
 
     valid = np.isfinite(best_t)
