@@ -115,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     # spinning threads fighting other processes) took 36-55 ms here, one thread 21-28 ms.
     ap.add_argument("--threads", type=int, default=1, help="torch CPU threads (1: as vision_node runs it)")
     ap.add_argument("--out", default="bench/out")
+    ap.add_argument("--block-meshes", default=None, metavar="DIR",
+                    help="render the scenes with these STL block meshes (locosim's layout or flat)")
     a = ap.parse_args(argv)
     try:
         seeds = bench_seeds(a.seed, a.images)
@@ -124,7 +126,11 @@ def main(argv: list[str] | None = None) -> int:
     from ur5_block_sorter.sim import SimConfig, SimWorld
 
     det = Detector(a.weights, classifier_path=None if a.no_classifier else a.classifier)
-    world = SimWorld(SimConfig(image_width=1280, image_height=720))
+    from ur5_block_sorter.sim.block_meshes import MeshError
+    try:
+        world = SimWorld(SimConfig(image_width=1280, image_height=720, block_meshes=a.block_meshes))
+    except MeshError as exc:
+        ap.error(f"--block-meshes: {exc}")
     ev = DetectionEvaluator(len(CLASS_NAMES))             # the validation protocol (multi-label)
     ev_deployed = DetectionEvaluator(len(CLASS_NAMES))    # predict(): one class per place
     nc = len(CLASS_NAMES)
@@ -192,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
         "map50_one_class_per_place": round(deployed["map50"], 4),
         "map50_95_one_class_per_place": round(deployed["map50_95"], 4),
         "recall_at_065": round(accuracy.recall, 4), "boxes": accuracy.ground_truth, "seed": a.seed,
+        "block_meshes": a.block_meshes,
         "threads": a.threads, "weights": str(det.weights_path),
         "classifier": None if det.classifier is None else str(det.classifier.weights_path),
         "ap50_per_class": dict(zip(CLASS_NAMES, summary["ap50_per_class"])),

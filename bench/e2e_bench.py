@@ -30,12 +30,13 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: float) -> dict:
+def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: float,
+              block_meshes: Path | None = None) -> dict:
     run_dir = out_dir / f"seed_{seed}"
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{_free_port()}")
     argv = [sys.executable, str(ROOT / "scripts" / "start_system"), "--seed", str(seed),
             "--blocks", str(blocks), "--noise", str(noise), "--run-dir", str(run_dir),
-            "--timeout", str(timeout_s)]
+            "--timeout", str(timeout_s)] + (["--block-meshes", str(block_meshes)] if block_meshes else [])
     with open(out_dir / f"seed_{seed}.out", "w") as log:
         subprocess.run(argv, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s + 120)
     report_path = run_dir / "report.json"
@@ -52,12 +53,20 @@ def main() -> None:
     p.add_argument("--noise", type=float, default=0.002)
     p.add_argument("--timeout", type=float, default=900.0, help="wall seconds per episode")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "e2e")
+    p.add_argument("--block-meshes", type=Path, default=None, metavar="DIR",
+                   help="the simulation's blocks from these STL files (locosim's layout or flat)")
     args = p.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.block_meshes:      # checked once, before any episode (each start_system checks again, cached)
+        from ur5_block_sorter.sim.block_meshes import MeshError, prepare_model_set
+        try:
+            prepare_model_set(args.block_meshes)
+        except MeshError as exc:
+            sys.exit(f"e2e_bench: --block-meshes: {exc}")
 
     reports = []
     for i in range(args.scenes):
-        report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout)
+        report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes)
         reports.append(report)
         ok = sum(b["success"] for b in report.get("blocks", []))
         print(f"seed {args.seed + i}: {ok}/{len(report.get('blocks', []))} blocks in their slots"
@@ -79,6 +88,7 @@ def main() -> None:
         "client_startup_sim_s_mean": (sum(r.get("client_startup_sim_s", 0.0) for r in reports) / len(reports)
                                       if reports else None),
         "scenes": args.scenes,
+        "block_meshes": str(args.block_meshes) if args.block_meshes else None,
         "failures": sum("error" in r for r in reports),
     }))
 

@@ -35,9 +35,9 @@ PATH_A = [0.3, -1.2, -2.0, -1.5, -1.57, 2.9]
 PATH_B = [-0.9, -0.8, -2.5, -1.4, -1.57, 3.9]
 
 
-def bench_step(seed: int, n_steps: int = 2400) -> float:
+def bench_step(seed: int, meshes: str | None, n_steps: int = 2400) -> float:
     from ur5_block_sorter.sim import SimConfig, SimWorld
-    with SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36)) as world:
+    with SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36, block_meshes=meshes)) as world:
         world.reset(seed=seed, n_blocks=8)
         targets = [PATH_A, PATH_B]
         k = 0
@@ -50,12 +50,12 @@ def bench_step(seed: int, n_steps: int = 2400) -> float:
         return (time.perf_counter() - t0) / n_steps * 1e6
 
 
-def bench_camera(seed: int, frames: int) -> tuple[float, float, str]:
+def bench_camera(seed: int, frames: int, meshes: str | None) -> tuple[float, float, str]:
     from sensor_msgs.msg import Image, PointCloud2, PointField
     from ur5_block_sorter.sim import SimConfig, SimWorld
     from ur5_block_sorter.sim.ros_convert import CLOUD_FIELDS
     times, static = [], []
-    with SimWorld(SimConfig()) as world:
+    with SimWorld(SimConfig(block_meshes=meshes)) as world:
         world.reset(seed=seed, n_blocks=8)
         world.capture()             # warm-up (EGL context, shaders)
         for k in range(2 * frames):
@@ -80,7 +80,7 @@ def bench_camera(seed: int, frames: int) -> tuple[float, float, str]:
         return statistics.median(times), statistics.median(static), world.renderer_name
 
 
-def bench_node(seed: int, duration_s: float) -> dict:
+def bench_node(seed: int, duration_s: float, meshes: str | None) -> dict:
     from ros_harness import NodeProcess, RosMaster, python_node, script
     import os
     import tempfile
@@ -92,7 +92,8 @@ def bench_node(seed: int, duration_s: float) -> dict:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import Image, JointState, PointCloud2
         from std_msgs.msg import Float64MultiArray
-        node = NodeProcess(python_node(script("sim_node"), f"_seed:={seed}"), master.env,
+        node = NodeProcess(python_node(script("sim_node"), f"_seed:={seed}",
+                                       *([f"_block_meshes:={meshes}"] if meshes else [])), master.env,
                            master.ros_home / "sim_node.log").start()
         node.wait_for_service("/sim/reset", timeout_s=60)
         rospy.init_node("sim_bench", disable_signals=True)
@@ -159,14 +160,24 @@ def main(argv: list[str]) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--duration", type=float, default=20.0, help="wall seconds of the node run")
     p.add_argument("--frames", type=int, default=10)
+    p.add_argument("--block-meshes", default=None, metavar="DIR",
+                   help="the simulation's blocks from these STL files (locosim's layout or flat)")
     args = p.parse_args(argv)
-    step_us = bench_step(args.seed)
-    camera_ms, static_ms, renderer = bench_camera(args.seed, args.frames)
-    node = bench_node(args.seed, args.duration)
+    meshes = None
+    if args.block_meshes:
+        from ur5_block_sorter.sim.block_meshes import MeshError, prepare_model_set
+        try:
+            prepare_model_set(args.block_meshes)       # checked and cached before the runs
+        except MeshError as exc:
+            p.error(f"--block-meshes: {exc}")
+        meshes = str(Path(args.block_meshes).resolve())
+    step_us = bench_step(args.seed, meshes)
+    camera_ms, static_ms, renderer = bench_camera(args.seed, args.frames, meshes)
+    node = bench_node(args.seed, args.duration, meshes)
     result = {"real_time_factor": round(node.pop("real_time_factor"), 3),
               "camera_ms_median": round(camera_ms, 1),
               "camera_static_scene_ms_median": round(static_ms, 1), "step_us": round(step_us, 1),
-              "renderer": renderer, "seed": args.seed, **{k: (round(v, 3) if isinstance(v, float) else v)
+              "renderer": renderer, "seed": args.seed, "block_meshes": meshes, **{k: (round(v, 3) if isinstance(v, float) else v)
                                                           for k, v in node.items()}}
     print(json.dumps(result))
     return 0

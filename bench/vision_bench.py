@@ -168,7 +168,8 @@ def run_oracle_method(method: str, args) -> Scores:
     from ur5_block_sorter.vision.synthetic import SegmentationOracle
 
     scores = Scores()
-    world = SimWorld(SimConfig(depth_noise_sigma_m=args.noise, with_arm=False))
+    world = SimWorld(SimConfig(depth_noise_sigma_m=args.noise, with_arm=False,
+                               block_meshes=str(args.block_meshes) if args.block_meshes else None))
     try:
         for i in range(args.scenes):
             world.reset(seed=args.seed + i, n_blocks=args.blocks)
@@ -199,8 +200,16 @@ def main() -> None:
     p.add_argument("--no-node", action="store_true", help="skip the ROS run (oracle figures only)")
     p.add_argument("--weights", type=Path, default=None, help="detector weights (default: the shipped ones)")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "vision")
+    p.add_argument("--block-meshes", type=Path, default=None, metavar="DIR",
+                   help="the simulation's blocks from these STL files (locosim's layout or flat)")
     args = p.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.block_meshes:       # checked (and its convex parts made) before any node starts
+        from ur5_block_sorter.sim.block_meshes import MeshError, prepare_model_set
+        try:
+            prepare_model_set(args.block_meshes)
+        except MeshError as exc:
+            sys.exit(f"vision_bench: --block-meshes: {exc}")
 
     from ur5_block_sorter.detector import DEFAULT_WEIGHTS
     weights = (args.weights or DEFAULT_WEIGHTS).exists()
@@ -215,7 +224,8 @@ def main() -> None:
         sim = None
         try:
             sim = NodeProcess(python_node(script("sim_node"), f"_blocks:={args.blocks}", f"_seed:={args.seed}",
-                                          f"_noise:={args.noise}", f"_camera_rate:={args.camera_rate}"),
+                                          f"_noise:={args.noise}", f"_camera_rate:={args.camera_rate}",
+                                          *([f"_block_meshes:={args.block_meshes.resolve()}"] if args.block_meshes else [])),
                               master.env, args.out / "sim_node.log", name="sim_node").start()
             sim.wait_for_service("/sim/reset", 120)
             import rospy
@@ -241,7 +251,8 @@ def main() -> None:
     summary.update(method="fit", source="node" if default is methods.get("fit") else "oracle",
                    detector=(str(args.weights or "shipped weights") if weights
                              else "no weights shipped: oracle figures"),
-                   noise_m=args.noise, scenes=args.scenes, blocks=args.blocks, seed=args.seed, methods=methods)
+                   noise_m=args.noise, block_meshes=str(args.block_meshes) if args.block_meshes else None,
+                   scenes=args.scenes, blocks=args.blocks, seed=args.seed, methods=methods)
     print(json.dumps(summary))
 
 

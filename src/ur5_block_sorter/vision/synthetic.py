@@ -134,12 +134,21 @@ def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
     best_t[on_table] = t_table[on_table]
 
     for index, block in enumerate(blocks):
+        # Only the rays of the pixels the block's box projects to can hit it.
+        uv = project_world(block.corners_world(), fx, fy, cx, cy)
+        u0, v0 = np.floor(uv.min(axis=0)).astype(int) - 2
+        u1, v1 = np.ceil(uv.max(axis=0)).astype(int) + 2
+        u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, width), min(v1, height)
+        if u0 >= u1 or v0 >= v1:
+            continue
+        rows = np.arange(v0, v1)[:, None] * width + np.arange(u0, u1)[None, :]
+        rays = rows.ravel()
         c = block.cls
         cs, sn = math.cos(block.yaw_rad), math.sin(block.yaw_rad)
         rot_t = np.array([[cs, sn, 0.0], [-sn, cs, 0.0], [0.0, 0.0, 1.0]])  # world -> block local
         centre = np.array([block.x_m, block.y_m, z_top + c.height_m / 2])
         o_local = rot_t @ (origin - centre)
-        d_local = dirs @ rot_t.T
+        d_local = dirs[rays] @ rot_t.T
         normals, offsets = body_planes(c)
         with np.errstate(divide="ignore", invalid="ignore"):
             denom = d_local @ normals.T                       # (n, planes)
@@ -152,9 +161,9 @@ def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
         t_far[outside] = -np.inf
         t_body = np.where((t_near <= t_far) & (t_near > 0), t_near, np.inf)
         t_hit = np.minimum(t_body, _stud_hits(o_local, d_local, c))
-        hit = t_hit < best_t
-        best_t[hit] = t_hit[hit]
-        seg[hit] = index
+        hit = t_hit < best_t[rays]
+        best_t[rays[hit]] = t_hit[hit]
+        seg[rays[hit]] = index
 
     valid = np.isfinite(best_t)
     depth = np.where(valid, best_t, np.nan)  # camera-frame z, since rays have z = 1
