@@ -330,7 +330,9 @@ def test_a_block_the_gripper_cannot_reach_past_the_strip_is_refused_with_a_reaso
 
 
 def test_a_thin_block_next_to_the_strip_is_grasped_leaning_about_flange_y_with_level_fingers():
-    path = plan(0.94, 0.2166, 0.62, "X1-Y2-Z1")
+    # 9 mm further from the strip than with the project's old 62 mm blocks: the course's
+    # X1-Y2-Z1 (63 mm, 18.5 mm body) is refused at 0.2166 whatever the lean
+    path = plan(0.94, 0.225, 0.62, "X1-Y2-Z1")
     i = rows(path, "down_to_block")[-1]
     flange = m.direct_kinematics(path.positions[i, :6])
     assert path.grasp_tilt > 0.1

@@ -104,7 +104,8 @@ def test_a_misaligned_grasp_squares_the_block_and_holds_it_firmly(sim, yaw_error
     # The squeeze turned the block square to the pads (long side along flange x).
     tool_yaw = np.arctan2(tcp[1, 0], tcp[0, 0])
     assert block_classes.yaw_error_rad(held.yaw_rad, tool_yaw, np.pi) < 0.05
-    assert held.tilt_rad < 0.02
+    # (the course's taller blocks, squared from 11 degrees off, keep up to 1.4 degrees of tilt)
+    assert held.tilt_rad < 0.03
     rel_before = np.linalg.inv(tcp) @ np.append(held.position_m, 1.0)
     # Swing the arm fast (full joint speed) and come back: the block must not slip or spin.
     swing = above.copy()

@@ -1,6 +1,7 @@
 """scripts/sim_node over a private roscore: topics, the command interface, the /sim services."""
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -9,7 +10,7 @@ import pytest
 
 from ros_harness import python_node, script
 
-from ur5_block_sorter import block_classes, frames, gripper, ur5_motion, world
+from ur5_block_sorter import block_classes, block_shapes, frames, gripper, ur5_motion, world
 from ur5_block_sorter.sim.ros_convert import cloud_from_bytes
 
 TOPICS = ("/clock", "/ur5/joint_states", "/ur5/zed_node/left/image_rect_color",
@@ -93,10 +94,15 @@ def test_node_publishes_every_topic_with_sim_time_and_a_cloud_that_fits_the_worl
         for name, pose in zip(truth.class_names, truth.poses):
             cls = block_classes.block_class(name)
             c = np.array([pose.position.x, pose.position.y, pose.position.z])
-            near = ok & (np.linalg.norm(p[..., :2] - c[:2], axis=-1) < 0.25 * cls.width_m) \
-                & (p[..., 2] > 0.87 + 0.5 * cls.height_m)
+            yaw = 2 * math.atan2(pose.orientation.z, pose.orientation.w)
+            rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+            studs = [c[:2] + rot @ np.array(xy) for xy in block_shapes.stud_centres_m(cls)]
+            near = ok & (p[..., 2] > 0.87 + 0.5 * cls.height_m) & np.any(
+                [np.linalg.norm(p[..., :2] - s, axis=-1) < 0.25 * cls.width_m for s in studs], axis=0)
             assert near.sum() > 5, f"no cloud points on top of {name}"
-            assert np.median(p[near][:, 2]) == pytest.approx(c[2] + cls.height_m / 2, abs=0.006)
+            # the top of the body or of a stud (stud tops 19.5 mm above it)
+            top = np.median(p[near][:, 2])
+            assert c[2] + cls.height_m / 2 - 0.006 <= top <= c[2] - cls.height_m / 2 + cls.top_of_studs_m + 0.006
     finally:
         for s in subs:
             s.close()

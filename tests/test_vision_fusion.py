@@ -71,11 +71,12 @@ def test_box_corners_through_the_cloud_enclose_the_block_centre():
     box = box_of_block(block, frame.fx, frame.fy, frame.cx, frame.cy)
     quad = fusion.box_quad_world(box, frame.points_cam, 0.879, frame.fx, frame.fy, frame.cx, frame.cy)
     assert fusion.point_in_quad(np.array([block.x_m, block.y_m]), quad)
-    # A NaN corner falls back on the pinhole ray and gives the same corner.
+    # A NaN corner falls back on the pinhole ray of the box's corner (not of the pixel's centre)
+    # and gives the same corner within the pixel's footprint (up to 8 mm along world x far away).
     cloud_nan = frame.points_cam.copy()
     cloud_nan[int(round(box[1])), int(round(box[0]))] = np.nan
     quad2 = fusion.box_quad_world(box, cloud_nan, 0.879, frame.fx, frame.fy, frame.cx, frame.cy)
-    assert np.allclose(quad, quad2, atol=0.003)
+    assert np.allclose(quad, quad2, atol=0.008)
 
 
 SCENE = [SynthBlock("X1-Y2-Z2", 0.30, 0.35, 0.4), SynthBlock("X1-Y4-Z2", 0.55, 0.60, -0.3),

@@ -140,7 +140,11 @@ def pick_and_place(sim, index: int, place_xy: tuple[float, float], place_yaw: fl
     q = tool_down_ik(start_xy[0], start_xy[1], TRAVEL_TCP_Z_M, start_yaw, q)
     move_to(sim, q, open_f)
     q = travel(sim, q, (x, y), TRAVEL_TCP_Z_M, state.yaw_rad, open_f)
-    down = tool_down_ik(x, y, z_grasp, state.yaw_rad, q)
+    # Down in two joint moves, the last one short: a long joint-space move swings the fingers
+    # sideways on the way and would knock the block (its studs stand 57 mm high).
+    above = tool_down_ik(x, y, z_grasp + approach_m, state.yaw_rad, q)
+    move_to(sim, above, open_f)
+    down = tool_down_ik(x, y, z_grasp, state.yaw_rad, above)
     move_to(sim, down, open_f)
     move_to(sim, down, closed_f, settle_steps=48)
     grasped = sim.grasped_block() == index
@@ -153,7 +157,9 @@ def pick_and_place(sim, index: int, place_xy: tuple[float, float], place_yaw: fl
     px, py = place_xy
     z_place = place_surface_z + cls.height_m / 2 + offset_z + release_gap_m
     q = travel(sim, lift, (px, py), TRAVEL_TCP_Z_M, place_yaw, closed_f)
-    put = tool_down_ik(px, py, z_place, place_yaw, q)
+    above = tool_down_ik(px, py, z_place + approach_m, place_yaw, q)
+    move_to(sim, above, closed_f)
+    put = tool_down_ik(px, py, z_place, place_yaw, above)
     move_to(sim, put, closed_f)
     move_to(sim, put, open_f, settle_steps=48)
     up = tool_down_ik(px, py, z_place + approach_m, place_yaw, put)
