@@ -234,3 +234,38 @@ def test_start_system_leaves_a_running_master_alone(tmp_path):
     finally:
         _stop_start_system(proc, pids)
         master.stop()
+
+
+def test_start_system_runs_an_episode_on_the_exported_meshes_and_reports_them(tmp_path):
+    # The user's way in: a folder of STL files in locosim's layout (here the project's own
+    # models exported), checked, loaded by the simulation, sorted end to end.
+    from ur5_block_sorter.sim.block_models import export_stl
+    meshes = tmp_path / "meshes"
+    export_stl(meshes, "locosim")
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{RosMaster().port}",
+               UR5BS_MESH_CACHE=str(tmp_path / "cache"))
+    run = subprocess.run(
+        [sys.executable, str(script("start_system")), "--blocks", "2", "--seed", "11",
+         "--block-meshes", str(meshes), "--run-dir", str(tmp_path / "run"), "--timeout", "400"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=500)
+    assert "block meshes of" in run.stdout and "checked" in run.stdout, run.stdout[-3000:]
+    report = json.loads((tmp_path / "run" / "report.json").read_text())
+    assert report["block_meshes"] == str(meshes.resolve())
+    assert [b["success"] for b in report["blocks"]] == [True, True], run.stdout[-3000:]
+    assert run.returncode == 0, run.stdout[-3000:]
+
+
+def test_start_system_refuses_a_bad_mesh_folder_before_starting_anything(tmp_path):
+    from ur5_block_sorter.sim.block_models import export_stl
+    meshes = tmp_path / "meshes"
+    export_stl(meshes, "flat")
+    (meshes / "X1-Y3-Z2-FILLET.stl").unlink()
+    port = RosMaster().port
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}", UR5BS_MESH_CACHE=str(tmp_path / "cache"))
+    run = subprocess.run(
+        [sys.executable, str(script("start_system")), "--block-meshes", str(meshes),
+         "--run-dir", str(tmp_path / "run")], env=env, capture_output=True, text=True, timeout=120)
+    assert run.returncode != 0
+    assert "lacks 1 class(es): X1-Y3-Z2-FILLET" in run.stderr + run.stdout
+    assert not (tmp_path / "run").exists()          # stopped before a run folder, a master or a node
+    assert not rosgraph.Master("/t", master_uri=f"http://localhost:{port}").is_online()
