@@ -91,11 +91,18 @@ class BlockClass:
                 world.STRIP_TOP_Z_M + self.height_m / 2)
 
 
+def _cut(value: object, limit: int = 40) -> str:
+    """repr of a value for an error message, cut to about `limit` characters (a request may
+    carry a megabyte of text)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
 def parse_class_name(name: str) -> tuple[int, int, int, str]:
     """(nx, ny, nz, top) of a name such as 'X1-Y2-Z2-CHAMFER'; ValueError if malformed."""
     match = _NAME_RE.match(name)
     if not match:
-        raise ValueError(f"malformed block class name {name!r} (expected e.g. 'X1-Y2-Z2-FILLET')")
+        raise ValueError(f"malformed block class name {_cut(name)} (expected e.g. 'X1-Y2-Z2-FILLET')")
     nx, ny, nz = (int(g) for g in match.groups()[:3])
     return nx, ny, nz, match.group(4) or "STUDS"
 
@@ -110,7 +117,7 @@ def block_class(name: str) -> BlockClass:
     try:
         return _BY_NAME[name]
     except KeyError:
-        raise ValueError(f"unknown block class {name!r}; known classes: {', '.join(CLASS_NAMES)}") from None
+        raise ValueError(f"unknown block class {_cut(name)}; known classes: {', '.join(CLASS_NAMES)}") from None
 
 
 def yaw_error_rad(yaw_a: float, yaw_b: float, symmetry_rad: float) -> float:

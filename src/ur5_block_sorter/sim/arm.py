@@ -230,9 +230,13 @@ class SimArm:
         return np.array([s[0] for s in states])
 
     def positions_velocities(self) -> tuple[np.ndarray, np.ndarray]:
-        """((8,) positions, (8,) velocities) in one query (rad, m; rad/s, m/s)."""
+        """((8,) positions, (8,) velocities) in one query (rad, m; rad/s, m/s). The fingers'
+        positions are clipped to their joint range: Bullet lets a squeezed joint stand a few
+        micrometres past its limit, and the measured state must be a valid command."""
         states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
-        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+        q = np.array([s[0] for s in states])
+        q[6:] = np.clip(q[6:], 0.0, gripper.FINGER_MAX_M)
+        return q, np.array([s[1] for s in states])
 
     def velocities(self) -> np.ndarray:
         states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)

@@ -90,16 +90,26 @@ def _pose_ok(corners: np.ndarray, x: float, y: float, cfg: SimConfig) -> bool:
     return math.hypot(x - bx, y - by) >= cfg.base_clearance_m
 
 
+#: The most blocks a scene may ask for: the spawner fits 40 blocks of random classes in the
+#: reachable part of the table (seeds 0-4, 0.4 s each); a larger count is refused at once, before
+#: any class is drawn (2**31 - 1 blocks once took 4 GB and the node).
+MAX_BLOCKS: int = 40
+
+
 def layout(rng: np.random.Generator, n_blocks: int, classes: Sequence[str] | None,
            cfg: SimConfig) -> list[Placement]:
     """A random scene of n_blocks (or of the given classes, then n_blocks is ignored).
 
-    Raises ValueError for an unknown class or when the blocks do not fit."""
+    Raises ValueError for an unknown class or when the blocks do not fit; a count above
+    MAX_BLOCKS is refused before anything is drawn."""
     if classes is None:
-        if n_blocks < 0:
-            raise ValueError(f"n_blocks must be >= 0, got {n_blocks}")
+        if not 0 <= n_blocks <= MAX_BLOCKS:
+            raise ValueError(f"n_blocks = {n_blocks} is out of range; allowed 0 .. {MAX_BLOCKS} "
+                             "(what the reachable part of the table holds)")
         names = choose_classes(rng, n_blocks)
     else:
+        if len(classes) > MAX_BLOCKS:
+            raise ValueError(f"classes: {len(classes)} names is out of range; allowed 0 .. {MAX_BLOCKS}")
         names = [block_classes.block_class(c).name for c in classes]   # validates
     colours = [PALETTE[int(i)] for i in rng.integers(0, len(PALETTE), size=len(names))]
     # Crowded scenes relax the gap, never below hard_min_gap_m.

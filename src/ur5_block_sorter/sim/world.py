@@ -27,6 +27,14 @@ __all__ = ["SimWorld", "CommandError"]
 JITTER_TRANSLATION_M = 0.003      # camera pose jitter of capture(rng): per-axis sigma, clipped x1.5
 JITTER_ROTATION_RAD = math.radians(0.4)
 RENDER_REUSE_TOL = 1e-4           # m, rad, quaternion units: below this a scene counts as unchanged
+#: push_block: the fastest knock (m/s). A block thrown faster leaves the table in a frame or
+#: two; 1e308 m/s made Bullet's state non-finite and sent every block through the table.
+MAX_PUSH_SPEED_M_S = 5.0
+#: place_block: where a block may be put (world, metres): over the table or the strip, from its
+#: top up to a metre above the table.
+PLACE_X_RANGE_M = (0.0, 1.0)
+PLACE_Y_RANGE_M = (world.BACK_WALL_Y_M, world.TABLE_Y_RANGE_M[1])
+PLACE_Z_RANGE_M = (world.TABLE_TOP_Z_M, world.TABLE_TOP_Z_M + 1.0)
 #: PyBullet light of the nominal camera (capture without rng)
 NOMINAL_LIGHT: dict = dict(lightDirection=[0.4, 0.9, 1.0], lightColor=[1.0, 1.0, 1.0],
                            lightAmbientCoeff=0.55, lightDiffuseCoeff=0.5, lightSpecularCoeff=0.05)
@@ -160,7 +168,11 @@ class SimWorld:
         body = self._block_body(index)
         v = np.asarray(velocity_m_s, float).reshape(-1)
         if v.size != 3 or not np.all(np.isfinite(v)):
-            raise ValueError(f"velocity must be 3 finite numbers (m/s), got {velocity_m_s!r}")
+            raise ValueError(f"velocity must be 3 finite numbers (m/s), got {velocity_m_s!r}"[:200])
+        speed = float(np.linalg.norm(v))
+        if speed > MAX_PUSH_SPEED_M_S:
+            raise ValueError(f"velocity: speed {speed:.3g} m/s is out of range; allowed 0 .. "
+                             f"{MAX_PUSH_SPEED_M_S} m/s")
         if self.arm is not None and self.arm.grasped_body == body:
             self.arm.release(collide_now=True)
         pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
@@ -174,6 +186,11 @@ class SimWorld:
         vals = [x_m, y_m, yaw_rad] + ([] if z_m is None else [z_m])
         if not all(math.isfinite(float(v)) for v in vals):
             raise ValueError("place_block needs finite coordinates")
+        for field, value, (lo, hi) in (("x", x_m, PLACE_X_RANGE_M), ("y", y_m, PLACE_Y_RANGE_M),
+                                       ("z", z_m, PLACE_Z_RANGE_M)):
+            if value is not None and not lo <= float(value) <= hi:
+                raise ValueError(f"{field} = {float(value):.4g} m is out of range; allowed {lo:.3f} .. {hi:.3f} m "
+                                 "(over the table or the strip)")
         if self.arm is not None and self.arm.grasped_body == body:
             self.arm.release(collide_now=True)
         cls = block_classes.block_class(self._blocks[index][1])
