@@ -29,7 +29,7 @@ class TableModel:
         if self.vision_failures:
             self.vision_failures -= 1
             raise VisionFailed("no camera frame within 5 s")
-        blocks = tuple(DetectedBlock(self.seen_as.get(n, n), (0.3 + 0.05 * i, 0.5, 0.9), 0.1)
+        blocks = tuple(DetectedBlock(self.seen_as.get(n, n), (0.3 + 0.05 * i, 0.5, 0.889), 0.1)
                        for i, n in enumerate(self.on_table) if n not in self.held_back)
         return VisionAnswer(blocks, finished=not self.on_table)
 

@@ -207,18 +207,18 @@ def test_plans_are_as_fast_as_the_limits_allow_not_fixed_segments(chained_plans)
 
 def test_unknown_class_fails_with_the_known_classes():
     with pytest.raises(ValueError, match="unknown block class 'X9'.*X1-Y1-Z2"):
-        planning.plan_for_world_pose(HOME, [0, 0], [0.3, 0.6, 0.9], [0, 0, 0, 1], "X9")
+        planning.plan_for_world_pose(HOME, [0, 0], [0.3, 0.6, 0.889], [0, 0, 0, 1], "X9")
     with pytest.raises(ValueError, match="unknown block class"):
         m.plan_pick_and_place(HOME, np.zeros(2), np.array([0.2, -0.2, 0.85]), 0.0, "X9")
 
 
 @pytest.mark.parametrize("position,quat,message", [
-    ([math.nan, 0.6, 0.9], [0, 0, 0, 1], "position must be finite"),
-    ([0.3, math.inf, 0.9], [0, 0, 0, 1], "position must be finite"),
-    ([0.3, 0.6, 0.9], [0, 0, math.nan, 1], "orientation must be finite"),
-    ([0.3, 0.6, 0.9], [0, 0, 0, 0], "zero quaternion"),
-    ([0.3, 0.6, 0.9], [0, 0, 0, 2], "not a unit quaternion"),
-    ([0.3, 0.6, 0.9], [math.sin(0.5), 0, 0, math.cos(0.5)], "not upright"),
+    ([math.nan, 0.6, 0.889], [0, 0, 0, 1], "position must be finite"),
+    ([0.3, math.inf, 0.889], [0, 0, 0, 1], "position must be finite"),
+    ([0.3, 0.6, 0.889], [0, 0, math.nan, 1], "orientation must be finite"),
+    ([0.3, 0.6, 0.889], [0, 0, 0, 0], "zero quaternion"),
+    ([0.3, 0.6, 0.889], [0, 0, 0, 2], "not a unit quaternion"),
+    ([0.3, 0.6, 0.889], [math.sin(0.5), 0, 0, math.cos(0.5)], "not upright"),
 ])
 def test_bad_poses_fail_with_a_message_saying_which(position, quat, message):
     with pytest.raises(ValueError, match=message):
@@ -226,21 +226,31 @@ def test_bad_poses_fail_with_a_message_saying_which(position, quat, message):
 
 
 def test_unreachable_pose_fails_with_planning_error():
+    # on the table, under the base axis: the disc the arm does not reach tool-down
     with pytest.raises(m.PlanningError, match="unreachable"):
-        planning.plan_for_world_pose(HOME, [0, 0], [2.5, 0.4, 0.9], [0, 0, 0, 1], "X1-Y2-Z2")
+        planning.plan_for_world_pose(HOME, [0, 0], [0.5, 0.36, 0.889], [0, 0, 0, 1], "X1-Y2-Z2")
+
+
+@pytest.mark.parametrize("position, field", [
+    ([2.5, 0.4, 0.889], "x"), ([-0.05, 0.4, 0.889], "x"), ([0.3, 0.85, 0.889], "y"), ([1e6, 1e6, 1e6], "x"),
+    ([0.3, 0.6, 1.5], "z"), ([0.3, 0.6, 1e308], "z"), ([0.3, 0.6, 0.86], "z"), ([0.3, 0.6, 0.9], "z"),
+])
+def test_a_block_off_the_table_or_not_resting_on_it_is_refused_before_planning(position, field):
+    with pytest.raises(ValueError, match=rf"pose\.position\.{field} = .* m is out of range: allowed"):
+        planning.plan_for_world_pose(HOME, [0, 0], position, [0, 0, 0, 1], "X1-Y2-Z2")
 
 
 def test_start_outside_the_joint_limits_is_refused():
     q = HOME.copy()
     q[1] = 0.5
     with pytest.raises(ValueError, match="outside the joint limits"):
-        planning.plan_for_world_pose(q, [0, 0], [0.3, 0.6, 0.9], [0, 0, 0, 1], "X1-Y2-Z2")
+        planning.plan_for_world_pose(q, [0, 0], [0.3, 0.6, 0.889], [0, 0, 0, 1], "X1-Y2-Z2")
 
 
 def test_world_yaw_becomes_minus_yaw_about_the_base_z():
-    t = block_target_from_world([0.3, 0.6, 0.9], frames.yaw_to_quaternion(0.7), "X1-Y2-Z2")
+    t = block_target_from_world([0.3, 0.6, 0.889], frames.yaw_to_quaternion(0.7), "X1-Y2-Z2")
     assert t.yaw_base == pytest.approx(-0.7)
-    assert t.position_base == pytest.approx(frames.world_to_base(np.array([0.3, 0.6, 0.9])))
+    assert t.position_base == pytest.approx(frames.world_to_base(np.array([0.3, 0.6, 0.889])))
 
 
 def test_near_the_base_axis_the_tool_leans_just_enough_and_reaches_the_block():
@@ -283,7 +293,7 @@ def test_the_forearm_keeps_clear_of_the_back_wall_near_the_base_axis():
     assert path.grasp_tilt > 0.1  # more than the reach alone needs (0.15 m > the 0.133 offset)
     loose = m.PlannerParams()
     loose.wall_clearance_m = -1.0  # without the check the same block brings it closer
-    unchecked = planning.plan_for_world_pose(HOME, [0, 0], [x, y, 0.908], frames.yaw_to_quaternion(0.3),
+    unchecked = planning.plan_for_world_pose(HOME, [0, 0], [x, y, 0.889], frames.yaw_to_quaternion(0.3),
                                              "X1-Y2-Z2", params=loose)
     assert min(forearm_world_y(row[:6]) for row in unchecked.positions) < worst - 0.02
 

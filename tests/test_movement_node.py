@@ -71,13 +71,16 @@ def test_rosservice_call_from_the_shell(ros_master, movement):
 
 
 @pytest.mark.parametrize("pose,block_id,message", [
-    ((0.3, 0.6, 0.9, (0, 0, 0, 1)), "X7-Y7-Z7", "unknown block class"),
-    ((0.3, 0.6, 0.9, (0, 0, 0, 1)), "nonsense", "block class"),
-    ((math.nan, 0.6, 0.9, (0, 0, 0, 1)), "X1-Y2-Z2", "position must be finite"),
-    ((0.3, math.inf, 0.9, (0, 0, 0, 1)), "X1-Y2-Z2", "position must be finite"),
-    ((0.3, 0.6, 0.9, (0, 0, 0, 0)), "X1-Y2-Z2", "zero quaternion"),
-    ((0.3, 0.6, 0.9, (0, 0, 0.5, 0.5)), "X1-Y2-Z2", "not a unit quaternion"),
-    ((2.5, 0.4, 0.9, (0, 0, 0, 1)), "X1-Y2-Z2", "unreachable"),
+    ((0.3, 0.6, 0.889, (0, 0, 0, 1)), "X7-Y7-Z7", "unknown block class"),
+    ((0.3, 0.6, 0.889, (0, 0, 0, 1)), "nonsense", "block class"),
+    ((math.nan, 0.6, 0.889, (0, 0, 0, 1)), "X1-Y2-Z2", "position must be finite"),
+    ((0.3, math.inf, 0.889, (0, 0, 0, 1)), "X1-Y2-Z2", "position must be finite"),
+    ((0.3, 0.6, 0.889, (0, 0, 0, 0)), "X1-Y2-Z2", "zero quaternion"),
+    ((0.3, 0.6, 0.889, (0, 0, 0.5, 0.5)), "X1-Y2-Z2", "not a unit quaternion"),
+    ((2.5, 0.4, 0.889, (0, 0, 0, 1)), "X1-Y2-Z2", "pose.position.x = 2.5 m is out of range"),
+    ((100.0, 100.0, 100.0, (0, 0, 0, 1)), "X1-Y2-Z2", "pose.position.x = 100 m is out of range"),
+    ((0.3, 0.6, 1.5, (0, 0, 0, 1)), "X1-Y2-Z2", "pose.position.z = 1.5 m is out of range"),
+    ((0.5, 0.36, 0.889, (0, 0, 0, 1)), "X1-Y2-Z2", "unreachable"),
 ])
 def test_bad_requests_fail_with_a_message_and_the_node_keeps_serving(rospy_node, movement, pose,
                                                                      block_id, message):
@@ -85,12 +88,12 @@ def test_bad_requests_fail_with_a_message_and_the_node_keeps_serving(rospy_node,
     with pytest.raises(rospy_node.ServiceException, match=message):
         request(rospy_node, x, y, z, quat, block_id)
     assert movement.running()
-    ok = request(rospy_node, 0.3, 0.6, 0.9, (0, 0, 0, 1), "X1-Y2-Z2")
+    ok = request(rospy_node, 0.3, 0.6, 0.889, (0, 0, 0, 1), "X1-Y2-Z2")
     assert len(ok.path.points) > 50
 
 
 def test_bad_request_from_the_shell_prints_the_reason(ros_master, movement):
-    req = "{pose: {position: {x: 0.3, y: 0.6, z: 0.9}, orientation: {w: 1.0}}, block_id: X9}"
+    req = "{pose: {position: {x: 0.3, y: 0.6, z: 0.889}, orientation: {w: 1.0}}, block_id: X9}"
     out = rosservice_call("/movement_handler", req, ros_master.env)
     assert out.returncode != 0
     assert "unknown block class" in out.stdout + out.stderr
@@ -104,7 +107,7 @@ def test_no_joint_states_fails_within_the_timeout(rospy_node, start_node, moveme
     import time
     t0 = time.monotonic()
     with pytest.raises(rospy_node.ServiceException, match="no joint states"):
-        request(rospy_node, 0.3, 0.6, 0.9, (0, 0, 0, 1), "X1-Y2-Z2", "/silent/movement_handler")
+        request(rospy_node, 0.3, 0.6, 0.889, (0, 0, 0, 1), "X1-Y2-Z2", "/silent/movement_handler")
     assert 1.5 < time.monotonic() - t0 < 6.0
     assert node.running()
 
@@ -119,7 +122,7 @@ def test_serves_under_use_sim_time_without_a_clock(ros_master, rospy_node, start
     try:
         node = start_node(python_node(script("movement_node"), "__ns:=/simtime"), name="movement_simtime")
         node.wait_for_service("/simtime/movement_handler")
-        res = request(rospy_node, 0.3, 0.6, 0.9, (0, 0, 0, 1), "X1-Y2-Z2", "/simtime/movement_handler")
+        res = request(rospy_node, 0.3, 0.6, 0.889, (0, 0, 0, 1), "X1-Y2-Z2", "/simtime/movement_handler")
         assert len(res.path.points) > 50
         assert res.path.points[-1].time_from_start.to_sec() > 2.0
     finally:

@@ -11,12 +11,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ur5_block_sorter import block_classes, frames
+from ur5_block_sorter import block_classes, frames, world
 
 #: |norm - 1| above this makes a quaternion "non-unit" (a bad request).
 QUATERNION_NORM_TOLERANCE: float = 1e-3
 #: The block's local z may lean this far (rad) from world z; beyond it is not upright.
 MAX_TILT_RAD: float = math.radians(10.0)
+#: A block's centre must lie over the table slab (world x, y, metres) ...
+TABLE_X_RANGE_M: tuple[float, float] = world.TABLE_X_RANGE_M
+TABLE_Y_RANGE_M: tuple[float, float] = world.TABLE_Y_RANGE_M
+#: ... at the height of a block of its class resting on it, within this (metres): vision
+#: returns that height exactly; a block 1.5 m up or under the table is not a block to grasp.
+REST_Z_TOL_M: float = 0.005
 
 
 @dataclass(frozen=True)
@@ -40,8 +46,10 @@ def _rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndar
 def block_target_from_world(position_world, quaternion_xyzw, class_name: str) -> BlockTarget:
     """Validate a world pose and convert it to a BlockTarget.
 
-    Raises ValueError, saying which, for: an unknown class, NaN or infinite numbers, a zero or
-    non-unit quaternion, a block that is not upright.
+    Raises ValueError, saying which, for: an unknown class, NaN or infinite numbers, a centre
+    off the table or not at the height of a resting block of its class (the field, the value
+    and the allowed range), a zero or non-unit quaternion, a block that is not upright. Every
+    check comes before any planning, so no request can make the planner track a path to 1e6 m.
     """
     cls = block_classes.block_class(class_name)  # ValueError naming the known classes
     p = np.asarray(position_world, dtype=float).reshape(-1)
@@ -50,6 +58,14 @@ def block_target_from_world(position_world, quaternion_xyzw, class_name: str) ->
         raise ValueError(f"expected a position (3) and a quaternion (4), got {p.shape} and {quat.shape}")
     if not np.all(np.isfinite(p)):
         raise ValueError(f"block position must be finite, got {p.tolist()}")
+    z_rest = cls.rest_centre_z_m
+    for field, value, (lo, hi), what in (
+            ("x", p[0], TABLE_X_RANGE_M, "over the table"), ("y", p[1], TABLE_Y_RANGE_M, "over the table"),
+            ("z", p[2], (z_rest - REST_Z_TOL_M, z_rest + REST_Z_TOL_M),
+             f"the centre of a {cls.name} resting on the table")):
+        if not lo <= value <= hi:
+            raise ValueError(f"pose.position.{field} = {value:.6g} m is out of range: allowed "
+                             f"{lo:.4f} .. {hi:.4f} m ({what})")
     if not np.all(np.isfinite(quat)):
         raise ValueError(f"block orientation must be finite, got {quat.tolist()}")
     norm = float(np.linalg.norm(quat))
