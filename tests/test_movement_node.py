@@ -127,3 +127,39 @@ def test_serves_under_use_sim_time_without_a_clock(ros_master, rospy_node, start
         assert res.path.points[-1].time_from_start.to_sec() > 2.0
     finally:
         master.deleteParam("/use_sim_time")
+
+
+def test_a_burst_of_200_concurrent_calls_is_answered_whole(rospy_node, movement):
+    # rospy listens with a backlog of 5: without the node's wider backlog the kernel dropped
+    # hundreds of connection attempts of such a burst and some calls never got an answer.
+    import threading
+    import time
+
+    cls = block_classes.block_class("X1-Y2-Z2")
+    answers: dict[int, str] = {}
+    lock = threading.Lock()
+    start = threading.Barrier(200)
+
+    def call(i):
+        valid = i % 2 == 0
+        start.wait()               # all 200 connect at once
+        try:
+            res = request(rospy_node, 0.3 + 0.001 * (i % 50), 0.6, cls.rest_centre_z_m if valid else 1.5,
+                          (0, 0, 0, 1), cls.name)
+            out = "path" if len(res.path.points) > 0 else "empty"
+        except Exception as exc:  # noqa: BLE001 - a refusal is an answer too
+            out = "refused: " + str(exc)
+        with lock:
+            answers[i] = out
+
+    threads = [threading.Thread(target=call, args=(i,)) for i in range(200)]
+    t0 = time.monotonic()
+    for t in threads:
+        t.start()
+    # A connection the kernel dropped is retried by TCP after 1, 3, 7 s: with rospy's backlog of
+    # 5 this burst took 8 s here, with the node's 1024 under 1 s. 5 s tells the two apart.
+    for t in threads:
+        t.join(timeout=max(0.1, 5 - (time.monotonic() - t0)))
+    assert len(answers) == 200, f"{200 - len(answers)} of 200 calls unanswered after 5 s"
+    assert all(answers[i] == "path" for i in range(0, 200, 2))
+    assert all("pose.position.z = 1.5 m is out of range" in answers[i] for i in range(1, 200, 2))
