@@ -28,6 +28,7 @@ Steps (report section 1.2, with the choices written here):
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import cv2
@@ -75,6 +76,7 @@ class PreparedCloud:
     is_object: np.ndarray
     median_px: int = 0
     table_noise_m: float = float("nan")
+    table_seen_share: float = float("nan")   # see table_seen_share()
 
     @property
     def slice_points(self) -> np.ndarray:
@@ -137,6 +139,7 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> Prep
     u0, v0, u1, v1 = table_region(width, height)
     region = points_cam[v0:v1, u0:u1]
     table_noise = table_height_noise(region)
+    seen = table_seen_share(region, (u0, v0, u1, v1), width, height)
     median_px = config.median_px
     if median_px < 0:
         median_px = 3 if table_noise < AUTO_MEDIAN_NOISE_M else 5
@@ -159,7 +162,41 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> Prep
     pts, pix, z = pts[in_work], pix[in_work], z[in_work]
     in_slice = (z >= config.slice_z_lo_m) & (z <= config.slice_z_hi_m)
     is_object = (z >= config.object_z_min_m) & (z <= config.object_z_max_m)
-    return PreparedCloud(pts, pix, in_slice, is_object, median_px, table_noise)
+    return PreparedCloud(pts, pix, in_slice, is_object, median_px, table_noise, seen)
+
+
+def table_seen_share(region_cam: np.ndarray, region: tuple[int, int, int, int], width: int, height: int,
+                     stride: int = 3) -> float:
+    """Share of the pixels that look at the table top (the camera of SPEC.md, rays through the
+    slab's top; every `stride`-th of `region` (u0, v0, u1, v1) of a width x height image) whose
+    point stands on the table or on something on it (world z from 15 mm under the top to 0.3 m
+    over it). A frame of the table shows it nearly everywhere; a cloud without depth, or of
+    something else, does not, and an empty slice in it says nothing about the table."""
+    looks = _pixels_on_table(width, height, region, stride)
+    sub = region_cam[::stride, ::stride]
+    if not looks.any():
+        return 0.0
+    pts = sub[looks]
+    with np.errstate(invalid="ignore"):
+        z = pts.astype(np.float64) @ frames.WORLD_R_CAMERA[2] + frames.WORLD_P_CAMERA[2] - world.TABLE_TOP_Z_M
+    return float(np.mean((z > -0.015) & (z < 0.3)))
+
+
+@functools.lru_cache(maxsize=4)
+def _pixels_on_table(width: int, height: int, region: tuple[int, int, int, int], stride: int) -> np.ndarray:
+    """(h, w) bool over the region's every `stride`-th pixel: its ray meets the table slab's top."""
+    u0, v0, u1, v1 = region
+    f = frames.camera_focal_px(width)
+    u = (np.arange(u0, u1, stride) - (width / 2 - 0.5)) / f
+    v = (np.arange(v0, v1, stride) - (height / 2 - 0.5)) / f
+    uu, vv = np.meshgrid(u, v)
+    rays = np.stack([uu, vv, np.ones_like(uu)], axis=-1) @ frames.WORLD_R_CAMERA.T
+    origin = frames.WORLD_P_CAMERA
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (world.TABLE_TOP_Z_M - origin[2]) / rays[..., 2]
+    x, y = origin[0] + t * rays[..., 0], origin[1] + t * rays[..., 1]
+    return (t > 0) & (x >= world.TABLE_X_RANGE_M[0]) & (x <= world.TABLE_X_RANGE_M[1]) \
+        & (y >= world.TABLE_Y_RANGE_M[0]) & (y <= world.TABLE_Y_RANGE_M[1])
 
 
 def table_height_noise(region_cam: np.ndarray, stride: int = 3) -> float:

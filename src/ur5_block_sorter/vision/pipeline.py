@@ -48,6 +48,27 @@ OVER_TOL_LOW_NOISE_M: float = 0.005
 #: classified block had any such point at 2 mm of noise (up to 3 % at 7 mm).
 FAR_OUTSIDE_MIN_POINTS: int = 4
 FAR_OUTSIDE_MAX_SHARE: float = 0.01
+#: An empty table is said only of a cloud that shows the table: at least this share of the pixels
+#: that look at the table top with a point on it or on something on it (cloud.table_seen_share;
+#: 0.998 in rendered frames, empty or full, at 7 mm of noise); and only of an image that is not
+#: one flat colour.
+MIN_TABLE_SEEN_SHARE: float = 0.5
+
+
+class UntrustedFrame(ValueError):
+    """The frame cannot say the table is empty (a cloud without the table, a blank image)."""
+
+
+def check_empty_table_frame(image_rgb: np.ndarray, prepared: cloud_mod.PreparedCloud) -> None:
+    """UntrustedFrame, with the reason, unless the frame may say that the table is empty."""
+    if not prepared.table_seen_share >= MIN_TABLE_SEEN_SHARE:
+        raise UntrustedFrame(
+            f"the cloud shows no block and too little of the table ({prepared.table_seen_share:.0%} of "
+            f"the pixels that look at the table top, at least {MIN_TABLE_SEEN_SHARE:.0%} expected): "
+            "not saying the table is empty on such a cloud")
+    if int(image_rgb.max()) == int(image_rgb.min()):
+        raise UntrustedFrame(f"the image is one flat colour ({int(image_rgb.min())}): not saying the "
+                             "table is empty on such an image")
 
 
 class DetectorLike(Protocol):
@@ -173,6 +194,8 @@ class VisionPipeline:
             base_in_slice = prepared.in_slice[prepared.is_object]
         cluster_cfg = cfg.clusters if cfg.method == "report" else cfg.object_clusters
         cluster_idx = clustering.cluster_xy(base, cluster_cfg)
+        if not cluster_idx:
+            check_empty_table_frame(image_rgb, prepared)
         over_tol = (OVER_TOL_LOW_NOISE_M if prepared.table_noise_m < cloud_mod.AUTO_MEDIAN_NOISE_M
                     else None)
         infos: list[ClusterInfo] = []
