@@ -71,3 +71,26 @@ def test_the_measured_finger_positions_stay_within_their_joint_range(sim):
         sim.step(12)
         fingers = sim.arm.positions_velocities()[0][6:]
         assert np.all(fingers <= gripper.FINGER_MAX_M) and np.all(fingers >= 0.0)
+
+
+def test_a_world_broken_by_a_non_finite_state_is_detected_and_rebuilt_by_reset():
+    import pybullet as pb
+    sim = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
+    try:
+        sim.reset(seed=4, n_blocks=4)
+        t0 = sim.time_s
+        assert sim.broken_reason() is None
+        body = sim.ground_truth()[2].body_id
+        pb.resetBaseVelocity(body, [1e308, 0, 0], [0, 0, 0], physicsClientId=sim.client)  # past the checks
+        sim.step(240)
+        reason = sim.broken_reason()
+        assert reason is not None and ("non-finite" in reason or "fell through" in reason)
+        assert sim.recover() == reason                      # rebuilt and reset to the same scene
+        assert sim.broken_reason() is None and sim.recover() is None
+        _sane(sim)
+        sim.reset(seed=5, n_blocks=6)                      # and later scenes stand too
+        sim.step(240)
+        _sane(sim)
+        assert sim.time_s > t0                              # the clock never goes back
+    finally:
+        sim.close()

@@ -47,20 +47,12 @@ class SimWorld:
         self.cfg = cfg or SimConfig()
         # The block models first: a bad mesh folder stops here, before any physics client exists.
         self.block_models_dir = self._block_models_dir()
-        self.client = pb.connect(pb.DIRECT)
-        self._closed = False
-        c = self.client
-        self.dt = 1.0 / self.cfg.physics_hz
-        pb.setGravity(0, 0, -9.81, physicsClientId=c)
-        pb.setTimeStep(self.dt, physicsClientId=c)
-        pb.setPhysicsEngineParameter(numSolverIterations=self.cfg.solver_iterations,
-                                     deterministicOverlappingPairs=1, physicsClientId=c)
         if not paths.table_urdf_path().is_file():
             raise FileNotFoundError("table model missing: run python -m ur5_block_sorter.sim.table_model")
-        # The renderer first: the EGL plugin only draws bodies loaded after it.
-        self.renderer = cam.Renderer(c, self.cfg.renderer)
-        self.table = pb.loadURDF(str(paths.table_urdf_path()), useFixedBase=True, physicsClientId=c)
-        self.arm: SimArm | None = SimArm(c, self.cfg.ur5_model, self.dt) if self.cfg.with_arm else None
+        self.dt = 1.0 / self.cfg.physics_hz
+        self._connect()
+        self._closed = False
+        self._last_reset: tuple = (0, 0, None)
         self.pinhole = cam.Pinhole.zed_left(self.cfg.image_width, self.cfg.image_height)
         self._rays = cam.PixelRays(self.pinhole)
         self._proj = cam.projection_matrix(self.pinhole, self.cfg.near_m, self.cfg.far_m)
@@ -75,6 +67,52 @@ class SimWorld:
         self._prepared_frame: CameraFrame | None = None   # of the cached render; see prepare_render
         self._scene_serial = 0
         self.seed: int | None = None
+
+    def _connect(self) -> None:
+        """A fresh physics client with the renderer, the table and the arm (no blocks)."""
+        self.client = c = pb.connect(pb.DIRECT)
+        pb.setGravity(0, 0, -9.81, physicsClientId=c)
+        pb.setTimeStep(self.dt, physicsClientId=c)
+        pb.setPhysicsEngineParameter(numSolverIterations=self.cfg.solver_iterations,
+                                     deterministicOverlappingPairs=1, physicsClientId=c)
+        # The renderer first: the EGL plugin only draws bodies loaded after it.
+        self.renderer = cam.Renderer(c, self.cfg.renderer)
+        self.table = pb.loadURDF(str(paths.table_urdf_path()), useFixedBase=True, physicsClientId=c)
+        self.arm: SimArm | None = SimArm(c, self.cfg.ur5_model, self.dt) if self.cfg.with_arm else None
+
+    def broken_reason(self) -> str | None:
+        """Why the physics cannot be trusted any more (a block or joint state not finite, a block
+        fallen through the table), or None. Bullet does not recover from a non-finite state: its
+        broadphase lets the other blocks fall through the table from then on."""
+        self._check_open()
+        for i, (body, name, _) in enumerate(self._blocks):
+            pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(orn))):
+                return f"block {i} ({name}) has a non-finite pose"
+            if pos[2] < world.TABLE_TOP_Z_M - 0.3:
+                return f"block {i} ({name}) fell through the table (z = {pos[2]:.3f} m)"
+        if self.arm is not None:
+            q, v = self.arm.positions_velocities()
+            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+                return "the arm's joint state is not finite"
+        return None
+
+    def _rebuild(self) -> None:
+        """Throw the physics client away and make a fresh one (the clock keeps running)."""
+        self.renderer.close()
+        pb.disconnect(physicsClientId=self.client)
+        self._blocks, self._block_bodies = [], set()
+        self._render_cache_key = self._render_cache = self._prepared_frame = None
+        self._connect()
+
+    def recover(self) -> str | None:
+        """If the physics is broken (`broken_reason`), rebuild the world and reset it to the
+        last scene asked for; returns the reason, or None when nothing was wrong."""
+        reason = self.broken_reason()
+        if reason is not None:
+            seed, n_blocks, classes = self._last_reset
+            self.reset(seed, n_blocks, classes)
+        return reason
 
     def _block_models_dir(self) -> Path:
         """The folder of the blocks' URDFs: a user's meshes (checked first: MeshError), a given
@@ -112,6 +150,9 @@ class SimWorld:
             raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
         rng = np.random.default_rng(seed)
         placements = spawner.layout(rng, int(n_blocks), classes, self.cfg)
+        if self.broken_reason() is not None:
+            self._rebuild()          # a sane world whatever came before
+        self._last_reset = (seed, int(n_blocks), None if classes is None else list(classes))
         c = self.client
         if self.arm is not None:
             self.arm.release(collide_now=True)
