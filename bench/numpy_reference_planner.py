@@ -391,7 +391,7 @@ class Planner:
             return Orient(yaw, go.tilt, axis)
         # A square block is released with its fingers across the strip when, opened along it,
         # they would come within 15 mm of a 2-unit block in the next slot (1/11 m away).
-        room = 1.0 / len(block_classes.CLASS_NAMES) - block_classes.UNIT_XY_M - 0.015
+        room = 1.0 / len(block_classes.CLASS_NAMES) - (block_classes.UNIT_XY_M - block_classes.SIDE_GAP_M) - 0.015
 
         def reaches_neighbours(yaw):
             along_strip = abs(math.sin(yaw)) > abs(math.cos(yaw))

@@ -375,3 +375,23 @@ def test_a_square_block_is_released_with_its_fingers_across_the_strip(name, yaw)
     # block in the next slot; across it (world y) they have the strip's width.
     p = plan(0.32, 0.46, yaw, name)
     assert abs(math.sin(p.release_yaw)) < 1e-6
+
+
+@pytest.mark.parametrize("base_position", [(100.0, 100.0, 100.0), (1e6, 1e6, 1e6), (0.0, 1e4, 0.0)])
+def test_the_core_bounds_its_work_for_a_block_anywhere(base_position):
+    # The C++ core alone (no world-frame checks before it): a segment longer than the planner
+    # tracks is refused at once, instead of sampling it by the millimetre (1e6 m took 3 GB).
+    import time
+    from ur5_block_sorter.motion.request import BlockTarget
+    t0 = time.perf_counter()
+    with pytest.raises(m.PlanningError, match="needs more than the 5000 samples the planner tracks"):
+        planning.plan_for_target(HOME, [0, 0], BlockTarget(np.array(base_position), 0.0, "X1-Y2-Z2"))
+    assert time.perf_counter() - t0 < 2.0
+
+
+def test_a_plan_over_its_wall_time_budget_is_refused():
+    params = m.PlannerParams()
+    params.max_planning_s = 0.0
+    with pytest.raises(m.PlanningError, match=r"planning budget exceeded: .* \(at most 0 s\)"):
+        planning.plan_for_world_pose(HOME, [0, 0], [0.3, 0.6, 0.889], [0, 0, 0, 1], "X1-Y2-Z2", params=params)
+    assert m.PlannerParams().max_planning_s == pytest.approx(1.0)

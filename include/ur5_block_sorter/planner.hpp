@@ -79,6 +79,10 @@ struct PlannerParams {
                                            // (the TCP there, for a block grasped at its centre)
   double track_tolerance_m = 0.004;        // tracking error that makes a pose "unreachable"
   double track_tolerance_rad = 0.03;
+  // Bounds on any request's work: samples of one tracked segment (at fine_step_m, 10 m), and
+  // wall time of a whole plan (a plan takes about 2 ms; its retries with more lean, tens).
+  double max_segment_samples = 5000;
+  double max_planning_s = 1.0;
   double limit_margin_rad = 0.3;     // the arc direction and the wrist turn are chosen so that the
                                      // predicted pan / wrist 3 stay this far inside their limits
   // Where the arm goes first, in joint space, when the tool cannot go straight up from the start

@@ -314,6 +314,8 @@ PYBIND11_MODULE(ur5_motion, m) {
       .def_readwrite("grasp_min_above_table_m", &ur5::PlannerParams::grasp_min_above_table_m)
       .def_readwrite("release_above_slot_m", &ur5::PlannerParams::release_above_slot_m)
       .def_readwrite("track_tolerance_m", &ur5::PlannerParams::track_tolerance_m)
+      .def_readwrite("max_segment_samples", &ur5::PlannerParams::max_segment_samples)
+      .def_readwrite("max_planning_s", &ur5::PlannerParams::max_planning_s)
       .def_readwrite("track_tolerance_rad", &ur5::PlannerParams::track_tolerance_rad)
       .def_readwrite("home_q", &ur5::PlannerParams::home_q)
       .def_readwrite("clik", &ur5::PlannerParams::clik);

@@ -1,6 +1,7 @@
 #include "ur5_block_sorter/planner.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -106,9 +107,23 @@ Orient blend(const Orient& a, const Orient& b, double s) {
   return o;
 }
 
+// Samples of one tracked segment, refused beyond params.max_segment_samples: whatever the
+// request, a segment's memory and tracking time stay bounded (a block at 1e6 m once asked for
+// a billion samples and took the node down).
+int boundedCount(double len, double turn, const PlannerParams& params) {
+  const double n = std::ceil(std::max(len / params.fine_step_m, turn / params.fine_step_rad));
+  if (!(n <= params.max_segment_samples)) {
+    std::ostringstream msg;
+    msg << "unreachable: a segment of " << len << " m and " << turn << " rad needs more than the "
+        << params.max_segment_samples << " samples the planner tracks in one segment";
+    throw PlanningError(msg.str());
+  }
+  return std::max(1, static_cast<int>(n));
+}
+
 int fineCount(double len, const Orient& a, const Orient& b, const PlannerParams& params) {
   const double turn = std::abs(b.yaw - a.yaw) + std::abs(b.tilt - a.tilt);
-  return static_cast<int>(std::ceil(std::max(len / params.fine_step_m, turn / params.fine_step_rad)));
+  return boundedCount(len, turn, params);
 }
 
 // Samples (excluding s = 0, including s = 1) of a straight TCP line from a to b.
@@ -176,7 +191,8 @@ void checkFinite(const Eigen::MatrixXd& m, const char* what) {
 class Planner {
  public:
   Planner(const Ur5Model& model, const PickPlaceRequest& req, const PlannerParams& params)
-      : model_(model), req_(req), params_(params), cls_(blockClass(req.block_class)) {}
+      : model_(model), req_(req), params_(params), cls_(blockClass(req.block_class)),
+        started_(std::chrono::steady_clock::now()) {}
 
   JointPath plan() {
     if (path_.q.empty()) {
@@ -210,8 +226,7 @@ class Planner {
       const Eigen::Quaterniond goal = start_o.quat();
       const double ang = angleBetween(start.orientation, goal);
       const double len = (start_std - start.position).norm();
-      const int n = std::max(1, static_cast<int>(std::ceil(
-                                    std::max(len / params_.fine_step_m, ang / params_.fine_step_rad))));
+      const int n = boundedCount(len, ang, params_);
       for (int i = 1; i <= n; ++i) {
         const double s = static_cast<double>(i) / n;
         d.push_back({start.position + s * (start_std - start.position),
@@ -327,6 +342,7 @@ class Planner {
   const PickPlaceRequest& req_;
   const PlannerParams& params_;
   const BlockClassInfo& cls_;
+  const std::chrono::steady_clock::time_point started_;
   FinePath path_;
   JointPath out_;
   double worst_forearm_y_ = 0.0;
@@ -437,6 +453,19 @@ class Planner {
     return true;
   }
 
+  // PlanningError once the plan has taken longer than params.max_planning_s of wall time: no
+  // request may hold the planner (and its caller's thread) for long.
+  void checkBudget(const std::string& what) const {
+    const double spent =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    if (spent > params_.max_planning_s) {
+      std::ostringstream msg;
+      msg << "planning budget exceeded: " << spent << " s spent before the path " << what
+          << " (at most " << params_.max_planning_s << " s)";
+      throw PlanningError(msg.str());
+    }
+  }
+
   // Drops the fine path back to its first n samples.
   void truncate(size_t n) {
     path_.q.resize(n);
@@ -493,6 +522,7 @@ class Planner {
   bool trackAndAppend(const std::vector<Pose>& desired, const std::vector<int>& labels,
                       const std::string& what, bool allow_limit_failure = false) {
     if (desired.size() < 2) return true;
+    checkBudget(what);
     const TrackResult tr = trackPath(model_, q(), desired, params_.clik);
     if (tr.max_pos_error_m > params_.track_tolerance_m ||
         tr.max_rot_error_rad > params_.track_tolerance_rad) {
