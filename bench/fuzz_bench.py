@@ -89,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
             "seed": a.seed, "requests": tally.requests, "answered": tally.answered, "refused": tally.refused,
             "served": tally.served, "hung": tally.hung, "bad_accepted": tally.bad_accepted,
             "valid_refused": tally.valid_refused, "messages_without_reason": tally.messages_without_reason,
+            "messages_too_long": tally.messages_too_long,
             "node_deaths": sum(not n.running() for n in nodes), "unhealthy_phases": unhealthy,
             "bad_commands": a.commands, "arm_moved_by_bad_commands_rad": round(moved_by_commands, 6),
             "burst": a.burst, "burst_lost": burst_lost, "p99_answer_s": round(tally.p99_s(), 3),

@@ -19,6 +19,8 @@ import psutil
 from ur5_block_sorter.system.hostile import HostileRequest
 
 HANG_S = 10.0
+#: A refusal says why in a sentence or two; it never echoes a megabyte of request back.
+MAX_MESSAGE_CHARS = 600
 
 
 @dataclass
@@ -31,6 +33,7 @@ class Tally:
     bad_accepted: int = 0
     valid_refused: int = 0
     messages_without_reason: int = 0
+    messages_too_long: int = 0
     answer_s: list = field(default_factory=list)
     examples: list = field(default_factory=list)      # (what, outcome) of every miss, the first few
 
@@ -55,6 +58,9 @@ class Tally:
             if len(outcome.message.strip()) < 10:
                 self.messages_without_reason += 1
                 self._example(req, f"refused without a reason: {outcome.message!r}")
+            elif len(outcome.message) > MAX_MESSAGE_CHARS:
+                self.messages_too_long += 1
+                self._example(req, f"a message of {len(outcome.message)} characters")
 
     def _example(self, req: HostileRequest, what: str) -> None:
         if len(self.examples) < 20:

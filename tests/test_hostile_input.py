@@ -63,8 +63,8 @@ def test_hostile_requests_are_refused_and_the_system_keeps_serving(system):
     requests = [r for r in hostile.movement_requests(rng, 400)][:100]
     lost = burst(requests, tally, within_s=10.0)
     assert lost == 0, f"{lost} of {len(requests)} concurrent calls got no answer"
-    assert (tally.hung, tally.bad_accepted, tally.valid_refused, tally.messages_without_reason) == (0, 0, 0, 0), \
-        tally.examples
+    assert (tally.hung, tally.bad_accepted, tally.valid_refused, tally.messages_without_reason,
+            tally.messages_too_long) == (0, 0, 0, 0, 0), tally.examples
     assert tally.requests > 300
     grown = {k: rss_mb(system)[k] - v for k, v in start_rss.items()}
     assert all(g < 200 for g in grown.values()), grown
