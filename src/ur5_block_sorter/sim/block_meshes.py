@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
+from ur5_block_sorter.sim.block_models import block_urdf_text, collision_xml
 from ur5_block_sorter.sim.convex import COLLISION_MARGIN_M, hulls_obj_text, inset_hull, read_obj_parts
 
 SIZE_TOL_M: float = 0.003
@@ -165,37 +166,10 @@ def _volume_m3(tris: np.ndarray) -> float:
 
 
 def _urdf(cls: BlockClass, visual: str, collision: str, mass_kg: float, source: Path) -> str:
-    length, width, height = cls.length_m, cls.width_m, cls.top_of_studs_m
-    ixx = mass_kg * (width ** 2 + height ** 2) / 12
-    iyy = mass_kg * (length ** 2 + height ** 2) / 12
-    izz = mass_kg * (length ** 2 + width ** 2) / 12
-    return f"""<?xml version="1.0"?>
-<!-- {cls.name} from {source} (turned into the block frame: centre of the body, x = long side);
-     collision: VHACD convex parts. Written by ur5_block_sorter.sim.block_meshes. -->
-<robot name="{cls.name}">
-  <link name="block">
-    <contact>
-      <lateral_friction value="0.9"/>
-      <spinning_friction value="0.002"/>
-      <rolling_friction value="0.0001"/>
-    </contact>
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="{mass_kg:.6f}"/>
-      <inertia ixx="{ixx:.4e}" ixy="0" ixz="0" iyy="{iyy:.4e}" iyz="0" izz="{izz:.4e}"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="{visual}"/></geometry>
-      <material name="block_white"><color rgba="0.9 0.9 0.9 1"/></material>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><mesh filename="{collision}"/></geometry>
-    </collision>
-  </link>
-</robot>
-"""
+    comment = (f"{cls.name} from {source} (turned into the block frame: centre of the body, x = long side);\n"
+               "     collision: VHACD convex parts. Written by ur5_block_sorter.sim.block_meshes")
+    return block_urdf_text(cls.name, comment, mass_kg, (cls.length_m, cls.width_m, cls.top_of_studs_m), visual,
+                           [collision_xml(collision)])
 
 
 @dataclass(frozen=True)
