@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ur5_block_sorter import block_classes
-from ur5_block_sorter.vision.pipeline import VisionPipeline
+from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 from ur5_block_sorter.vision.synthetic import OracleDetector, SynthBlock, render
 
 pytestmark = pytest.mark.timeout(120)
@@ -48,3 +48,27 @@ def test_a_z1_block_is_never_returned_as_z2_nor_the_reverse(true_name, said, noi
     result = _run([block], noise_m, seed=7, overrides={0: (said, 0.95)})
     assert said not in [b.class_name for b in result.blocks]
     assert [b.class_name for b in result.blocks] in ([], [true_name])
+
+
+def _two_blocks():
+    return [SynthBlock("X1-Y4-Z2", 0.3, 0.55, 0.2), SynthBlock("X1-Y2-Z1", 0.6, 0.5, -0.7)]
+
+
+def test_an_unsure_box_the_cloud_confirms_alone_is_returned_beside_the_sure_ones():
+    blocks = _two_blocks()
+    result = _run(blocks, 0.002, seed=3, overrides={1: ("X1-Y2-Z1", 0.45)})
+    assert sorted(b.class_name for b in result.blocks) == ["X1-Y2-Z1", "X1-Y4-Z2"]
+    off = VisionPipeline(OracleDetector(blocks, 1280, 720, overrides={1: ("X1-Y2-Z1", 0.45)}),
+                         PipelineConfig(cloud_confirm_min_confidence=None))
+    frame = render(blocks, noise_sigma_m=0.002, rng=np.random.default_rng(3))
+    try:   # the report's threshold alone holds the unsure block back for a later round
+        assert [b.class_name for b in off.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx,
+                                                  frame.cy).blocks] == ["X1-Y4-Z2"]
+    finally:
+        off.close()
+
+
+@pytest.mark.parametrize("said, confidence", [("X1-Y2-Z2", 0.45), ("X1-Y2-Z1", 0.2)])
+def test_an_unsure_box_is_held_back_when_the_cloud_disagrees_or_it_is_too_unsure(said, confidence):
+    result = _run(_two_blocks(), 0.002, seed=3, overrides={1: (said, confidence)})
+    assert [b.class_name for b in result.blocks] == ["X1-Y4-Z2"]

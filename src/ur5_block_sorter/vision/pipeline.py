@@ -91,6 +91,10 @@ class PipelineConfig:
     #: footprint fit: the top's shape (which ends are low, `top_shape`) is a dimension of the
     #: class too, for the classes that share footprint and height with another class
     top_shape_check: bool = True
+    #: footprint fit: a box under the report's threshold, down to this confidence, is returned
+    #: beside the well-detected blocks when the cloud confirms its class alone (see
+    #: `_cloud_confirmed`); None turns the rule off (the report's method never uses it).
+    cloud_confirm_min_confidence: float | None = 0.25
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -231,6 +235,8 @@ class VisionPipeline:
             info.candidate = cand
             candidates.append(cand)
         chosen, rule = fusion.select_blocks(candidates, cfg.fusion)
+        if rule == "well_detected" and cfg.method == "fit" and cfg.cloud_confirm_min_confidence is not None:
+            chosen = chosen + self._cloud_confirmed(candidates, infos, chosen)
         if not chosen and cfg.method == "fit":
             chosen, rule = self._named_by_geometry(candidates, infos)
         blocks = []
@@ -356,6 +362,31 @@ class VisionPipeline:
         return fusion.Candidate(k, link, cls.name, confidence,
                                 None if centre is None else np.asarray(centre), yaw, sides_ok,
                                 one_side, vertex_x, plausible)
+
+    def _cloud_confirmed(self, candidates: Sequence[fusion.Candidate], infos: Sequence[ClusterInfo],
+                         chosen: Sequence[fusion.Candidate]) -> list[fusion.Candidate]:
+        """A rule added here, for the footprint fit, beside the report's well-detected blocks:
+        a block in one box whose confidence lies under the report's 0.65 (down to
+        cloud_confirm_min_confidence) is returned too when its points match the box's class in
+        full (footprint, height, top; not merely plausibly) and match no other of the 11
+        classes. Two independent readings then name the block alike; on the course's blocks the
+        detector is less sure of far and sloped blocks than of the others, and the report's
+        threshold alone left one block in eight for a later round."""
+        taken = {c.cluster_index for c in chosen}
+        out = []
+        for cand in candidates:
+            if (cand.cluster_index in taken or cand.link.status not in ("linked", "resolved")
+                    or cand.centre_xy is None or not cand.sides_ok or cand.one_side
+                    or not self.config.cloud_confirm_min_confidence <= cand.confidence
+                    <= self.config.fusion.confidence_threshold):
+                continue
+            info = infos[cand.cluster_index]
+            fitting = [cls.name for cls in block_classes.BLOCK_CLASSES
+                       if self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
+                                        cand.vertex_x_m).sides_ok]
+            if fitting == [cand.class_name]:
+                out.append(cand)
+        return out
 
     def _named_by_geometry(self, candidates: Sequence[fusion.Candidate],
                            infos: Sequence[ClusterInfo]) -> tuple[list[fusion.Candidate], str]:
