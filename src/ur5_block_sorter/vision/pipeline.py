@@ -368,8 +368,8 @@ class VisionPipeline:
         """A rule added here, for the footprint fit, beside the report's well-detected blocks:
         a block in one box whose confidence lies under the report's 0.65 (down to
         cloud_confirm_min_confidence) is returned too when its points match the box's class in
-        full (footprint, height, top; not merely plausibly) and match no other of the 11
-        classes. Two independent readings then name the block alike; on the course's blocks the
+        full (footprint, height, top; not merely plausibly) and match no other class of its
+        footprint (no class of another footprint can match what matched this one). Two independent readings then name the block alike; on the course's blocks the
         detector is less sure of far and sloped blocks than of the others, and the report's
         threshold alone left one block in eight for a later round."""
         taken = {c.cluster_index for c in chosen}
@@ -381,7 +381,11 @@ class VisionPipeline:
                     <= self.config.fusion.confidence_threshold):
                 continue
             info = infos[cand.cluster_index]
-            fitting = [cls.name for cls in block_classes.BLOCK_CLASSES
+            # Only classes of the box's footprint can fit too: footprints differ by a 32 mm
+            # unit, far beyond the side tolerance (12 mm) the box's class was just measured in.
+            box_cls = block_classes.block_class(cand.class_name)
+            same_footprint = [c for c in block_classes.BLOCK_CLASSES if (c.nx, c.ny) == (box_cls.nx, box_cls.ny)]
+            fitting = [cls.name for cls in same_footprint
                        if self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
                                         cand.vertex_x_m).sides_ok]
             if fitting == [cand.class_name]:
