@@ -368,8 +368,8 @@ class VisionPipeline:
         """A rule added here, for the footprint fit, beside the report's well-detected blocks:
         a block in one box whose confidence lies under the report's 0.65 (down to
         cloud_confirm_min_confidence) is returned too when its points match the box's class in
-        full (footprint, height, top; not merely plausibly) and match no other class of its
-        footprint. Two independent readings then name the block alike; on the course's blocks the
+        full (footprint, height, top; not merely plausibly) and match no other of the 11
+        classes. Two independent readings then name the block alike; on the course's blocks the
         detector is less sure of far and sloped blocks than of the others, and the report's
         threshold alone left one block in eight for a later round."""
         taken = {c.cluster_index for c in chosen}
@@ -381,14 +381,10 @@ class VisionPipeline:
                     <= self.config.fusion.confidence_threshold):
                 continue
             info = infos[cand.cluster_index]
-            # The box settles the footprint (its class's sides matched the points); the cloud
-            # must single out the height and the top among the classes of that footprint. (At
-            # 7 mm of noise a far block whose end is hidden can also pass as a class one unit
-            # shorter: comparing all 11 held back 8 more of 240 blocks on the benchmark, none
-            # of them of the wrong class.)
-            box_cls = block_classes.block_class(cand.class_name)
-            same_footprint = [c for c in block_classes.BLOCK_CLASSES if (c.nx, c.ny) == (box_cls.nx, box_cls.ny)]
-            fitting = [cls.name for cls in same_footprint
+            # All 11 classes, not only the box's footprint: a far block whose end is hidden can
+            # pass as a class one unit shorter too (an X1-Y2-Z2 as an X1-Y1-Z2, whose footprint
+            # no other class shares), and such a block must not be confirmed.
+            fitting = [cls.name for cls in block_classes.BLOCK_CLASSES
                        if self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
                                         cand.vertex_x_m).sides_ok]
             if fitting == [cand.class_name]:
