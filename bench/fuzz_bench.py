@@ -10,7 +10,7 @@ not say `finished` while blocks lie on the table (tests/hostile_driver.check_hea
 
 Last line, JSON: requests, answered, refused, served, hung, bad_accepted, valid_refused,
 node_deaths, unhealthy_phases (with their problems), burst_lost, p99_answer_s, max_rss_mb and
-rss_growth_mb per node.
+rss_growth_mb per node (from a baseline taken after one healthy round: a plan and a frame).
 
     python bench/fuzz_bench.py --seed 0
 """
@@ -60,6 +60,8 @@ def main(argv: list[str] | None = None) -> int:
         from ur5_block_sorter.srv import SimReset
         rospy.init_node("fuzz_bench", anonymous=True, disable_signals=True)
         rng = np.random.default_rng(a.seed)
+        # baseline after one healthy round: the first frame and inference allocate for good
+        check_health(next(r for r in hostile.movement_requests(rng, 100) if r.valid))
         start = rss_mb(nodes)
         peak = dict(start)
         tally = Tally()

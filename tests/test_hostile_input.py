@@ -41,6 +41,9 @@ def _valid_plan(rng):
 
 def test_hostile_requests_are_refused_and_the_system_keeps_serving(system):
     rng = np.random.default_rng(20261216)
+    # The baseline after one healthy round (a plan, a frame): a node's first frame and first
+    # inference allocate for good (vision keeps its frames' heap blocks, ~150-220 MB).
+    assert check_health(_valid_plan(rng)).ok
     start_rss = rss_mb(system)
     tally = Tally()
     phases = [
