@@ -21,8 +21,8 @@ Steps (report section 1.2, with the choices written here):
 4. The slice: world z in [z_lo, z_hi]. The report sliced at z = 0.875 with a dictionary keyed by
    z; a band is the same idea without the exact-float key. Default band [0.874, 0.884]: its bottom
    is 4 mm above the table top (2 sigma of the height noise a table point has at depth
-   sigma 2 mm, the ray being about 30 degrees below horizontal), its top 5 mm below the top of the
-   lowest (Z1, 0.019 m) blocks, so that the slice holds only the side faces the camera sees.
+   sigma 2 mm, the ray being about 30 degrees below horizontal), its top 4.5 mm below the top of
+   the lowest (Z1, 18.5 mm) bodies, so that the slice holds only the side faces the camera sees.
 5. Object points: everything between `object_z_min_m` and `object_z_max_m` above the work area
    (side faces, top faces, studs) - what the footprint fit uses.
 """
