@@ -9,6 +9,7 @@ about the table (/vision not `finished` while blocks lie on it) and hold a sane 
 from __future__ import annotations
 
 import math
+import struct
 import threading
 import time
 from dataclasses import dataclass, field
@@ -112,18 +113,13 @@ def call(req: HostileRequest, hang_s: float = HANG_S) -> Outcome:
             else:
                 box["out"] = Outcome(True, bool(res.ok), res.message, time.perf_counter() - t0)
         except (rospy.ServiceException, rospy.ROSSerializationException, ValueError, TypeError,
-                struct_error()) as exc:
+                struct.error) as exc:
             box["out"] = Outcome(True, False, str(exc), time.perf_counter() - t0)
 
     worker = threading.Thread(target=run, daemon=True)
     worker.start()
     worker.join(hang_s)
     return box.get("out", Outcome(False))
-
-
-def struct_error():
-    import struct
-    return struct.error
 
 
 def run_requests(requests, tally: Tally, hang_s: float = HANG_S) -> None:

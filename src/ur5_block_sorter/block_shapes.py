@@ -109,6 +109,19 @@ def top_profile(cls: BlockClass, params: ShapeParams = NOMINAL) -> np.ndarray:
     return np.column_stack([prof_mm[:, 0] / 1e3, prof_mm[:, 1] / 1e3 - height / 2])
 
 
+def block_to_mesh_frame(cls: BlockClass, points: np.ndarray) -> np.ndarray:
+    """Points (..., 3) from the block frame to the course's mesh frame (origin at the centre of
+    the bottom face, long side along y): mesh = (-block y, block x, block z + H / 2)."""
+    p = np.asarray(points, float)
+    return np.stack([-p[..., 1], p[..., 0], p[..., 2] + cls.height_m / 2], axis=-1)
+
+
+def mesh_to_block_frame(cls: BlockClass, points: np.ndarray) -> np.ndarray:
+    """The inverse of block_to_mesh_frame: block = (mesh y, -mesh x, mesh z - H / 2)."""
+    p = np.asarray(points, float)
+    return np.stack([p[..., 1], -p[..., 0], p[..., 2] - cls.height_m / 2], axis=-1)
+
+
 def top_height_m(cls: BlockClass, x_m: np.ndarray, params: ShapeParams = NOMINAL) -> np.ndarray:
     """Height of the body's top above its bottom (metres) at block-frame x (studs left out)."""
     prof = top_profile(cls, params)

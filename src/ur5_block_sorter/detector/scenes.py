@@ -11,7 +11,9 @@ user's), which differ from ours in stud size, unit size and edge chamfers.
 """
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -81,8 +83,6 @@ def model_variant_of(seed: int) -> int | None:
 
 def variant_models_dir(root: str, k: int) -> str:
     """The folder of randomised model set k under root (written on first use)."""
-    from pathlib import Path
-
     from ur5_block_sorter.sim import block_models
 
     folder = Path(root) / f"variant_{k:02d}"
@@ -110,11 +110,7 @@ def write_dataset_chunk(root: str, indices: list[int], seed0: int, width: int,
     import cv2
 
     from ur5_block_sorter.detector.dataset import format_labels
-    from ur5_block_sorter.sim import SimConfig, SimWorld
-
-    import tempfile
-
-    from ur5_block_sorter.sim import paths
+    from ur5_block_sorter.sim import SimConfig, SimWorld, paths
 
     global _WORKER_WORLD, _WORKER_VARIANTS
     out = []

@@ -22,13 +22,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
-from ur5_block_sorter.sim.block_models import block_urdf_text, collision_xml
+from ur5_block_sorter.block_shapes import mesh_to_block_frame
+from ur5_block_sorter.sim.block_models import DENSITY_KG_M3, block_urdf_text, collision_xml
 from ur5_block_sorter.sim.convex import COLLISION_MARGIN_M, hulls_obj_text, inset_hull, read_obj_parts
 
 SIZE_TOL_M: float = 0.003
-DENSITY_KG_M3: float = 450.0          # as the project's own models (block_models)
 #: VHACD voxel resolution and concavity: fine enough for each stud to come out as a part of its
 #: own (the default 0.0025 / 100k wraps body and studs in one hull); ~1.5 s a class here.
 VHACD_RESOLUTION: int = 1_000_000
@@ -142,9 +143,8 @@ def check_mesh_dir(mesh_dir: str | os.PathLike) -> dict[str, tuple[Path, np.ndar
 
 
 def to_block_frame(cls: BlockClass, tris: np.ndarray) -> np.ndarray:
-    """Triangles from the course's mesh frame to the block frame (block x = mesh y, block y =
-    -mesh x, origin at the centre of the class's body)."""
-    return np.stack([tris[..., 1], -tris[..., 0], tris[..., 2] - cls.height_m / 2], axis=-1)
+    """Triangles from the course's mesh frame to the block frame (block_shapes.mesh_to_block_frame)."""
+    return mesh_to_block_frame(cls, tris)
 
 
 def _obj_text(tris: np.ndarray) -> str:
@@ -160,7 +160,6 @@ def _volume_m3(tris: np.ndarray) -> float:
     """Enclosed volume of a closed mesh (divergence theorem); the hull's if it is not closed."""
     v = float(np.einsum("ij,ij->i", tris[:, 0], np.cross(tris[:, 1], tris[:, 2])).sum() / 6.0)
     if v <= 0:
-        from scipy.spatial import ConvexHull
         v = float(ConvexHull(tris.reshape(-1, 3)).volume)
     return v
 
@@ -248,11 +247,6 @@ def mesh_sizes_mm(mesh_dir: str | os.PathLike) -> dict[str, tuple[float, float, 
         pts = tris.reshape(-1, 3)
         out[name] = tuple(float(v) for v in np.round(1e3 * (pts.max(0) - pts.min(0)), 1))
     return out
-
-
-__all__ = ["MeshError", "check_mesh", "check_mesh_dir", "find_mesh_files", "prepare_model_set",
-           "read_stl", "to_block_frame", "expected_size_m", "mesh_sizes_mm", "PreparedMeshes",
-           "SIZE_TOL_M"]
 
 
 def main(argv: list[str] | None = None) -> int:

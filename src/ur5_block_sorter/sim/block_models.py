@@ -25,9 +25,10 @@ import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
-from ur5_block_sorter.block_shapes import NOMINAL, ShapeParams, body_halfspaces, stud_centres_m
+from ur5_block_sorter.block_shapes import (NOMINAL, ShapeParams, block_to_mesh_frame, body_halfspaces,
+                                           stud_centres_m)
 from ur5_block_sorter.sim import paths
-from ur5_block_sorter.sim.convex import hulls_obj_text, inset_hull
+from ur5_block_sorter.sim.convex import hulls_obj_text, inset_hull, outward_triangles
 
 DENSITY_KG_M3: float = 450.0     # hollow ABS brick: plausible masses of 15-80 g
 STUD_SEGMENTS: int = 32
@@ -49,12 +50,8 @@ def _hull_piece(points: np.ndarray, round_axis_xy: tuple[float, float] | None = 
     """The convex hull of `points` with outward triangles. round_axis_xy: the (x, y) of a
     vertical axis whose side faces are shaded as a cylinder's (normals radial from it)."""
     hull = ConvexHull(points)
-    tris = hull.simplices.copy()
+    tris = outward_triangles(hull)
     verts = hull.points
-    for k, (eq, tri) in enumerate(zip(hull.equations, tris)):
-        a, b, c = verts[tri]
-        if np.dot(np.cross(b - a, c - a), eq[:3]) < 0:
-            tris[k] = tri[[0, 2, 1]]
     normals = np.repeat(hull.equations[:, None, :3], 3, axis=1).copy()
     if round_axis_xy is not None:
         side = np.abs(hull.equations[:, 2]) < 0.2
@@ -98,13 +95,17 @@ class BlockModel:
         return stud_centres_m(self.cls, self.params)
 
 
+def body_top_z_m(cls: BlockClass, params: ShapeParams) -> float:
+    """Block-frame z of the body's flat top in a model set whose bottom stays at -H_nominal/2."""
+    return -cls.height_m / 2 + params.size_m(cls)[2]
+
+
 def build_model(cls: BlockClass, params: ShapeParams = NOMINAL) -> BlockModel:
     """The model of `cls` with the dimensions `params` (block frame: the bottom at -H_nominal/2)."""
     _, _, height = params.size_m(cls)
     dz = (height - cls.height_m) / 2          # keep the bottom where the nominal body has it
     pieces = [_body_piece(cls, params, dz)]
-    pieces += [_stud_piece(x, y, cls.height_m / 2 + (height - cls.height_m), params)
-               for x, y in stud_centres_m(cls, params)]
+    pieces += [_stud_piece(x, y, body_top_z_m(cls, params), params) for x, y in stud_centres_m(cls, params)]
     return BlockModel(cls, params, pieces)
 
 
@@ -170,7 +171,7 @@ def block_urdf_text(name: str, comment: str, mass_kg: float, size_m: tuple[float
 def _urdf(model: BlockModel, visual_file: str, body_file: str) -> str:
     cls, params = model.cls, model.params
     length, width, height = params.size_m(cls)
-    stud_z = cls.height_m / 2 + (height - cls.height_m) + params.stud_height_m / 2
+    stud_z = body_top_z_m(cls, params) + params.stud_height_m / 2
     collisions = [collision_xml(body_file)] + [
         collision_xml(xyz=(x, y, stud_z), cylinder=(params.stud_radius_m, params.stud_height_m))
         for x, y in model.studs_xy]
@@ -221,11 +222,7 @@ def random_params(rng: np.random.Generator) -> ShapeParams:
 def mesh_frame_triangles(model: BlockModel) -> np.ndarray:
     """(m, 3, 3) triangles of the whole model in the course's mesh frame: origin at the centre of
     the bottom face, long side along y, z up (mesh x = -block y, mesh y = block x)."""
-    tris = []
-    for piece in model.pieces:
-        t = piece.vertices[piece.triangles]
-        tris.append(np.stack([-t[..., 1], t[..., 0], t[..., 2] + model.cls.height_m / 2], axis=-1))
-    return np.concatenate(tris)
+    return block_to_mesh_frame(model.cls, np.concatenate([p.vertices[p.triangles] for p in model.pieces]))
 
 
 def stl_bytes(triangles: np.ndarray, header: str) -> bytes:

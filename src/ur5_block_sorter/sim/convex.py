@@ -26,6 +26,16 @@ def inset_hull(points: np.ndarray, margin_m: float = COLLISION_MARGIN_M) -> np.n
     return HalfspaceIntersection(eq, centre).intersections
 
 
+def outward_triangles(hull: ConvexHull) -> np.ndarray:
+    """(m, 3) vertex indices of a hull's triangles, each wound counter-clockwise seen from outside
+    (qhull's simplices come in either winding)."""
+    tris = hull.simplices.copy()
+    a, b, c = (hull.points[tris[:, k]] for k in range(3))
+    inward = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
+    tris[inward] = tris[inward][:, [0, 2, 1]]
+    return tris
+
+
 def read_obj_parts(text: str) -> list[np.ndarray]:
     """The vertex sets of the objects ('o' lines) of an OBJ file, in order."""
     parts: list[list[list[float]]] = [[]]
@@ -44,10 +54,6 @@ def hulls_obj_text(parts: list[np.ndarray], name: str = "hull") -> str:
         hull = ConvexHull(pts)
         lines.append(f"o {name}_{k}")
         lines += [f"v {x:.7f} {y:.7f} {z:.7f}" for x, y, z in hull.points]
-        for eq, tri in zip(hull.equations, hull.simplices):
-            a, b, c = hull.points[tri]
-            if np.dot(np.cross(b - a, c - a), eq[:3]) < 0:
-                tri = tri[[0, 2, 1]]
-            lines.append("f " + " ".join(str(base + v) for v in tri))
+        lines += ["f " + " ".join(str(base + v) for v in tri) for tri in outward_triangles(hull)]
         base += len(hull.points)
     return "\n".join(lines) + "\n"

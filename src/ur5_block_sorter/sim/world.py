@@ -84,16 +84,18 @@ class SimWorld:
         """Why the physics cannot be trusted any more (a block or joint state not finite, a block
         fallen through the table), or None. Bullet does not recover from a non-finite state: its
         broadphase lets the other blocks fall through the table from then on."""
+        # Plain Python on PyBullet's tuples: sim_node asks at every state publication (100 Hz of
+        # simulated time), where numpy's per-call cost on 7-number arrays tripled the check.
         self._check_open()
         for i, (body, name, _) in enumerate(self._blocks):
             pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
-            if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(orn))):
+            if not all(map(math.isfinite, pos + orn)):
                 return f"block {i} ({name}) has a non-finite pose"
             if pos[2] < world.TABLE_TOP_Z_M - 0.3:
                 return f"block {i} ({name}) fell through the table (z = {pos[2]:.3f} m)"
         if self.arm is not None:
-            q, v = self.arm.positions_velocities()
-            if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            states = pb.getJointStates(self.arm.body, self.arm.joints, physicsClientId=self.client)
+            if not all(math.isfinite(x) for s in states for x in s[:2]):
                 return "the arm's joint state is not finite"
         return None
 
