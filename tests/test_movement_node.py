@@ -163,3 +163,16 @@ def test_a_burst_of_200_concurrent_calls_is_answered_whole(rospy_node, movement)
     assert len(answers) == 200, f"{200 - len(answers)} of 200 calls unanswered after 5 s"
     assert all(answers[i] == "path" for i in range(0, 200, 2))
     assert all("pose.position.z = 1.5 m is out of range" in answers[i] for i in range(1, 200, 2))
+
+
+@pytest.mark.parametrize("value", ["0", "100000", "lots"])
+def test_a_listen_backlog_out_of_range_stops_the_node_with_the_reason(start_node, value):
+    import time
+    node = start_node(python_node(script("movement_node"), "__name:=movement_node_bad_backlog",
+                                  f"_listen_backlog:={value}"), name="movement_node_bad_backlog")
+    deadline = time.monotonic() + 60
+    while node.running():
+        assert time.monotonic() < deadline, f"movement_node kept running with ~listen_backlog:={value}"
+        time.sleep(0.2)
+    assert node.returncode == 1
+    assert "~listen_backlog = " in node.log() and "is out of range; allowed 1 .. 65535" in node.log()

@@ -72,3 +72,9 @@ def test_an_unsure_box_the_cloud_confirms_alone_is_returned_beside_the_sure_ones
 def test_an_unsure_box_is_held_back_when_the_cloud_disagrees_or_it_is_too_unsure(said, confidence):
     result = _run(_two_blocks(), 0.002, seed=3, overrides={1: (said, confidence)})
     assert [b.class_name for b in result.blocks] == ["X1-Y4-Z2"]
+
+
+@pytest.mark.parametrize("value", [0.9, -0.1, float("nan")])
+def test_a_cloud_confirm_threshold_out_of_range_is_refused(value):
+    with pytest.raises(ValueError, match=r"cloud_confirm_min_confidence = .* is out of range; allowed 0 \.\. 0\.65"):
+        PipelineConfig(cloud_confirm_min_confidence=value)

@@ -99,6 +99,10 @@ class PipelineConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r}; choose one of {', '.join(METHODS)}")
+        c = self.cloud_confirm_min_confidence
+        if c is not None and not 0.0 <= c <= self.fusion.confidence_threshold:
+            raise ValueError(f"cloud_confirm_min_confidence = {c!r:.40} is out of range; allowed 0 .. "
+                             f"{self.fusion.confidence_threshold} (the report's threshold) or None")
 
 
 @dataclass(frozen=True)
