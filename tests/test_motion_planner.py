@@ -355,6 +355,24 @@ def test_a_thin_block_next_to_the_strip_is_grasped_leaning_about_flange_y_with_l
     assert grasp[2] <= top - 0.004 + 1e-9    # the pads still close on the body
 
 
+def test_a_thin_block_near_the_base_axis_is_grasped_leaning_about_the_fingers_when_leaning_out_would_lift_the_pads():
+    """An X1-Y2-Z1 0.19 m from the base axis (e2e seed 15): upright, the folded arm's elbow comes
+    too near the back wall; leaning the tool towards the axis (wrist 0.23 m out) dips the lower
+    pad so far that the TCP must rise above the 18.5 mm body's top - 4 mm. Leaning about the
+    fingers' line instead keeps the pads level and the block between them."""
+    x, y, yaw = 0.359, 0.478, math.radians(-29.9)
+    assert math.hypot(x - world.BASE_AXIS_XY_M[0], y - world.BASE_AXIS_XY_M[1]) == pytest.approx(0.19, abs=0.002)
+    path = plan(x, y, yaw, "X1-Y2-Z1")
+    i = rows(path, "down_to_block")[-1]
+    flange = m.direct_kinematics(path.positions[i, :6])
+    assert path.grasp_tilt > 0.1
+    assert abs(flange[2, 1]) < 1e-6          # flange y (the fingers' travel) stays horizontal
+    top = world.TABLE_TOP_Z_M + block_classes.block_class("X1-Y2-Z1").height_m
+    assert tcp_world(path, i)[2] <= top - PARAMS.min_pad_overlap_m + 1e-9
+    assert min(forearm_world_y(row[:6]) for row in path.positions) >= \
+        world.BACK_WALL_Y_M + PARAMS.wall_clearance_m - 1e-9
+
+
 def test_a_start_the_tool_cannot_rise_from_goes_home_in_joint_space_first():
     """From this start the straight way up fails; the plan first moves the joints to HOME (the
     TCP staying above the table), then carries on as usual."""

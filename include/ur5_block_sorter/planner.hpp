@@ -13,7 +13,9 @@
 // 0.20, 0.23, 0.26 m) where the folded arm's elbow would otherwise swing into the back wall. A
 // block grasped with a leaning tool is held tilted in the gripper: the release leans the tool the
 // same way relative to the block so that the block stands upright in its slot, and the grasp is
-// raised so that the lower pad stays above the table. Next to the strip the gripper housing
+// raised so that the lower pad stays above the table. Where that raise would lift the pads
+// off a thin (Z1) block, each wrist radius is tried again leaning about the fingers' closing
+// line (the pads stay level; the wrist moves at right angles to the fingers). Next to the strip the gripper housing
 // (0.146 m across the fingers' direction, its lower face 0.10 m above the TCP) would reach over
 // the strip below its top: there the tool leans, housing away from the strip, as little as clears
 // it (about flange y, fingers level, by 0.2 or 0.35 rad; else about the strip's edge, base x, by

@@ -87,6 +87,9 @@ struct FinePath {
 // A TCP orientation of the plan: the tool pointing down with flange x at `yaw` about base z,
 // then leaned by `tilt` (rad) about the horizontal base axis `axis` (only near the base axis,
 // where a vertical tool cannot reach).
+// How the tool leans near the base axis (see Planner::lean and Planner::leanLevel).
+enum class LeanMode { kRadial, kLevelFingers };
+
 struct Orient {
   double yaw = 0.0;
   double tilt = 0.0;
@@ -250,17 +253,22 @@ class Planner {
     for (double extra : {0.20, 0.23, 0.26}) {
       if (extra > radii.back() && extra > r_block) radii.push_back(extra);
     }
-    const int n_attempts = static_cast<int>(radii.size()) * kStripLevels;
+    // Each radius is tried with the tool leaning towards the axis (the wrist straight out) and,
+    // where that fails, leaning about the fingers' closing line (the fingers stay level, so the
+    // lower pad does not dip towards the table and a thin block stays between the pads).
+    const int per_mode = static_cast<int>(radii.size()) * kStripLevels;
+    const int n_attempts = (r_block < radii.back() ? 2 : 1) * per_mode;
     std::string reason;  // why the last attempt without a strip lean failed: the one to report
     for (int attempt = 0; attempt < n_attempts; ++attempt) {
-      const double wrist_r = radii[attempt / kStripLevels];
+      const LeanMode mode = attempt < per_mode ? LeanMode::kRadial : LeanMode::kLevelFingers;
+      const double wrist_r = radii[(attempt % per_mode) / kStripLevels];
       const int strip_level = attempt % kStripLevels;
       truncate(mark);
       std::string failure;
       bool strip_may_help = true;
       try {
         pickAndPlace(start_std, start_o, brick_std, grasp, slot_std, release, open, closed,
-                     wrist_r, strip_level);
+                     wrist_r, strip_level, mode);
         const bool gripper_ok = gripperClear(mark);
         if (gripper_ok && wallClear(mark)) {
           reason.clear();
@@ -289,12 +297,14 @@ class Planner {
   void pickAndPlace(const Eigen::Vector3d& start_std, const Orient& start_o,
                     const Eigen::Vector3d& brick_std, const Eigen::Vector3d& grasp,
                     const Eigen::Vector3d& slot_std, const Eigen::Vector3d& release, double open,
-                    double closed, double wrist_r, int strip_level) {
+                    double closed, double wrist_r, int strip_level, LeanMode mode) {
     // 5-7: around the circle to above the block, turning to the grasp yaw.
     const Orient grasp_o = transfer(start_std, start_o, brick_std, req_.block_yaw,
                                     Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
                                     "the block", [&](double yaw) {
-                                      Orient o = lean(brick_std, wrist_r);
+                                      Orient o = mode == LeanMode::kRadial
+                                                     ? lean(brick_std, wrist_r)
+                                                     : leanLevel(brick_std, wrist_r, yaw);
                                       o.yaw = yaw;
                                       return withStripLean(o, strip_level);
                                     },
@@ -578,6 +588,35 @@ class Planner {
     o.axis = radial.cross(Eigen::Vector3d::UnitZ());
     o.tilt = std::min(params_.max_tilt_rad,
                       std::asin(std::min(1.0, (wrist_radius - r) / reach)));
+    return o;
+  }
+
+  // The lean of `lean`, but about the line the fingers close along at TCP yaw `yaw` (base
+  // frame): the pads stay level. The wrist centre moves at right angles to the fingers, on
+  // whichever side points away from the axis, until it is wrist_radius from the axis (or the
+  // tilt reaches max_tilt_rad). Where the fingers point along the radius this needs more tilt
+  // for the same wrist radius than leaning towards the axis does.
+  Orient leanLevel(const Eigen::Vector3d& p, double wrist_radius, double yaw) const {
+    Orient o;
+    o.yaw = yaw;
+    const Eigen::Vector2d pxy = p.head<2>();
+    const double r = pxy.norm();
+    if (r >= wrist_radius) return o;
+    const double reach = model_.d(5) + params_.clik.tool_length_m;  // wrist centre -> TCP
+    Eigen::Vector3d f = toolDownOrientation(yaw) * Eigen::Vector3d::UnitY();
+    f.z() = 0.0;
+    f.normalize();
+    // Tilting by t about axis a moves the wrist centre by reach sin(t) (z x a) in the plane.
+    Eigen::Vector3d a = f;
+    Eigen::Vector2d d = Eigen::Vector3d::UnitZ().cross(a).head<2>();
+    if (d.dot(pxy) < 0.0) {
+      a = -a;
+      d = -d;
+    }
+    const double pd = d.dot(pxy);
+    const double s = -pd + std::sqrt(pd * pd + wrist_radius * wrist_radius - r * r);
+    o.axis = a;
+    o.tilt = std::min(params_.max_tilt_rad, std::asin(std::min(1.0, s / reach)));
     return o;
   }
 
