@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from ur5_block_sorter import block_classes
+from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.vision import cloud, clustering, footprint_fit, vertices
 from ur5_block_sorter.vision.synthetic import SynthBlock, render
 
@@ -201,3 +201,27 @@ def test_fit_jacobian_matches_finite_differences():
         numeric = (r2 - r) / step
         close = np.abs(numeric - jac[:, k]) < 1e-3
         assert close.mean() > 0.97  # all but points sitting on a kink of the distance
+
+
+def test_fit_of_a_block_whose_far_part_is_hidden_finds_its_centre():
+    """A far X1-Y3-Z2-FILLET (e2e seed 6) shows its near end face, the near 60 % of one long side
+    and of its top: its studs hide the fillet behind them. Started from the visible part's centre
+    the fit stopped 17 mm short; it also starts from there moved by the hidden length."""
+    cls = block_classes.block_class("X1-Y3-Z2-FILLET")
+    length, width = cls.length_m, cls.width_m
+    rng = np.random.default_rng(3)
+    z0 = world.TABLE_TOP_Z_M
+    # block frame: x along the long side from the near end (x = 0) on
+    end = np.column_stack([np.zeros(60), rng.uniform(-width / 2, width / 2, 60), rng.uniform(0.005, 0.03, 60)])
+    side = np.column_stack([rng.uniform(0, 0.6 * length, 60), np.full(60, -width / 2), rng.uniform(0.005, 0.03, 60)])
+    top = np.column_stack([rng.uniform(0, 0.6 * length, 200), rng.uniform(-width / 2, width / 2, 200),
+                           np.full(200, cls.height_m)])
+    local = np.vstack([end, side, top]) + rng.normal(0, 0.0005, (320, 3)) * [1, 1, 0]
+    yaw, centre = 0.17, np.array([0.673, 0.648])
+    c, s = math.cos(yaw), math.sin(yaw)
+    near_end = centre - length / 2 * np.array([c, s])
+    xy = local[:, :2] @ np.array([[c, s], [-s, c]]) + near_end
+    pts = np.column_stack([xy, local[:, 2] + z0])
+    fit = footprint_fit.fit_footprint(pts, length, width, footprint_fit.side_band_height_m(cls))
+    assert np.hypot(*(fit.centre_xy - centre)) < 0.002
+    assert abs(math.degrees(block_classes.yaw_error_rad(fit.yaw_rad, yaw, math.pi))) < 1.0

@@ -10,7 +10,8 @@ points go straight into the centre. Here every point of the block takes part:
 The rectangle (length x width of the class, world xy) has three unknowns: centre (x, y) and yaw.
 They minimise the sum of Huber-weighted squared residuals, by Gauss-Newton with an analytic
 Jacobian (a few ms for a few hundred points), started from OpenCV's minimum-area rectangle of
-the points at its two orientations (one for a square) and the best end kept.
+the points at its two orientations (one for a square), and from there moved along a side that
+shows shorter than the class's (`_starts`); the best end is kept.
 """
 from __future__ import annotations
 
@@ -119,6 +120,31 @@ def side_band_height_m(cls: block_classes.BlockClass) -> float:
     return block_shapes.low_end_height_m(cls) - 0.001
 
 
+#: A side that the points show this much shorter than the class's (metres) is partly hidden.
+HIDDEN_PART_M: float = 0.004
+
+
+def _starts(xy: np.ndarray, centre: np.ndarray, yaw: float, length_m: float, width_m: float
+            ) -> list[tuple[float, float, float]]:
+    """Starting poses (x, y, yaw) of the fit at orientation `yaw`: the centre of the visible
+    points, and where a side shows shorter than the class's, that centre moved by the hidden
+    part along that side, either way. A sloped top's low end or a neighbour can hide a third of
+    a block: a fit started from the visible part's centre slides only slowly towards the hidden
+    part (the points that pull it there lie beyond the Huber scale), and stopped 17 mm short
+    on a far X1-Y3-Z2-FILLET whose studs hide its fillet."""
+    axes = (np.array([math.cos(yaw), math.sin(yaw)]), np.array([-math.sin(yaw), math.cos(yaw)]))
+    starts = [(float(centre[0]), float(centre[1]), yaw)]
+    for axis, side_m in zip(axes, (length_m, width_m)):
+        along = xy @ axis
+        hidden = side_m - float(along.max() - along.min())
+        if hidden > HIDDEN_PART_M:
+            mid = centre + axis * (0.5 * (along.max() + along.min()) - float(centre @ axis))
+            for sign in (1.0, -1.0):
+                c = mid + sign * 0.5 * hidden * axis
+                starts.append((float(c[0]), float(c[1]), yaw))
+    return starts
+
+
 def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band_m: float,
                   huber_m: float = 0.003, extra_inits: list[tuple[float, float, float]] | None = None
                   ) -> FootprintFit:
@@ -146,12 +172,10 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
     angle = math.radians(rangle)
     if rh > rw:
         angle += math.pi / 2
-    # minAreaRect's centre is that of the visible part; a hidden part lies behind it (away from
-    # the camera), so start also from there.
     inits = []
     turns = [0.0] if math.isclose(length_m, width_m) else [0.0, math.pi / 2]
     for turn in turns:
-        inits.append((rcx, rcy, angle + turn))
+        inits.extend(_starts(xy, np.array([rcx, rcy]), angle + turn, length_m, width_m))
     inits.extend(extra_inits or [])
 
     # Every start takes a few steps; only the best goes on to converge (a start in the wrong
