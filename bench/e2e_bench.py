@@ -6,7 +6,8 @@ port and reads its report.json: a block succeeds when it rests on the strip with
 class slot's centre and 5 degrees of the slot's yaw (modulo symmetry).
 
 Last line, JSON: success_rate, blocks, sim_s_per_block, wall_s_per_block, real_time_factor,
-vision_rounds_per_block, peak_rss_mb (all nodes together), plus scenes and failures. Times are
+vision_rounds_per_block, wrong_slot (blocks resting in another class's slot), unreachable
+(blocks left off their slot after the planner refused them as unreachable), peak_rss_mb (all nodes together), plus scenes and failures. Times are
 those of the episodes: the client's cascade from its first move to its end; the client
 process's own start-up (imports, before its first move) is given apart, per episode, as
 client_startup_sim_s_mean.
@@ -45,6 +46,21 @@ def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: fl
     return json.loads(report_path.read_text())
 
 
+def scene_outcomes(report: dict) -> dict:
+    """Counts of one scene's report: wrong_slot (blocks resting in another class's slot, by the
+    ground truth of their final poses) and unreachable (blocks left off their slot whose class
+    the planner refused as unreachable in some round)."""
+    from ur5_block_sorter.evaluation import TruePose, in_wrong_slot
+    wrong = unreachable = 0
+    refused = {s["class"] for s in report.get("skipped", []) if "unreachable" in s.get("message", "")}
+    for b in report.get("blocks", []):
+        final = b.get("final")
+        if final is not None:
+            wrong += in_wrong_slot(TruePose(b["class"], tuple(final["position_m"]), final["yaw_rad"]))
+        unreachable += (not b["success"]) and b["class"] in refused
+    return {"wrong_slot": wrong, "unreachable": unreachable}
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--seed", type=int, default=0)
@@ -77,6 +93,7 @@ def main() -> None:
     sim_s = sum(r.get("episode_sim_s", 0.0) for r in reports)
     wall_s = sum(r.get("episode_wall_s", 0.0) for r in reports)
     rounds = sum(r.get("vision_rounds", 0) for r in reports)
+    outcomes = [scene_outcomes(r) for r in reports]
     print(json.dumps({
         "success_rate": n_ok / n_blocks if n_blocks else 0.0,
         "blocks": n_blocks,
@@ -84,6 +101,8 @@ def main() -> None:
         "wall_s_per_block": wall_s / n_blocks if n_blocks else None,
         "real_time_factor": sim_s / wall_s if wall_s else None,
         "vision_rounds_per_block": rounds / n_blocks if n_blocks else None,
+        "wrong_slot": sum(o["wrong_slot"] for o in outcomes),
+        "unreachable": sum(o["unreachable"] for o in outcomes),
         "peak_rss_mb": max((r.get("peak_rss_mb", 0.0) for r in reports), default=0.0),
         "client_startup_sim_s_mean": (sum(r.get("client_startup_sim_s", 0.0) for r in reports) / len(reports)
                                       if reports else None),

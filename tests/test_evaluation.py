@@ -31,3 +31,17 @@ def test_a_block_not_resting_on_the_strip_fails():
     table = TruePose("X1-Y1-Z2", (0.3, 0.5, 0.889), 0.0)
     assert not judge_block(table).success
     assert success_rate([_at_slot("X1-Y1-Z2"), table]) == 0.5
+
+
+def test_a_block_resting_nearer_another_class_slot_is_in_the_wrong_slot():
+    from ur5_block_sorter.evaluation import in_wrong_slot, slot_reached
+    own = _at_slot("X1-Y2-Z1")
+    assert slot_reached(own) == "X1-Y2-Z1" and not in_wrong_slot(own)
+    off = _at_slot("X1-Y2-Z1", dx=0.03)          # a failure, but in its own slot
+    assert not judge_block(off).success and not in_wrong_slot(off)
+    x, y, z = block_class("X1-Y3-Z2").slot_position_m()
+    z_own = z - block_class("X1-Y3-Z2").height_m / 2 + block_class("X1-Y2-Z1").height_m / 2
+    wrong = TruePose("X1-Y2-Z1", (x + 0.004, y, z_own), math.pi / 2)
+    assert slot_reached(wrong) == "X1-Y3-Z2" and in_wrong_slot(wrong)
+    table = TruePose("X1-Y1-Z2", (0.3, 0.5, 0.889), 0.0)
+    assert slot_reached(table) is None and not in_wrong_slot(table)

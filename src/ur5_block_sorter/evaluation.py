@@ -2,7 +2,8 @@
 only; vision, movement and the client never see ground truth).
 
 A block succeeds when it rests on the strip within 1 cm of its class slot's centre (xy) and
-5 degrees of the slot's yaw, modulo the block's symmetry.
+5 degrees of the slot's yaw, modulo the block's symmetry. A block resting on the strip nearer
+another class's slot centre (along the strip) than its own is in the wrong slot.
 """
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
-from ur5_block_sorter.block_classes import SLOT_YAW_RAD, block_class
+from ur5_block_sorter.block_classes import CLASS_NAMES, SLOT_YAW_RAD, block_class
 from ur5_block_sorter.frames import quaternion_to_yaw
 
 SLOT_TOLERANCE_M: float = 0.01
@@ -65,3 +66,20 @@ def success_rate(finals: Sequence[TruePose]) -> float:
     if not finals:
         return 1.0
     return sum(judge_block(f).success for f in finals) / len(finals)
+
+
+def slot_reached(final: TruePose) -> str | None:
+    """The class whose slot a block rests in: on the strip (at its own resting height there),
+    the slot whose centre is nearest along the strip (slots are 1/11 m apart); None when the
+    block does not rest on the strip."""
+    cls = block_class(final.class_name)
+    x, _, z = final.position_m
+    if abs(z - cls.slot_position_m()[2]) > REST_TOLERANCE_M:
+        return None
+    return min(CLASS_NAMES, key=lambda name: abs(x - block_class(name).slot_position_m()[0]))
+
+
+def in_wrong_slot(final: TruePose) -> bool:
+    """True when the block rests in another class's slot."""
+    reached = slot_reached(final)
+    return reached is not None and reached != final.class_name
