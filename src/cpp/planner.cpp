@@ -575,13 +575,16 @@ class Planner {
     trackAndAppend(d, labels, what);
   }
 
+  // Distance (m) from the wrist centre to the TCP along the tool axis: d6 + the tool.
+  double wristToTcpM() const { return model_.d(5) + params_.clik.tool_length_m; }
+
   // The lean a TCP at p (base frame) needs: none unless the wrist centre of a vertical tool
   // would come closer than near_axis_wrist_radius_m to the base axis; then the tool tip leans
   // towards the axis (about r x z) so that the wrist centre moves out to that radius.
   Orient lean(const Eigen::Vector3d& p, double wrist_radius) const {
     Orient o;
     const double r = p.head<2>().norm();
-    const double reach = model_.d(5) + params_.clik.tool_length_m;  // wrist centre -> TCP
+    const double reach = wristToTcpM();
     if (r >= wrist_radius) return o;
     const Eigen::Vector3d radial =
         r > 1e-9 ? Eigen::Vector3d(p.x() / r, p.y() / r, 0.0) : Eigen::Vector3d::UnitX();
@@ -602,7 +605,7 @@ class Planner {
     const Eigen::Vector2d pxy = p.head<2>();
     const double r = pxy.norm();
     if (r >= wrist_radius) return o;
-    const double reach = model_.d(5) + params_.clik.tool_length_m;  // wrist centre -> TCP
+    const double reach = wristToTcpM();
     Eigen::Vector3d f = toolDownOrientation(yaw) * Eigen::Vector3d::UnitY();
     f.z() = 0.0;
     f.normalize();
@@ -699,7 +702,7 @@ class Planner {
       const double q6 = q()(5), yaw_from = o_from.yaw;
       // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after
       // one that leans the other way (the two symmetric grasps lean opposite ways at release).
-      const double reach = model_.d(5) + params_.clik.tool_length_m;
+      const double reach = wristToTcpM();
       auto towards_wall = [&](double yaw) {
         const Eigen::Vector3d z_tool = final_orient(yaw).quat() * Eigen::Vector3d::UnitZ();
         return -reach * z_tool.y() > 1e-6;
