@@ -11,6 +11,8 @@
     <collision><origin xyz="0.5 0.08 0.95" rpy="0 0 0"/><geometry><box size="1 0.15 0.15"/></geometry></collision>
     <visual><origin xyz="0.5 -0.03 1.215" rpy="0 0 0"/><geometry><box size="1.1 0.02 0.77"/></geometry><material name="wall_grey"><color rgba="0.82 0.82 0.8 1"/></material></visual>
     <collision><origin xyz="0.5 -0.03 1.215" rpy="0 0 0"/><geometry><box size="1.1 0.02 0.77"/></geometry></collision>
+    <visual><origin xyz="0.5 0.9 0.85" rpy="0 0 0"/><geometry><box size="0.4 0.16 0.04"/></geometry><material name="reject_red"><color rgba="0.6 0.3 0.3 1"/></material></visual>
+    <collision><origin xyz="0.5 0.9 0.85" rpy="0 0 0"/><geometry><box size="0.4 0.16 0.04"/></geometry></collision>
     <visual><origin xyz="0.5 0.4 -0.01" rpy="0 0 0"/><geometry><box size="4 4 0.02"/></geometry><material name="floor_grey"><color rgba="0.45 0.45 0.47 1"/></material></visual>
     <collision><origin xyz="0.5 0.4 -0.01" rpy="0 0 0"/><geometry><box size="4 4 0.02"/></geometry></collision>
     <visual><origin xyz="0.025 0.025 0.415" rpy="0 0 0"/><geometry><box size="0.05 0.05 0.83"/></geometry><material name="leg"><color rgba="0.35 0.3 0.25 1"/></material></visual>

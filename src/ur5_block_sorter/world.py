@@ -10,6 +10,13 @@ STRIP_CENTRE_M: tuple[float, float, float] = (0.5, 0.08, 0.95)
 STRIP_SIZE_M: tuple[float, float, float] = (1.0, 0.15, 0.15)
 STRIP_TOP_Z_M: float = 1.025
 
+# The reject tray (the project's own, not the course's): a slab beside the table's front edge,
+# its top at the table's height, outside the area vision looks at (y <= 0.82), where the client
+# sets down a block whose class vision still cannot tell after looking again. Four spots.
+REJECT_TRAY_CENTRE_M: tuple[float, float] = (0.5, 0.9)
+REJECT_TRAY_SIZE_M: tuple[float, float] = (0.4, 0.16)
+REJECT_SPOTS_XY_M: tuple[tuple[float, float], ...] = ((0.35, 0.9), (0.45, 0.9), (0.55, 0.9), (0.65, 0.9))
+
 # The back wall: the plane y = -0.02.
 BACK_WALL_Y_M: float = -0.02
 

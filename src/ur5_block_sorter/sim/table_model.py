@@ -1,8 +1,10 @@
-"""Generator of the table URDF (models/table/table.urdf): slab, legs, strip, back wall, floor.
+"""Generator of the table URDF (models/table/table.urdf): slab, legs, strip, back wall, reject
+tray, floor.
 
 World frame = table frame (SPEC.md): the slab's top at z = TABLE_TOP_Z_M over x in [0, 1],
 y in [0, 0.8]; the elevated strip STRIP_SIZE_M centred at STRIP_CENTRE_M; the back wall's
-front face on the plane y = BACK_WALL_Y_M; a floor at z = 0. One fixed link, loaded at the
+front face on the plane y = BACK_WALL_Y_M; the reject tray (REJECT_TRAY_*, top at the table's
+height) beside the front edge; a floor at z = 0. One fixed link, loaded at the
 world origin. Run `python -m ur5_block_sorter.sim.table_model` to regenerate.
 """
 from __future__ import annotations
@@ -38,6 +40,9 @@ def urdf_text() -> str:
         _box(world.STRIP_CENTRE_M, world.STRIP_SIZE_M, "0.55 0.42 0.3 1", "strip_wood"),
         _box(((x0 + x1) / 2, world.BACK_WALL_Y_M - WALL_THICKNESS_M / 2, (top + WALL_TOP_Z_M) / 2 - 0.02),
              (x1 - x0 + 0.1, WALL_THICKNESS_M, WALL_TOP_Z_M - top + 0.04), "0.82 0.82 0.8 1", "wall_grey"),
+        _box((world.REJECT_TRAY_CENTRE_M[0], world.REJECT_TRAY_CENTRE_M[1], top - SLAB_THICKNESS_M / 2),
+             (world.REJECT_TRAY_SIZE_M[0], world.REJECT_TRAY_SIZE_M[1], SLAB_THICKNESS_M),
+             "0.6 0.3 0.3 1", "reject_red"),
         _box((0.5, 0.4, -0.01), (4.0, 4.0, 0.02), "0.45 0.45 0.47 1", "floor_grey"),
     ]
     leg_h = top - SLAB_THICKNESS_M

@@ -77,6 +77,16 @@ class PreparedCloud:
     median_px: int = 0
     table_noise_m: float = float("nan")
     table_seen_share: float = float("nan")   # see table_seen_share()
+    #: the table region (u0, v0, u1, v1) of the image and each of its pixels' de-noising factor
+    #: (depth_scale): `denoised_region` rebuilds the organised, de-noised cloud of the region
+    region: tuple[int, int, int, int] = (0, 0, 0, 0)
+    region_scale: np.ndarray | None = None
+
+    def denoised_region(self, points_cam: np.ndarray) -> np.ndarray:
+        """(v1 - v0, u1 - u0, 3) the region of `points_cam` (the cloud this was prepared from,
+        camera frame) with every point moved to its median depth, NaN where none."""
+        u0, v0, u1, v1 = self.region
+        return points_cam[v0:v1, u0:u1] * self.region_scale[..., None]
 
     @property
     def slice_points(self) -> np.ndarray:
@@ -143,7 +153,8 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> Prep
     median_px = config.median_px
     if median_px < 0:
         median_px = 3 if table_noise < AUTO_MEDIAN_NOISE_M else 5
-    scale = depth_scale(region, median_px).reshape(-1)
+    region_scale = depth_scale(region, median_px)
+    scale = region_scale.reshape(-1)
     flat = region.reshape(-1, 3)
     # World z first (one row of R; a point moved along its ray scales its camera coordinates,
     # so z_world = scale * (R[2] . p) + t_z) and keep only what can belong to a block: the
@@ -162,7 +173,8 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> Prep
     pts, pix, z = pts[in_work], pix[in_work], z[in_work]
     in_slice = (z >= config.slice_z_lo_m) & (z <= config.slice_z_hi_m)
     is_object = (z >= config.object_z_min_m) & (z <= config.object_z_max_m)
-    return PreparedCloud(pts, pix, in_slice, is_object, median_px, table_noise, seen)
+    return PreparedCloud(pts, pix, in_slice, is_object, median_px, table_noise, seen,
+                         (u0, v0, u1, v1), region_scale)
 
 
 def table_seen_share(region_cam: np.ndarray, region: tuple[int, int, int, int], width: int, height: int,

@@ -16,6 +16,7 @@ No rospy here: `scripts/vision_node` wires it.
 from __future__ import annotations
 
 import concurrent.futures
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Protocol, Sequence
@@ -24,7 +25,7 @@ import numpy as np
 
 from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.vision import cloud as cloud_mod
-from ur5_block_sorter.vision import clustering, footprint_fit, fusion, top_shape, vertices
+from ur5_block_sorter.vision import clustering, footprint_fit, fusion, possible_classes, top_shape, vertices
 
 METHODS: tuple[str, ...] = ("fit", "report")
 #: The 95th percentile of a cluster's z minus (table + the class's top of studs) must lie in this
@@ -95,6 +96,9 @@ class PipelineConfig:
     #: beside the well-detected blocks when the cloud confirms its class alone (see
     #: `_cloud_confirmed`); None turns the rule off (the report's method never uses it).
     cloud_confirm_min_confidence: float | None = 0.25
+    #: each returned block's possible classes (`possible_classes`: the classes its cloud cannot
+    #: rule out); None: not computed (BlockEstimate.possible_classes holds the class alone)
+    possible: possible_classes.PossibleConfig | None = possible_classes.PossibleConfig()
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -115,6 +119,9 @@ class BlockEstimate:
     yaw_rad: float
     confidence: float
     rule: str
+    #: the classes the block's cloud cannot rule out (`possible_classes`), class_name first: a
+    #: block of more than one may be of any of them (a far block whose sloped end faces away)
+    possible_classes: tuple[str, ...] = ()
 
 
 @dataclass
@@ -142,6 +149,27 @@ class VisionResult:
     quads: list[np.ndarray | None] = field(default_factory=list)  # None: box above the horizon
     timings_ms: dict[str, float] = field(default_factory=dict)
     prepared: cloud_mod.PreparedCloud | None = None
+
+    def objects(self) -> list[TableObject]:
+        """Everything the cloud shows on the table, returned or not: one per cluster."""
+        out = []
+        for info in self.clusters:
+            pts = info.points if len(info.points) else info.slice_points
+            if not len(pts):
+                continue
+            centre = pts[:, :2].mean(axis=0)
+            radius = float(np.max(np.linalg.norm(pts[:, :2] - centre, axis=1)))
+            out.append(TableObject((float(centre[0]), float(centre[1]), float(pts[:, 2].max())), radius))
+        return out
+
+
+@dataclass(frozen=True)
+class TableObject:
+    """Something on the table: the centre of its points (world x, y; z = its highest point) and
+    the radius around it (xy) that holds them, metres. A client keeps clear of it."""
+
+    centre_m: tuple[float, float, float]
+    radius_m: float
 
 
 @dataclass(frozen=True)
@@ -248,9 +276,19 @@ class VisionPipeline:
             cls = block_classes.block_class(cand.class_name)
             blocks.append(BlockEstimate(cand.class_name,
                                         (float(cand.centre_xy[0]), float(cand.centre_xy[1]), cls.rest_centre_z_m),
-                                        float(cand.yaw_rad), float(cand.confidence), rule))
+                                        float(cand.yaw_rad), float(cand.confidence), rule,
+                                        (cand.class_name,)))
         t4 = time.perf_counter()
         timings["fusion_ms"] = 1e3 * (t4 - t3)
+        if cfg.possible is not None and blocks:
+            rays, noise = possible_classes.rays_of_prepared(prepared, points_cam, fx, fy, cx, cy)
+            blocks = [dataclasses.replace(b, possible_classes=tuple(possible_classes.possible_classes(
+                          infos[cand.cluster_index].points, b.class_name, b.yaw_rad, rays,
+                          noise, cfg.possible)))
+                      for b, cand in zip(blocks, chosen)]
+        t4b = time.perf_counter()
+        timings["possible_ms"] = 1e3 * (t4b - t4)
+        t4 = t4b
         timings["total_ms"] = 1e3 * (t4 - t0)
         # CPU time of this thread alone (the cloud and the fusion, not the detector): far below
         # total_ms when other processes or the detector's thread hold the cores.
