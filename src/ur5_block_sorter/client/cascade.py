@@ -21,6 +21,15 @@ current path, so that its path is ready when the arm stops. The plan made ahead 
 when the current path was followed to its end; otherwise the block is planned again from where
 the arm stands.
 
+Not sure of a class: a block that vision returns with more than one possible class
+(DetectedBlock.possible_classes) never goes to a class slot. Given `plan_place(block, place)` (a
+plan that sets the block down at a Place instead of its slot), it is set down at a look-again
+spot near the camera (client.places), turned so that no part of it can hide, and the next round
+asks vision about it there; a block still not sure after `max_looks` looks goes to a spot of the
+reject tray and is reported by name. Without plan_place it is left on the table and reported.
+Look-again spots keep clear of everything vision saw (VisionAnswer.objects) and of each other;
+a reject spot takes one block.
+
 Looking ahead (CascadeConfig.vision_ahead, with a robot whose execute takes `on_view_clear`):
 the last block of a round calls vision as soon as its path has released the block and the arm
 stays clear of the camera's view for the rest of the path; the next round then uses that answer
@@ -35,7 +44,10 @@ from concurrent.futures import Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Sequence
 
+from ur5_block_sorter import world
 from ur5_block_sorter.block_classes import block_class
+from ur5_block_sorter.client import places
+from ur5_block_sorter.client.places import Obstacle, Place
 
 
 class VisionFailed(Exception):
@@ -52,17 +64,27 @@ class ExecutionFailed(Exception):
 
 @dataclass(frozen=True)
 class DetectedBlock:
-    """A block as vision returns it: class name, centre (m, world frame), yaw (rad, about z)."""
+    """A block as vision returns it: class name, centre (m, world frame), yaw (rad, about z),
+    and the classes vision could not rule out (class_name first; empty or one: sure)."""
 
     class_name: str
     position_m: tuple[float, float, float]
     yaw_rad: float
+    possible_classes: tuple[str, ...] = ()
+
+    @property
+    def sure(self) -> bool:
+        return len(set(self.possible_classes) | {self.class_name}) == 1
 
 
 @dataclass(frozen=True)
 class VisionAnswer:
+    """The blocks vision returns, whether the table is empty, and everything it saw on the
+    table (returned or not), to keep clear of (empty: the returned blocks are all it knows)."""
+
     blocks: tuple[DetectedBlock, ...]
     finished: bool
+    objects: tuple[Obstacle, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -89,6 +111,7 @@ class BlockRecord:
     planned_ahead: bool = False   # planned while the arm followed the previous path
     motion_s: float = 0.0         # time the robot took (the robot's clock: simulation time)
     held_at_release: bool | None = None
+    destination: str = "slot"     # "slot", "look_again" (a spot near the camera) or "reject"
 
 
 @dataclass
@@ -102,6 +125,16 @@ class EpisodeResult:
     @property
     def placed(self) -> list[BlockRecord]:
         return [r for r in self.records if r.placed]
+
+    @property
+    def looks_again(self) -> list[BlockRecord]:
+        """Blocks set down near the camera to be looked at again."""
+        return [r for r in self.records if r.placed and r.destination == "look_again"]
+
+    @property
+    def rejected(self) -> list[BlockRecord]:
+        """Blocks put in the reject tray: vision could not tell their class."""
+        return [r for r in self.records if r.placed and r.destination == "reject"]
 
 
 class Robot(Protocol):
@@ -121,6 +154,9 @@ class CascadeConfig:
     vision_attempts: int = 5          # calls per round before the round counts as failed
     vision_retry_wait_s: float = 1.0  # wall seconds between vision attempts
     vision_ahead: bool = False        # ask vision while the round's last path leaves the view
+    max_looks: int = 2                # looks again at a block before it goes to the reject tray
+    look_spots: tuple[tuple[float, float], ...] = places.LOOK_SPOTS_XY_M
+    reject_spots: tuple[tuple[float, float], ...] = world.REJECT_SPOTS_XY_M
 
 
 class Cascade:
@@ -131,15 +167,20 @@ class Cascade:
                  robot: Robot, config: CascadeConfig = CascadeConfig(),
                  log: Callable[[str], None] = print,
                  sleep: Callable[[float], None] = time.sleep,
-                 plan_after: Callable[[DetectedBlock, Any], Any] | None = None) -> None:
+                 plan_after: Callable[[DetectedBlock, Any], Any] | None = None,
+                 plan_place: Callable[[DetectedBlock, Place], Any] | None = None) -> None:
         self._vision = vision
         self._plan = plan
         self._plan_after = plan_after
+        self._plan_place = plan_place
         self._robot = robot
         self._config = config
         self._log = log
         self._sleep = sleep
         self._filled: dict[str, int] = {}   # class name -> round whose placement filled its slot
+        # look-again spots holding a block the client set down: spot -> (looks made, its radius)
+        self._at_look: dict[tuple[float, float], tuple[int, float]] = {}
+        self._rejects_used: list[tuple[float, float]] = []
 
     def run(self) -> EpisodeResult:
         self._ahead = ThreadPoolExecutor(max_workers=1) if self._plan_after else None
@@ -179,7 +220,7 @@ class Cascade:
                 for k, block in enumerate(answer.blocks):
                     following = answer.blocks[k + 1] if k + 1 < len(answer.blocks) else None
                     record, ahead = self._move_one(result.rounds, block, ahead, following,
-                                                   last=following is None)
+                                                   last=following is None, answer=answer)
                     result.records.append(record)
                     placed_now += record.placed
             idle_rounds = 0 if placed_now else idle_rounds + 1
@@ -228,17 +269,69 @@ class Cascade:
                     self._sleep(self._config.vision_retry_wait_s)
         return None
 
+    def _obstacles(self, answer: VisionAnswer) -> list[Obstacle]:
+        """What a look-again spot keeps clear of: everything vision saw (or, where it does not
+        say, the blocks it returned, each as large as its longest possible class)."""
+        if answer.objects:
+            return list(answer.objects)
+        return [Obstacle(b.position_m[:2], places.block_radius_m(b.class_name, b.possible_classes or (b.class_name,)))
+                for b in answer.blocks]
+
+    def _destination(self, block: DetectedBlock, answer: VisionAnswer | None
+                     ) -> tuple[str, Place | None, str, tuple[float, float] | None]:
+        """(destination, place, note, look spot the block stands on): "slot" (place None),
+        "look_again" or "reject" with their place, or "skip" with the reason in note."""
+        spot_now = self._look_spot_of(block)
+        looks = self._at_look[spot_now][0] if spot_now is not None else 0
+        if block.sure:
+            if block.class_name in self._filled:
+                return "skip", None, (f"its slot is filled (a block placed in round {self._filled[block.class_name]}); "
+                                      f"left on the table: misclassified, or a second {block.class_name}"), spot_now
+            return "slot", None, "", spot_now
+        possible = ", ".join(block.possible_classes)
+        if self._plan_place is None:
+            return "skip", None, (f"vision is not sure of its class ({possible}) and the movement server cannot "
+                                  "set a block down elsewhere than its slot: left on the table"), spot_now
+        radius = places.block_radius_m(block.class_name, block.possible_classes)
+        if looks < self._config.max_looks:
+            seen = self._obstacles(answer) if answer is not None else []
+            mine = [o for o in seen if not _holds(o, block)]
+            others = [Obstacle(xy, r) for xy, (_, r) in self._at_look.items() if xy != spot_now]
+            spot = spot_now if spot_now is not None else places.choose_look_spot(mine + others, radius,
+                                                                                 self._config.look_spots)
+            if spot is None:
+                return "skip", None, (f"vision is not sure of its class ({possible}) and no look-again spot is "
+                                      "free: left on the table"), spot_now
+            place = places.rest_place(spot, block.class_name, places.look_yaw_rad(spot, looks))
+            return "look_again", place, (f"not sure of its class ({possible}): look again "
+                                         f"{looks + 1}/{self._config.max_looks}"), spot_now
+        free = [xy for xy in self._config.reject_spots if xy not in self._rejects_used]
+        if not free:
+            return "skip", None, (f"still not sure of its class ({possible}) after {looks} looks and the reject "
+                                  "tray is full: left on the table"), spot_now
+        return "reject", places.reject_place(free[0], block.class_name), (
+            f"still not sure of its class ({possible}) after {looks} looks: rejected"), spot_now
+
+    def _look_spot_of(self, block: DetectedBlock) -> tuple[float, float] | None:
+        """The look-again spot the block stands on (its position within 5 cm of it), if any."""
+        for xy in self._at_look:
+            if math.hypot(block.position_m[0] - xy[0], block.position_m[1] - xy[1]) < 0.05:
+                return xy
+        return None
+
     def _move_one(self, round_index: int, block: DetectedBlock, ahead: Future | None,
-                  following: DetectedBlock | None, last: bool = False
-                  ) -> tuple[BlockRecord, Future | None]:
+                  following: DetectedBlock | None, last: bool = False,
+                  answer: VisionAnswer | None = None) -> tuple[BlockRecord, Future | None]:
         """Plan (or take the plan made ahead), execute; returns the record and the plan of
         `following` started while this block's path ran (None when there is none to use)."""
-        slot = _slot_of(block.class_name)
-        record = BlockRecord(round_index, block, slot, placed=False)
-        if block.class_name in self._filled:
-            record.message = (f"its slot is filled (a block placed in round {self._filled[block.class_name]}); "
-                              f"left on the table: misclassified, or a second {block.class_name}")
-            self._log(f"[round {round_index}] {format_move(block, slot)}  SKIPPED ({record.message})")
+        destination, place, note, spot_now = self._destination(block, answer)
+        slot = _slot_of(block.class_name) if place is None else place.position_m
+        record = BlockRecord(round_index, block, slot, placed=False,
+                             destination=destination if destination != "skip" else "slot")
+        line = format_move(block, slot, destination)
+        if destination == "skip":
+            record.message = note
+            self._log(f"[round {round_index}] {line}  SKIPPED ({record.message})")
             return record, None
         started = time.monotonic()
         try:
@@ -249,14 +342,15 @@ class Cascade:
                 except PlanFailed:   # planned again from where the arm stands, which says why
                     path = None
             if path is None:
-                path = self._plan(block)
+                path = self._plan(block) if place is None else self._plan_place(block, place)
         except PlanFailed as err:
             record.message = f"plan failed: {err}"
-            self._log(f"[round {round_index}] {format_move(block, slot)}  SKIPPED ({record.message})")
+            self._log(f"[round {round_index}] {line}  SKIPPED ({record.message})")
             return record, None
         record.plan_wall_s = time.monotonic() - started
         next_plan = None
-        if self._ahead and following is not None and following.class_name not in self._filled:
+        if (self._ahead and following is not None and following.sure
+                and following.class_name not in self._filled):
             next_plan = self._ahead.submit(self._plan_after, following, path)
         try:
             if last and self._looker is not None:
@@ -265,15 +359,32 @@ class Cascade:
                 done = self._robot.execute(path)
         except ExecutionFailed as err:
             record.message = f"execution failed: {err}"
-            self._log(f"[round {round_index}] {format_move(block, slot)}  FAILED ({record.message})")
+            self._log(f"[round {round_index}] {line}  FAILED ({record.message})")
             self._drop_answer_asked_ahead()
+            if spot_now is not None:   # where the block is now, nobody knows
+                self._at_look.pop(spot_now, None)
             return record, None   # the arm is not where the path ends: the next is planned anew
         record.placed, record.motion_s, record.held_at_release = True, done.motion_s, done.held_at_release
-        if done.held_at_release:
+        looks = self._at_look.pop(spot_now)[0] if spot_now is not None else 0
+        if destination == "slot" and done.held_at_release:
             self._filled[block.class_name] = round_index
-        note = "  (nothing held at the release: it fell on the way)" if done.held_at_release is False else ""
-        self._log(f"[round {round_index}] {format_move(block, slot)}  {record.motion_s:5.2f} s{note}")
+        elif destination == "look_again":
+            spot = (place.position_m[0], place.position_m[1])
+            self._at_look[spot] = (looks + 1, places.block_radius_m(block.class_name, block.possible_classes))
+            record.message = note
+        elif destination == "reject":
+            self._rejects_used.append((place.position_m[0], place.position_m[1]))
+            record.message = note
+        extra = f"  ({note})" if note else ""
+        fell = "  (nothing held at the release: it fell on the way)" if done.held_at_release is False else ""
+        self._log(f"[round {round_index}] {line}  {record.motion_s:5.2f} s{extra}{fell}")
         return record, next_plan
+
+
+def _holds(obstacle: Obstacle, block: DetectedBlock) -> bool:
+    """True when the obstacle is (or contains) the block itself: its centre within its radius."""
+    return math.hypot(block.position_m[0] - obstacle.centre_xy_m[0],
+                      block.position_m[1] - obstacle.centre_xy_m[1]) <= obstacle.radius_m
 
 
 def _slot_of(class_name: str) -> tuple[float, float, float]:
@@ -283,11 +394,13 @@ def _slot_of(class_name: str) -> tuple[float, float, float]:
         return (math.nan, math.nan, math.nan)
 
 
-def format_move(block: DetectedBlock, slot: Sequence[float]) -> str:
-    """'X1-Y2-Z1  (0.312, 0.541) yaw  23.1 deg -> slot (0.136, 0.075)' (metres, world)."""
+def format_move(block: DetectedBlock, slot: Sequence[float], destination: str = "slot") -> str:
+    """'X1-Y2-Z1  (0.312, 0.541) yaw  23.1 deg -> slot (0.136, 0.075)' (metres, world);
+    "look again at" / "reject tray at" for the other destinations."""
     x, y, _ = block.position_m
+    where = {"look_again": "look again at", "reject": "reject tray at"}.get(destination, "slot")
     return (f"{block.class_name:<20} ({x:.3f}, {y:.3f}) yaw {math.degrees(block.yaw_rad):6.1f} deg"
-            f" -> slot ({slot[0]:.3f}, {slot[1]:.3f})")
+            f" -> {where} ({slot[0]:.3f}, {slot[1]:.3f})")
 
 
 def summary_lines(result: EpisodeResult) -> list[str]:
@@ -296,7 +409,10 @@ def summary_lines(result: EpisodeResult) -> list[str]:
     lines = [f"episode {'finished: the table is empty' if result.finished else 'ended: ' + result.reason}",
              f"  vision rounds: {result.rounds}",
              f"  blocks moved:  {len(placed)}  (attempts {len(result.records)})",
-             f"  motion time:   {sum(r.motion_s for r in placed):.1f} s"]
+             f"  motion time:   {sum(r.motion_s for r in placed):.1f} s",
+             f"  looked again:  {len(result.looks_again)}",
+             f"  rejected:      {len(result.rejected)}"
+             + (f"  ({', '.join(r.block.class_name for r in result.rejected)})" if result.rejected else "")]
     failed = [r for r in result.records if not r.placed]
     for r in failed:
         lines.append(f"  skipped in round {r.round_index}: {r.block.class_name}: {r.message}")
