@@ -7,7 +7,11 @@ class slot's centre and 5 degrees of the slot's yaw (modulo symmetry).
 
 Last line, JSON: success_rate, blocks, sim_s_per_block, wall_s_per_block, real_time_factor,
 vision_rounds_per_block, wrong_slot (blocks resting in another class's slot), unreachable
-(blocks left off their slot after the planner refused them as unreachable), peak_rss_mb (all nodes together), plus scenes and failures. Times are
+(blocks left off their slot after the planner refused them as unreachable), rejected (blocks
+resting in the reject tray: vision could not tell their class), looks_again_per_block (the
+client's moves of a block to a look-again spot, per block), sim_s_per_block_no_look (the same
+figure over the scenes that needed no look again), peak_rss_mb (all nodes together), plus
+scenes and failures. Times are
 those of the episodes: the client's cascade from its first move to its end; the client
 process's own start-up (imports, before its first move) is given apart, per episode, as
 client_startup_sim_s_mean.
@@ -50,15 +54,18 @@ def scene_outcomes(report: dict) -> dict:
     """Counts of one scene's report: wrong_slot (blocks resting in another class's slot, by the
     ground truth of their final poses) and unreachable (blocks left off their slot whose class
     the planner refused as unreachable in some round)."""
+    from ur5_block_sorter.client.places import in_reject_tray
     from ur5_block_sorter.evaluation import TruePose, in_wrong_slot
-    wrong = unreachable = 0
+    wrong = unreachable = rejected = 0
     refused = {s["class"] for s in report.get("skipped", []) if "unreachable" in s.get("message", "")}
     for b in report.get("blocks", []):
         final = b.get("final")
         if final is not None:
             wrong += in_wrong_slot(TruePose(b["class"], tuple(final["position_m"]), final["yaw_rad"]))
+            rejected += in_reject_tray(final["position_m"][:2])
         unreachable += (not b["success"]) and b["class"] in refused
-    return {"wrong_slot": wrong, "unreachable": unreachable}
+    return {"wrong_slot": wrong, "unreachable": unreachable, "rejected": rejected,
+            "looks_again": len(report.get("looks_again", []))}
 
 
 def main() -> None:
@@ -94,6 +101,8 @@ def main() -> None:
     wall_s = sum(r.get("episode_wall_s", 0.0) for r in reports)
     rounds = sum(r.get("vision_rounds", 0) for r in reports)
     outcomes = [scene_outcomes(r) for r in reports]
+    plain = [r for r, o in zip(reports, outcomes) if o["looks_again"] == 0 and "error" not in r]
+    plain_blocks = sum(len(r.get("blocks", [])) for r in plain)
     print(json.dumps({
         "success_rate": n_ok / n_blocks if n_blocks else 0.0,
         "blocks": n_blocks,
@@ -103,6 +112,11 @@ def main() -> None:
         "vision_rounds_per_block": rounds / n_blocks if n_blocks else None,
         "wrong_slot": sum(o["wrong_slot"] for o in outcomes),
         "unreachable": sum(o["unreachable"] for o in outcomes),
+        "rejected": sum(o["rejected"] for o in outcomes),
+        "looks_again_per_block": sum(o["looks_again"] for o in outcomes) / n_blocks if n_blocks else None,
+        "sim_s_per_block_no_look": (sum(r.get("episode_sim_s", 0.0) for r in plain) / plain_blocks
+                                    if plain_blocks else None),
+        "scenes_without_look": len(plain),
         "peak_rss_mb": max((r.get("peak_rss_mb", 0.0) for r in reports), default=0.0),
         "client_startup_sim_s_mean": (sum(r.get("client_startup_sim_s", 0.0) for r in reports) / len(reports)
                                       if reports else None),

@@ -14,7 +14,11 @@ processing without the waits for the cores that other processes hold), center_er
 (modulo the class's symmetry), class_accuracy (returned blocks whose class is the true one),
 first_round_recall (true blocks returned with the right class in the first call of a scene;
 one unscored call warms the node up before the scenes),
-false_positives (returned blocks with no true block within 20 mm; summed over the scenes).
+false_positives (returned blocks with no true block within 20 mm; summed over the scenes),
+unsure_share (returned blocks with more than one possible class: the client looks again at
+them), possible_covers_true (matched blocks whose possible classes hold the true one) and
+wrong_and_sure (matched blocks of a wrong class that vision was sure of: those would go to
+another class's slot).
 
 With --oracle (or when the node cannot serve because no detector weights are shipped) the same
 figures are also measured in-process on SimWorld frames with a perfect detector made from the
@@ -65,20 +69,30 @@ class Scores:
         self.false_positives = 0
         self.errors: list[str] = []
         self.wrong_classes: list[tuple[str, str]] = []  # (true class, returned class)
+        self.unsure = 0
+        self.matched = 0
+        self.covered = 0
+        self.wrong_and_sure = 0
 
-    def add(self, returned: list[tuple[str, float, float, float]],
+    def add(self, returned: list[tuple[str, float, float, float, tuple[str, ...]]],
             truth: list[tuple[str, float, float, float]]) -> None:
-        """returned / truth: (class, x, y, yaw) world frame, metres / radians."""
+        """returned: (class, x, y, yaw, possible classes); truth: (class, x, y, yaw); world
+        frame, metres / radians."""
         self.truths += len(truth)
         taken: set[int] = set()
-        for name, x, y, yaw in returned:
+        for name, x, y, yaw, possible in returned:
             self.returned += 1
+            possible = tuple(possible) or (name,)
+            self.unsure += len(set(possible)) > 1
             d = [math.hypot(x - t[1], y - t[2]) for t in truth]
             if not d or min(d) > MATCH_RADIUS_M:
                 self.false_positives += 1
                 continue
             k = int(np.argmin(d))
             t = truth[k]
+            self.matched += 1
+            self.covered += t[0] in possible
+            self.wrong_and_sure += name != t[0] and len(set(possible)) == 1
             self.centre_mm.append(1e3 * d[k])
             sym = block_classes.block_class(t[0]).yaw_symmetry_rad
             self.yaw_deg.append(math.degrees(block_classes.yaw_error_rad(yaw, t[3], sym)))
@@ -104,6 +118,9 @@ class Scores:
             "class_accuracy": round(self.right_class / self.returned, 4) if self.returned else None,
             "first_round_recall": round(self.recalled / self.truths, 4) if self.truths else None,
             "false_positives": self.false_positives,
+            "unsure_share": round(self.unsure / self.returned, 4) if self.returned else None,
+            "possible_covers_true": round(self.covered / self.matched, 4) if self.matched else None,
+            "wrong_and_sure": self.wrong_and_sure,
             "blocks_returned": self.returned,
             "blocks_true": self.truths,
             "wrong_classes": [f"{t} returned as {r}" for t, r in self.wrong_classes],
@@ -149,8 +166,10 @@ def run_node_method(method: str, args, master, sim_env) -> Scores:
                 scores.truths += len(truth)
                 continue
             scores.latency_ms.append(1e3 * (time.perf_counter() - t0))
-            returned = [(n, p.position.x, p.position.y, _quat_yaw(p.orientation))
-                        for n, p in zip(answer.blocks_id, answer.poses)]
+            possible = [tuple(c.names) for c in answer.possible_classes]
+            returned = [(n, p.position.x, p.position.y, _quat_yaw(p.orientation),
+                         possible[k] if k < len(possible) else ())
+                        for k, (n, p) in enumerate(zip(answer.blocks_id, answer.poses))]
             scores.add(returned, truth)
         vision.close()
     finally:
@@ -183,7 +202,8 @@ def run_oracle_method(method: str, args) -> Scores:
             scores.pipeline_ms.append(1e3 * (time.perf_counter() - t0))
             scores.cloud_cpu_ms.append(result.timings_ms["cloud_cpu_ms"])
             pipe.close()
-            scores.add([(b.class_name, b.position_m[0], b.position_m[1], b.yaw_rad) for b in result.blocks], truth)
+            scores.add([(b.class_name, b.position_m[0], b.position_m[1], b.yaw_rad, b.possible_classes)
+                        for b in result.blocks], truth)
     finally:
         world.close()
     return scores
@@ -247,7 +267,8 @@ def main() -> None:
     default = methods.get("fit") if weights and "fit" in methods else methods.get("oracle_fit", methods.get("fit"))
     summary = {k: default.get(k) for k in ("latency_ms_median", "center_err_mm_median", "center_err_mm_p95",
                                            "yaw_err_deg_median", "yaw_err_deg_p95", "class_accuracy",
-                                           "first_round_recall", "false_positives")}
+                                           "first_round_recall", "false_positives", "unsure_share",
+                                           "possible_covers_true", "wrong_and_sure")}
     summary.update(method="fit", source="node" if default is methods.get("fit") else "oracle",
                    detector=(str(args.weights or "shipped weights") if weights
                              else "no weights shipped: oracle figures"),

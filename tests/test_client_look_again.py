@@ -175,3 +175,13 @@ def test_look_spots_lie_near_the_camera_on_the_table_and_reject_spots_in_the_tra
         assert places.fits_on_table(xy, 0.08)
         assert math.hypot(xy[0] - world.BASE_AXIS_XY_M[0], xy[1] - world.BASE_AXIS_XY_M[1]) >= 0.2
     assert all(places.in_reject_tray(xy) and not places.fits_on_table(xy, 0.0) for xy in world.REJECT_SPOTS_XY_M)
+
+
+def test_a_look_again_spot_may_be_where_a_block_stood_that_this_round_has_moved_away():
+    first_spot = places.LOOK_SPOTS_XY_M[0]
+    near = Block("X1-Y2-Z2", first_spot)                       # sure: goes to its slot first
+    odd = Block("X1-Y2-Z2-CHAMFER", FAR, seen_as="X1-Y1-Z2", possible=("X1-Y2-Z2-CHAMFER",), sure_after_looks=1)
+    model = LookTable([near, odd])
+    result, _ = run(model)
+    assert [r.destination for r in result.placed][:2] == ["slot", "look_again"]
+    assert tuple(result.looks_again[0].slot_position_m[:2]) == first_spot

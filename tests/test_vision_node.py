@@ -170,6 +170,13 @@ def test_node_keeps_serving_a_good_frame_after_bad_calls(rospy_node, camera_and_
     for pose, name in zip(res.poses, res.blocks_id):
         d = [np.hypot(pose.position.x - b.x_m, pose.position.y - b.y_m) for b in BLOCKS]
         assert min(d) < 0.005 and name == BLOCKS[int(np.argmin(d))].class_name
+    # after the report's fields: each block's possible classes (its own first) and every object
+    assert [list(c.names)[0] for c in res.possible_classes] == list(res.blocks_id)
+    assert len(res.objects) == len(res.object_radii_m) >= len(BLOCKS)
+    for b in BLOCKS:
+        d = [np.hypot(o.x - b.x_m, o.y - b.y_m) for o in res.objects]
+        k = int(np.argmin(d))
+        assert d[k] < 0.5 * res.object_radii_m[k] and 0.01 < res.object_radii_m[k] < 0.09   # its circle holds it
     deadline = time.monotonic() + 20.0  # the debug pictures are drawn after the answer
     while not any(p.name.endswith("_slice.png") for p in (log_dir / "debug").iterdir()):
         assert time.monotonic() < deadline, "no slice plot saved in ~debug_dir"

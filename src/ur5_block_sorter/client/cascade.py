@@ -181,6 +181,7 @@ class Cascade:
         # look-again spots holding a block the client set down: spot -> (looks made, its radius)
         self._at_look: dict[tuple[float, float], tuple[int, float]] = {}
         self._rejects_used: list[tuple[float, float]] = []
+        self._moved_this_round: list[DetectedBlock] = []   # blocks moved since the last vision answer
 
     def run(self) -> EpisodeResult:
         self._ahead = ThreadPoolExecutor(max_workers=1) if self._plan_after else None
@@ -212,6 +213,7 @@ class Cascade:
                 self._log(f"[round {result.rounds}] vision: the table is empty")
                 return result
             placed_now = 0
+            self._moved_this_round: list[DetectedBlock] = []
             if answer is not None:
                 last_seen = [b.class_name for b in answer.blocks]
                 self._log(f"[round {result.rounds}] vision: {len(answer.blocks)} block(s) "
@@ -295,7 +297,8 @@ class Cascade:
         radius = places.block_radius_m(block.class_name, block.possible_classes)
         if looks < self._config.max_looks:
             seen = self._obstacles(answer) if answer is not None else []
-            mine = [o for o in seen if not _holds(o, block)]
+            # not this block, nor those this round has moved away already
+            mine = [o for o in seen if not any(_holds(o, b) for b in [block] + self._moved_this_round)]
             others = [Obstacle(xy, r) for xy, (_, r) in self._at_look.items() if xy != spot_now]
             spot = spot_now if spot_now is not None else places.choose_look_spot(mine + others, radius,
                                                                                  self._config.look_spots)
@@ -365,6 +368,7 @@ class Cascade:
                 self._at_look.pop(spot_now, None)
             return record, None   # the arm is not where the path ends: the next is planned anew
         record.placed, record.motion_s, record.held_at_release = True, done.motion_s, done.held_at_release
+        self._moved_this_round.append(block)
         looks = self._at_look.pop(spot_now)[0] if spot_now is not None else 0
         if destination == "slot" and done.held_at_release:
             self._filled[block.class_name] = round_index

@@ -81,3 +81,40 @@ def block_target_from_world(position_world, quaternion_xyzw, class_name: str) ->
     x_base = frames.rotation_world_to_base(r_world)[:, 0]
     yaw_base = math.atan2(x_base[1], x_base[0])
     return BlockTarget(frames.world_to_base(p), yaw_base, cls.name)
+
+
+def _over_reject_tray(x: float, y: float) -> bool:
+    cx, cy = world.REJECT_TRAY_CENTRE_M
+    sx, sy = world.REJECT_TRAY_SIZE_M
+    return abs(x - cx) <= sx / 2 and abs(y - cy) <= sy / 2
+
+
+def place_from_world(position_world, quaternion_xyzw, class_name: str) -> tuple[float, float, float, float]:
+    """Validate where a block is to be set down instead of its slot and return it as
+    (x, y, z, yaw) in the world frame (m, rad). The place must lie over the table or the reject
+    tray (world.REJECT_TRAY_*), at the height of a block of its class resting there, upright;
+    ValueError saying which field is wrong, its value and what is allowed."""
+    cls = block_classes.block_class(class_name)
+    p = np.asarray(position_world, dtype=float).reshape(-1)
+    quat = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
+    if p.shape != (3,) or quat.shape != (4,):
+        raise ValueError(f"expected a place position (3) and a quaternion (4), got {p.shape} and {quat.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"place position must be finite, got {p.tolist()}")
+    on_table = (TABLE_X_RANGE_M[0] <= p[0] <= TABLE_X_RANGE_M[1] and TABLE_Y_RANGE_M[0] <= p[1] <= TABLE_Y_RANGE_M[1])
+    if not (on_table or _over_reject_tray(p[0], p[1])):
+        raise ValueError(f"place.position ({p[0]:.4g}, {p[1]:.4g}) m is neither over the table (x "
+                         f"{TABLE_X_RANGE_M[0]:.2f} .. {TABLE_X_RANGE_M[1]:.2f}, y {TABLE_Y_RANGE_M[0]:.2f} .. "
+                         f"{TABLE_Y_RANGE_M[1]:.2f}) nor over the reject tray (centre {world.REJECT_TRAY_CENTRE_M}, "
+                         f"size {world.REJECT_TRAY_SIZE_M})")
+    z_rest = cls.rest_centre_z_m
+    if abs(p[2] - z_rest) > REST_Z_TOL_M:
+        raise ValueError(f"place.position.z = {p[2]:.6g} m is out of range: allowed {z_rest - REST_Z_TOL_M:.4f} .. "
+                         f"{z_rest + REST_Z_TOL_M:.4f} m (the centre of a {cls.name} resting there)")
+    if not np.all(np.isfinite(quat)) or abs(float(np.linalg.norm(quat)) - 1.0) > QUATERNION_NORM_TOLERANCE:
+        raise ValueError(f"place.orientation must be a finite unit quaternion, got {quat.tolist()}")
+    x, y, z, w = (quat / np.linalg.norm(quat)).tolist()
+    if math.hypot(x, y) > math.sin(MAX_TILT_RAD / 2):
+        raise ValueError(f"place.orientation {quat.tolist()} tilts the block; a block is set down upright "
+                         "(a turn about world z only)")
+    return float(p[0]), float(p[1]), float(p[2]), frames.quaternion_to_yaw(x, y, z, w)

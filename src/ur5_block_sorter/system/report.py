@@ -9,7 +9,8 @@ from typing import Any, Sequence
 
 from ur5_block_sorter import world
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, block_class
-from ur5_block_sorter.evaluation import TruePose, judge_block
+from ur5_block_sorter.client.places import in_reject_tray
+from ur5_block_sorter.evaluation import TruePose, in_wrong_slot, judge_block
 
 
 def _nearest_detection(records: Sequence[dict], truth: TruePose) -> dict | None:
@@ -44,6 +45,8 @@ def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequ
             "yaw_error_deg": math.degrees(verdict.yaw_error_rad),
             "on_strip": verdict.on_strip,
             "success": verdict.success,
+            "wrong_slot": in_wrong_slot(after),
+            "rejected": in_reject_tray(after.position_m[:2]),
             "vision_round": None if rec is None else rec["round_index"],
             "motion_s": None if rec is None else rec["motion_s"],
             "plan_wall_s": None if rec is None else rec["plan_wall_s"],
@@ -59,7 +62,16 @@ def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequ
         "success_rate": n_ok / len(blocks) if blocks else 1.0,
         "skipped": [{"class": r["block"]["class_name"], "round": r["round_index"],
                      "message": r["message"]} for r in episode.get("records", []) if not r["placed"]],
+        # the client's moves that were not to a slot: looked at again near the camera, rejected
+        "looks_again": _moves(episode, "look_again"),
+        "rejected": _moves(episode, "reject"),
     }
+
+
+def _moves(episode: dict[str, Any], destination: str) -> list[dict[str, Any]]:
+    return [{"class": r["block"]["class_name"], "possible_classes": list(r["block"].get("possible_classes", [])),
+             "round": r["round_index"], "place_m": list(r["slot_position_m"]), "message": r["message"]}
+            for r in episode.get("records", []) if r["placed"] and r.get("destination") == destination]
 
 
 def write_report(report: dict[str, Any], path: Path) -> None:
@@ -67,8 +79,9 @@ def write_report(report: dict[str, Any], path: Path) -> None:
 
 
 def draw_top_view(report: dict[str, Any], path: Path) -> None:
-    """Top view (world x right, y up): the table, the strip, each class's slot and where each
-    block ended (green: success, red: not)."""
+    """Top view (world x right, y up): the table, the strip, each class's slot, the reject tray,
+    the look-again spots used, and where each block ended (green: success, orange: rejected,
+    red: elsewhere)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -81,6 +94,12 @@ def draw_top_view(report: dict[str, Any], path: Path) -> None:
     cx, cy, _ = world.STRIP_CENTRE_M
     sx, sy, _ = world.STRIP_SIZE_M
     ax.add_patch(Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, color="#a58e6a", zorder=1))
+    tx, ty = world.REJECT_TRAY_CENTRE_M
+    tw, th = world.REJECT_TRAY_SIZE_M
+    ax.add_patch(Rectangle((tx - tw / 2, ty - th / 2), tw, th, color="#c98f8f", zorder=1))
+    ax.text(tx, ty + th / 2 + 0.005, "reject tray", ha="center", va="bottom", fontsize=7)
+    for look in report.get("looks_again", []):
+        ax.plot(look["place_m"][0], look["place_m"][1], marker="x", color="#1f5fbf", ms=8, zorder=4)
     for cls in BLOCK_CLASSES:
         x, y, _ = cls.slot_position_m()
         ax.add_patch(_footprint(x, y, math.pi / 2, cls.length_m, cls.width_m, Polygon,
@@ -88,7 +107,7 @@ def draw_top_view(report: dict[str, Any], path: Path) -> None:
         ax.text(x, y - 0.085, cls.name, rotation=90, ha="center", va="top", fontsize=6)
     for b in report["blocks"]:
         cls = block_class(b["class"])
-        colour = "#2a9d3a" if b["success"] else "#d0342c"
+        colour = "#2a9d3a" if b["success"] else ("#e08a1e" if b.get("rejected") else "#d0342c")
         sx0, sy0, _ = b["true_start"]["position_m"]
         fx, fy, _ = b["final"]["position_m"]
         ax.add_patch(_footprint(sx0, sy0, b["true_start"]["yaw_rad"], cls.length_m, cls.width_m,
@@ -98,13 +117,14 @@ def draw_top_view(report: dict[str, Any], path: Path) -> None:
         ax.annotate("", (fx, fy), (sx0, sy0), arrowprops=dict(arrowstyle="->", color="#555",
                                                               lw=0.6), zorder=2)
     ax.set_xlim(-0.05, 1.05)
-    ax.set_ylim(-0.05, 0.85)
+    ax.set_ylim(-0.05, 1.0)
     ax.set_aspect("equal")
     ax.set_xlabel("world x (m)")
     ax.set_ylabel("world y (m)")
     ok = sum(b["success"] for b in report["blocks"])
-    ax.set_title(f"top view: {ok}/{len(report['blocks'])} blocks in their slots "
-                 "(grey outline: start, filled: end)")
+    looks, rejected = len(report.get("looks_again", [])), sum(b.get("rejected", False) for b in report["blocks"])
+    ax.set_title(f"top view: {ok}/{len(report['blocks'])} blocks in their slots, {looks} looked at again "
+                 f"(blue x), {rejected} rejected\n(grey outline: start, filled: end)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -58,8 +58,8 @@ class PossibleConfig:
     #                                  ray of a strided window counts for stride**2 of them)
     solid_margin_m: float = 0.003    # the free-space test draws the footprint and studs in by this
     max_points: int = 300            # block points used by the explained test (even stride)
-    max_rays: int = 6000             # rays of the free-space test of one block (pixel stride)
-    ray_step_m: float = 0.003        # height step of the samples along each ray
+    max_rays: int = 3000             # rays of the free-space test of one block (pixel stride)
+    ray_step_m: float = 0.004        # height step of the samples along each ray
 
 
 @dataclass(frozen=True)
@@ -192,12 +192,12 @@ def _window(centre_xy: np.ndarray, radius_m: float, top_m: float, rays: CameraRa
 
 
 def sample_rays(rays: CameraRays, centre_xy: np.ndarray, radius_m: float,
-                config: PossibleConfig = PossibleConfig()) -> RaySamples:
+                config: PossibleConfig = PossibleConfig(), top_m: float | None = None) -> RaySamples:
     """The rays of the pixels that see the cylinder of radius_m around centre_xy up to the
     tallest block (at most config.max_rays of them, an even pixel stride), sampled every
-    config.ray_step_m of height from the table up, before the point each measured. Pixels
-    without a point say nothing and are left out."""
-    top = max(c.top_of_studs_m for c in block_classes.BLOCK_CLASSES)
+    config.ray_step_m of height from the table up to top_m (default: the tallest block's top),
+    before the point each measured. Pixels without a point say nothing and are left out."""
+    top = max(c.top_of_studs_m for c in block_classes.BLOCK_CLASSES) if top_m is None else top_m
     empty = RaySamples(np.zeros(0, int), np.zeros(0), np.zeros((0, 2)), np.zeros(0), config.ray_step_m)
     box = _window(np.asarray(centre_xy, float), radius_m, top, rays)
     if box is None:
@@ -321,15 +321,17 @@ def _anchors(lo: float, hi: float, side_m: float, tol_m: float) -> list[float]:
 
 
 def class_possible(points: np.ndarray, cls: BlockClass, spans: Spans, samples: list[AxisSamples],
-                   noise_m: float, config: PossibleConfig = PossibleConfig()) -> Pose | None:
+                   noise_m: float, config: PossibleConfig = PossibleConfig(),
+                   poses: list[Pose] | None = None) -> Pose | None:
     """A pose at which a block of class `cls` explains the points (N, 3, world; their spans
     `spans_of`) and leaves the sampled rays free (`sample_rays` around the points, in the frame
-    of each orientation of `spans`), or None when none does (the class is ruled out)."""
+    of each orientation of `spans`), or None when none does (the class is ruled out). poses:
+    the candidate poses, when already drawn (`candidate_poses`)."""
     m_xy, m_z = margins_m(noise_m, config)
     allowed_bad = max(config.min_bad_points, config.max_bad_share * len(points))
     noise = noise_m if math.isfinite(noise_m) else 0.0
     allowed_path = config.path_margin_m + config.path_noise_factor * noise
-    for pose in candidate_poses(spans, cls, 2 * m_xy):
+    for pose in poses if poses is not None else candidate_poses(spans, cls, 2 * m_xy):
         if unexplained_points(points, cls, pose, m_xy, m_z) > allowed_bad:
             continue
         through = rays_through_solid(cls, pose, samples[pose.orientation], config.solid_margin_m,
@@ -348,17 +350,23 @@ def possible_classes(points: np.ndarray, returned: str, yaw_rad: float, rays: Ca
         points = points[np.linspace(0, len(points) - 1, config.max_points).astype(int)]
     spans = spans_of(points[:, :2], yaw_rad)
     tol = 2 * margins_m(noise_m, config)[0]
-    samples: list[AxisSamples] | None = None
+    poses = {cls.name: candidate_poses(spans, cls, tol) for cls in block_classes.BLOCK_CLASSES
+             if cls.name != returned}
+    poses = {name: p for name, p in poses.items() if p}
+    if not poses:
+        return [returned]
+    # the rays any of those poses can meet, sampled once: the circle around the points that
+    # holds every pose's footprint, up to the tallest of their classes
+    centre = points[:, :2].mean(axis=0)
+    radius = max(math.hypot(pose.centre_xy[0] - centre[0], pose.centre_xy[1] - centre[1])
+                 + math.hypot(block_classes.block_class(name).length_m, block_classes.block_class(name).width_m) / 2
+                 for name, ps in poses.items() for pose in ps)
+    top = max(block_classes.block_class(name).top_of_studs_m for name in poses)
+    drawn = sample_rays(rays, centre, radius, config, top)
+    samples = [axis_samples(drawn, base) for base, _, _ in spans.rows]
     out = [returned]
-    for cls in block_classes.BLOCK_CLASSES:
-        if cls.name == returned or not candidate_poses(spans, cls, tol):
-            continue
-        if samples is None:   # the rays any class's pose can meet, sampled once per block
-            centre = points[:, :2].mean(axis=0)
-            reach = float(np.max(np.linalg.norm(points[:, :2] - centre, axis=1)))
-            longest = max(c.length_m for c in block_classes.BLOCK_CLASSES)
-            drawn = sample_rays(rays, centre, reach + longest, config)
-            samples = [axis_samples(drawn, base) for base, _, _ in spans.rows]
-        if class_possible(points, cls, spans, samples, noise_m, config) is not None:
-            out.append(cls.name)
+    for name in poses:
+        if class_possible(points, block_classes.block_class(name), spans, samples, noise_m, config,
+                          poses[name]) is not None:
+            out.append(name)
     return out
