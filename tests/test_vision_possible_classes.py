@@ -96,3 +96,19 @@ def test_the_free_space_test_counts_rays_that_run_through_a_solid():
     none = pc.rays_through_solid(pc.block_classes.block_class("X1-Y2-Z2"), pc.Pose((5.0, 5.0), 0.0, 0, 5.0, 5.0),
                                  pc.axis_samples(drawn, 0.0), 0.003, 0.006)
     assert none == 0
+
+
+def test_a_block_no_rule_returns_whose_points_fit_several_classes_is_returned_not_sure():
+    # an unsure box (0.3) on a sloped block facing away: its points fit the cube, the CHAMFER
+    # and the FILLET; the report's rules and the footprint fit's hold it back; returned unsure
+    xy = (0.75, 0.65)
+    block = synthetic.SynthBlock("X1-Y3-Z2-FILLET", xy[0], xy[1], sight_rad(xy) + math.pi)
+    frame = synthetic.render([block], noise_sigma_m=0.002, rng=np.random.default_rng(7))
+    det = synthetic.OracleDetector([block], 1280, 720, confidence=0.3)
+    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    assert result.rule == "special_unsure"
+    (returned,) = result.blocks
+    # named by the first class that fits (the FILLET's own shows too little of its length to fit)
+    assert returned.class_name == "X1-Y1-Z2"
+    assert returned.possible_classes[0] == "X1-Y1-Z2"
+    assert {"X1-Y2-Z2-CHAMFER", "X1-Y3-Z2-FILLET"} <= set(returned.possible_classes)

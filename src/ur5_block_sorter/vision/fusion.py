@@ -18,7 +18,9 @@
    of it (added here: without it a block whose sloped top hides its far end from the camera
    would never be returned). The first that qualifies is returned alone. After these, the
    footprint-fit pipeline has one more: a block whose detected class contradicts its points
-   while exactly one class fits them is returned with that class (see pipeline). (Before all
+   while exactly one class fits them is returned with that class, and, last of all, a block
+   in one box whose points fit two classes or more is returned, not sure (its possible
+   classes hold them all: the client looks at it again; see pipeline). (Before all
    this, the footprint-fit pipeline renames a block whose box names a class of the right
    footprint and height but the wrong top, when one sibling's top fits: see pipeline.)
 The z of every returned block comes from its class name (`rest_centre_z_m`).
@@ -134,6 +136,8 @@ class Candidate:
     vertex_x_m: float
     plausible: bool = False
     renamed_from: str | None = None  # the detector's class, when the top's shape named a sibling
+    alternatives: tuple[str, ...] = ()  # classes a rule found the points to fit as well (the
+    #                                     block is then not sure: pipeline's possible classes)
 
 
 def select_blocks(candidates: Sequence[Candidate], config: FusionConfig = FusionConfig()

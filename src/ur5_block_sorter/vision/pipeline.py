@@ -172,6 +172,13 @@ class TableObject:
     radius_m: float
 
 
+def _merged(possible: Sequence[str], alternatives: Sequence[str]) -> tuple[str, ...]:
+    """The possible classes (the returned one first) with the alternatives a rule found, in
+    class order after the first."""
+    rest = set(possible[1:]) | (set(alternatives) - {possible[0]})
+    return (possible[0],) + tuple(n for n in block_classes.CLASS_NAMES if n in rest)
+
+
 @dataclass(frozen=True)
 class DetectionJob:
     """The detector running on `image_rgb` in the pipeline's detector thread."""
@@ -271,6 +278,8 @@ class VisionPipeline:
             chosen = chosen + self._cloud_confirmed(candidates, infos, chosen)
         if not chosen and cfg.method == "fit":
             chosen, rule = self._named_by_geometry(candidates, infos)
+        if not chosen and cfg.method == "fit" and cfg.possible is not None:
+            chosen, rule = self._unsure(candidates, infos)
         blocks = []
         for cand in chosen:
             cls = block_classes.block_class(cand.class_name)
@@ -282,9 +291,10 @@ class VisionPipeline:
         timings["fusion_ms"] = 1e3 * (t4 - t3)
         if cfg.possible is not None and blocks:
             rays, noise = possible_classes.rays_of_prepared(prepared, points_cam, fx, fy, cx, cy)
-            blocks = [dataclasses.replace(b, possible_classes=tuple(possible_classes.possible_classes(
-                          infos[cand.cluster_index].points, b.class_name, b.yaw_rad, rays,
-                          noise, cfg.possible)))
+            blocks = [dataclasses.replace(b, possible_classes=_merged(
+                          possible_classes.possible_classes(infos[cand.cluster_index].points, b.class_name,
+                                                            b.yaw_rad, rays, noise, cfg.possible),
+                          cand.alternatives))
                       for b, cand in zip(blocks, chosen)]
         t4b = time.perf_counter()
         timings["possible_ms"] = 1e3 * (t4b - t4)
@@ -432,6 +442,30 @@ class VisionPipeline:
             if fitting == [cand.class_name]:
                 out.append(cand)
         return out
+
+    def _unsure(self, candidates: Sequence[fusion.Candidate], infos: Sequence[ClusterInfo]
+                ) -> tuple[list[fusion.Candidate], str]:
+        """The last special case, added here with the possible classes: when no rule returns a
+        block, the block in exactly one box nearest the camera whose points fit two classes or
+        more (in full, or plausibly with a part hidden) is returned, not sure: its possible
+        classes hold every class that fits, so the client looks at it again from nearer (a block
+        vision would otherwise hold back in every round is never left on the table unsaid). Its
+        class is the detector's where that fits, else the first that fits."""
+        for cand in sorted(candidates, key=lambda c: c.vertex_x_m):
+            if cand.link.status not in ("linked", "resolved"):
+                continue
+            info = infos[cand.cluster_index]
+            fitting = []
+            for cls in block_classes.BLOCK_CLASSES:
+                trial = self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
+                                      cand.vertex_x_m)
+                if (trial.sides_ok or trial.plausible) and trial.centre_xy is not None:
+                    fitting.append(trial)
+            if len(fitting) >= 2:
+                named = next((t for t in fitting if t.class_name == cand.class_name), fitting[0])
+                named.alternatives = tuple(t.class_name for t in fitting)
+                return [named], "special_unsure"
+        return [], "none"
 
     def _named_by_geometry(self, candidates: Sequence[fusion.Candidate],
                            infos: Sequence[ClusterInfo]) -> tuple[list[fusion.Candidate], str]:
