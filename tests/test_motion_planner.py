@@ -423,7 +423,7 @@ def test_next_to_the_strip_the_gripper_leans_clear_of_it():
 
 
 def test_a_block_the_gripper_cannot_reach_past_the_strip_is_refused_with_a_reason():
-    with pytest.raises(m.PlanningError, match="gripper would hit the strip"):
+    with pytest.raises(m.PlanningError, match="gripper would hit the strip .* next to the block"):
         plan(0.3, 0.16, 0.0, "X1-Y2-Z1")
 
 
@@ -459,6 +459,48 @@ def test_a_thin_block_near_the_base_axis_is_grasped_leaning_about_the_fingers_wh
     assert tcp_world(path, i)[2] <= top - PARAMS.min_pad_overlap_m + 1e-9
     assert min(forearm_world_y(row[:6]) for row in path.positions) >= \
         world.BACK_WALL_Y_M + PARAMS.wall_clearance_m - 1e-9
+
+
+@pytest.mark.parametrize("name", ["X1-Y4-Z1", "X1-Y2-Z1"])
+@pytest.mark.parametrize("yaw", [0.5, 1.0, 1.5])
+def test_a_thin_block_the_single_leans_cannot_take_is_grasped_leaning_less_than_above_it(name, yaw):
+    """0.18 m from the base axis (the issue's X1-Y4-Z1 at (0.361, 0.468)): at the travel height
+    the folded arm's elbow needs a lean that would lift the pads off the 18.5 mm body at the
+    grasp, and the lean the pads allow brings the elbow too near the wall up there (refused
+    before). Held above the block, the lean turns on the way down to what the pads allow; the
+    arm, less folded at the grasp, keeps off the wall there."""
+    x, y = 0.361, 0.468
+    cls = block_classes.block_class(name)
+    path = plan(x, y, yaw, name)
+    down, i = rows(path, "down_to_block"), rows(path, "down_to_block")[-1]
+    tilt = [math.acos(m.direct_kinematics(path.positions[j, :6])[2, 2]) for j in (down[0], i)]
+    assert tilt[0] > tilt[1] + 0.05 and tilt[1] == pytest.approx(path.grasp_tilt, abs=1e-3)
+    top = world.TABLE_TOP_Z_M + cls.height_m
+    grasp_z = frames.base_to_world(path.desired_tcp[i, :3])[2]   # as planned, the limit itself
+    assert grasp_z <= top - PARAMS.min_pad_overlap_m + 1e-9           # the pads on the body
+    assert tcp_world(path, i)[2] == pytest.approx(grasp_z, abs=1e-4)
+    assert min(forearm_world_y(row[:6]) for row in path.positions) >= \
+        world.BACK_WALL_Y_M + PARAMS.wall_clearance_m - 1e-9
+    # turning near the table neither the gripper nor the held block comes below the table top
+    for row in path.positions:
+        assert gripper_points_world(row[:6], row[6])[:, 2].min() >= world.TABLE_TOP_Z_M
+    half = np.array([cls.length_m, cls.width_m, cls.height_m]) / 2
+    corners = np.array([[sx, sy, sz] for sx in (1, -1) for sy in (1, -1) for sz in (1, -1)]) * half
+    block = np.eye(4)
+    c, s = math.cos(yaw), math.sin(yaw)
+    block[:3, :3] = [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    block[:3, 3] = [x, y, cls.rest_centre_z_m]
+    def world_t_tcp(q):
+        t = frames.WORLD_T_BASE @ m.direct_kinematics(q)
+        t[:3, 3] += t[:3, 2] * gripper.TOOL_LENGTH_M
+        return t
+    in_tool = np.linalg.inv(world_t_tcp(path.positions[rows(path, "close")[0], :6])) @ block
+    for j in rows(path, "up_from_block"):
+        t = world_t_tcp(path.positions[j, :6]) @ in_tool
+        assert (corners @ t[:3, :3].T + t[:3, 3])[:, 2].min() >= world.TABLE_TOP_Z_M - 1e-6
+    # released leaning as it was grasped: upright in its slot
+    r = m.direct_kinematics(path.positions[rows(path, "down_to_slot")[-1], :6])[:3, :3]
+    assert math.acos(r[2, 2]) == pytest.approx(path.grasp_tilt, abs=1e-3)
 
 
 def test_a_start_the_tool_cannot_rise_from_goes_home_in_joint_space_first():

@@ -2,11 +2,12 @@
 //
 // The tool travels pointing down with its flange at STD_HEIGHT (base z = 0.4 m, i.e. 0.4 m below
 // the base: world z 1.35; the TCP 0.13 m lower, world z 1.22) and changes height only above the
-// block and above its slot. Between two places at that height it
-// goes to the nearest of 40 equally spaced points of a circle around the base axis, along the
-// circle in the shorter direction to the circle point nearest the goal, and out to the goal, which
-// keeps the wrist away from the singular region under the base. (STD_HEIGHT is taken as the
-// flange's height: the report's end effector carried no 0.13 m tool.)
+// block and above where it releases it (its class's slot on the strip, or the request's
+// explicit place). Between two places at that height it goes to the nearest of 40 equally
+// spaced points of a circle around the base axis, along the circle in the shorter direction to
+// the circle point nearest the goal, and out to the goal, which keeps the wrist away from the
+// singular region under the base. (STD_HEIGHT is taken as the flange's height: the report's end
+// effector carried no 0.13 m tool.)
 // With the tool vertical the wrist centre lies d4 = 0.133 m off the arm's plane, so a TCP closer
 // than about that to the base axis is out of reach: there the tool leans (at most max_tilt_rad)
 // so that the wrist centre stays near_axis_wrist_radius_m from the axis, and further (wrist radius
@@ -15,15 +16,27 @@
 // same way relative to the block so that the block stands upright in its slot, and the grasp is
 // raised so that the lower pad stays above the table. Where that raise would lift the pads
 // off a thin (Z1) block, each wrist radius is tried again leaning about the fingers' closing
-// line (the pads stay level; the wrist moves at right angles to the fingers). Next to the strip the gripper housing
-// (0.146 m across the fingers' direction, its lower face 0.10 m above the TCP) would reach over
-// the strip below its top: there the tool leans, housing away from the strip, as little as clears
-// it (about flange y, fingers level, by 0.2 or 0.35 rad; else about the strip's edge, base x, by
-// 0.15, 0.3 or 0.45 rad). A start from which the tool cannot rise straight (far from pointing
-// down) first goes to home_q in joint space. The plan (report steps):
+// line (the pads stay level; the wrist moves at right angles to the fingers). Where none of
+// those fits both the pads and the wall (the arm is most folded, its elbow nearest the wall,
+// at the travel height), each is tried once more leaning as it says above the block only: on
+// the lowest lean_turn_m of the way down the tool turns to the largest share of that lean that
+// keeps the pads on the body (the wrist still near_axis_wrist_radius_m out), and back on the
+// way up. Next to the strip the gripper housing (0.146 m across the fingers' direction, its
+// lower face 0.10 m above the TCP) would reach over the strip below its top: there the tool
+// leans, housing away from the strip, as little as clears it (about flange y, fingers level, by
+// 0.2 or 0.35 rad; else about the strip's edge, base x, by 0.15, 0.3 or 0.45 rad). A start
+// from which the tool cannot rise straight (far from pointing down) first goes to home_q in
+// joint space. The plan (report steps):
 //   4 up to STD_HEIGHT above the start; 5-7 around the circle to above the block; 8 open;
 //   9 down to the grasp; 10 close; 11 up; 12-15 around the circle to above the slot; 16 down to
 //   the release; 17 open; 18 up.
+// An explicit place (a free spot on the table, a reject tray) replaces the slot in steps 12-18
+// and nothing else: the release yaw is the place's yaw modulo the footprint's symmetry, the
+// test that keeps a square block's opened fingers off the neighbouring slots is skipped (a
+// place has no neighbours), and every collision check (gripper vs strip and back wall, the
+// forearm's wall clearance) still runs. The release leans the tool as the grasp did, so the
+// block stands upright there too: a place that needs a lean of its own (nearer the base axis
+// than about near_axis_wrist_radius_m) is reached only where the grasp's lean happens to fit.
 // Each Cartesian segment is tracked by the closed-loop differential kinematics at a fine step.
 // Where two segments meet at an angle, the corner is rounded in joint space (corner_blend_m /
 // corner_blend_rad). Each run of arm motion between two gripper steps is then timed
@@ -58,6 +71,9 @@ struct PlannerParams {
                                      // least this far from the base axis by leaning the tool
   double max_tilt_rad = 0.45;        // at most this lean from vertical (rad)
   double min_pad_overlap_m = 0.004;  // the grasp TCP at least this far below the block's top
+  double lean_turn_m = 0.10;         // where the grasp leans less than the tool above the block
+                                     // (a thin block near the axis), the tool turns from one lean
+                                     // to the other on this lowest part of the way down and up (m)
   double gripper_clearance_m = 0.003;  // housing and fingers stay this far off the strip/wall
                                        // (< 0: no collision check of the gripper)
   double wall_clearance_m = 0.065;    // the elbow and wrist 1 stay this far in front of the back
@@ -129,6 +145,14 @@ struct PickPlaceRequest {
   Eigen::Vector3d block_position;    // block centre, base frame (m)
   double block_yaw;                  // angle of the block's local x about base z (rad)
   std::string block_class;           // class name, e.g. "X1-Y2-Z2"
+  // Optional explicit place, instead of the class's slot (members last, with defaults, so that
+  // {q, fingers, position, yaw, class} still means "to the slot"). Like the slot's, the release
+  // holds the block centre release_above_slot_m above place_position (world up = base -z).
+  bool has_place = false;
+  Eigen::Vector3d place_position = Eigen::Vector3d::Zero();  // block centre resting at the
+                                     // place, base frame (m)
+  double place_yaw = 0.0;            // the block's local x there about base z (rad), modulo the
+                                     // class's yawSymmetryRad() (world yaw w: base yaw -w)
 };
 
 // The planned path: N points of 8 joints (6 arm in rad, 2 fingers in m) with strictly increasing
@@ -158,8 +182,9 @@ int nearestCirclePoint(const Eigen::Vector3d& p, const PlannerParams& params);
 int shorterCircleSteps(int a, int b, int n);
 
 // Plans the whole pick-and-place of one block. Throws std::invalid_argument for bad input
-// (non-finite numbers, unknown class) and PlanningError when the block or its slot cannot be
-// reached within the joint limits.
+// (non-finite numbers, a non-finite place_position / place_yaw with has_place, unknown class)
+// and PlanningError when the block or its slot (or place) cannot be reached within the joint
+// limits and clear of the strip and the back wall.
 JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& request,
                            const PlannerParams& params = PlannerParams());
 

@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -300,6 +301,7 @@ PYBIND11_MODULE(ur5_motion, m) {
       .def_readwrite("wall_clearance_m", &ur5::PlannerParams::wall_clearance_m)
       .def_readwrite("gripper_clearance_m", &ur5::PlannerParams::gripper_clearance_m)
       .def_readwrite("min_pad_overlap_m", &ur5::PlannerParams::min_pad_overlap_m)
+      .def_readwrite("lean_turn_m", &ur5::PlannerParams::lean_turn_m)
       .def_readwrite("limit_margin_rad", &ur5::PlannerParams::limit_margin_rad)
       .def_readwrite("max_joint_speed", &ur5::PlannerParams::max_joint_speed)
       .def_readwrite("max_joint_accel", &ur5::PlannerParams::max_joint_accel)
@@ -374,20 +376,43 @@ PYBIND11_MODULE(ur5_motion, m) {
       [](const Eigen::VectorXd& q_start, const Eigen::VectorXd& fingers_start,
          const Eigen::VectorXd& block_position_base, double block_yaw_base,
          const std::string& block_class, const ur5::Ur5Model& model,
-         const ur5::PlannerParams& params) {
+         const ur5::PlannerParams& params,
+         const std::optional<Eigen::VectorXd>& place_position_base,
+         const std::optional<double>& place_yaw_base) {
         if (fingers_start.size() != 2) {
           throw std::invalid_argument("expected 2 finger positions (m)");
         }
         ur5::PickPlaceRequest req{toJointVector(q_start), fingers_start,
                                   toPoint(block_position_base), block_yaw_base, block_class};
+        if (place_position_base.has_value() != place_yaw_base.has_value()) {
+          throw std::invalid_argument(
+              "place_position_base and place_yaw_base go together: give both (release at that "
+              "place) or neither (release in the class's slot)");
+        }
+        if (place_position_base) {
+          if (place_position_base->size() != 3) {
+            std::ostringstream msg;
+            msg << "place_position_base: expected a 3-vector (m), got "
+                << place_position_base->size() << " elements";
+            throw std::invalid_argument(msg.str());
+          }
+          // finiteness is checked (naming the field) by the planner
+          req.has_place = true;
+          req.place_position = *place_position_base;
+          req.place_yaw = *place_yaw_base;
+        }
         py::gil_scoped_release release;
         return ur5::planPickAndPlace(model, req, params);
       },
       py::arg("q_start"), py::arg("fingers_start"), py::arg("block_position_base"),
       py::arg("block_yaw_base"), py::arg("block_class"),
       py::arg("model") = ur5::Ur5Model::course(), py::arg("params") = ur5::PlannerParams(),
-      "Plan the pick-and-place of one block (base frame). Raises ValueError for bad input and "
-      "PlanningError when the block or its slot is unreachable.");
+      py::arg("place_position_base") = py::none(), py::arg("place_yaw_base") = py::none(),
+      "Plan the pick-and-place of one block (base frame). The block is released in its class's "
+      "slot, or with place_position_base (block centre resting there, m) and place_yaw_base (its "
+      "yaw about base z, rad, modulo the footprint's symmetry) at that place instead (both or "
+      "neither). Raises ValueError for bad input and PlanningError when the block or where it "
+      "goes is unreachable.");
 
   m.def("world_T_base", &ur5::worldTBase, "4x4 transform world <- base.");
   m.def("base_T_world", &ur5::baseTWorld, "4x4 transform base <- world.");

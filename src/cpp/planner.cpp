@@ -85,12 +85,22 @@ struct FinePath {
   }
 };
 
-// A TCP orientation of the plan: the tool pointing down with flange x at `yaw` about base z,
-// then leaned by `tilt` (rad) about the horizontal base axis `axis` (only near the base axis,
-// where a vertical tool cannot reach).
 // How the tool leans near the base axis (see Planner::lean and Planner::leanLevel).
 enum class LeanMode { kRadial, kLevelFingers };
 
+// One way of leaning tried near the base axis: the mode and the distance (m) from the axis the
+// wrist centre is to keep above the block. With less_lean_at_grasp that lean is the tool's
+// above the block only: lower down it leans less, as much as keeps the pads on the block, at
+// the grasp (Planner::pickAndPlace).
+struct LeanChoice {
+  LeanMode mode;
+  double wrist_r;
+  bool less_lean_at_grasp = false;
+};
+
+// A TCP orientation of the plan: the tool pointing down with flange x at `yaw` about base z,
+// then leaned by `tilt` (rad) about the horizontal base axis `axis` (only near the base axis,
+// where a vertical tool cannot reach).
 struct Orient {
   double yaw = 0.0;
   double tilt = 0.0;
@@ -198,12 +208,16 @@ class Planner {
     const double grasp_z = std::min(req_.block_position.z(),
                                     table_top_base.z() - params_.grasp_min_above_table_m);
     const Eigen::Vector3d grasp(req_.block_position.x(), req_.block_position.y(), grasp_z);
-    const Eigen::Vector3d slot_world = cls_.slotPositionWorld();
+    // Where the block is set down (its centre resting there, world frame): the class's slot, or
+    // the request's place. The release holds it release_above_slot_m higher (world +z; base z
+    // points down, so the offset is added in world terms for either).
+    const Eigen::Vector3d place_world =
+        req_.has_place ? baseToWorld(req_.place_position) : cls_.slotPositionWorld();
     const Eigen::Vector3d release = worldToBase(
-        slot_world + Eigen::Vector3d(0, 0, params_.release_above_slot_m));
+        place_world + Eigen::Vector3d(0, 0, params_.release_above_slot_m));
     const double z_travel = tcpTravelZ(params_);
     const Eigen::Vector3d brick_std(grasp.x(), grasp.y(), z_travel);
-    const Eigen::Vector3d slot_std(release.x(), release.y(), z_travel);
+    const Eigen::Vector3d release_std(release.x(), release.y(), z_travel);
     const Eigen::Vector3d start_std(start.position.x(), start.position.y(), z_travel);
     const double yaw0 = yawOf(start.orientation);
     const double open = fingerPositionOpen(cls_.widthM());
@@ -236,8 +250,8 @@ class Planner {
     }
     // 5-18. Near the base axis the tool leans; if the elbow or wrist 1 would come too close to
     // the back wall anywhere on the way, the plan is made again with more lean.
-    const size_t mark = path_.q.size();
-    const FinePath before = path_;  // corner blends may change the last samples before mark
+    Waypoints w{start_std, start_o, brick_std, grasp, release_std, release, open, closed,
+                path_.q.size(), path_};
     std::vector<double> radii{params_.near_axis_wrist_radius_m};
     const double r_block = grasp.head<2>().norm();
     for (double extra : {0.20, 0.23, 0.26}) {
@@ -246,40 +260,83 @@ class Planner {
     // Each radius is tried with the tool leaning towards the axis (the wrist straight out) and,
     // where that fails, leaning about the fingers' closing line (the fingers stay level, so the
     // lower pad does not dip towards the table and a thin block stays between the pads).
-    const int per_mode = static_cast<int>(radii.size()) * kStripLevels;
-    const int n_attempts = (r_block < radii.back() ? 2 : 1) * per_mode;
-    std::string reason;  // why the last attempt without a strip lean failed: the one to report
+    std::vector<LeanChoice> leans;
+    for (double r : radii) leans.push_back({LeanMode::kRadial, r});
+    if (r_block < radii.back()) {
+      for (double r : radii) leans.push_back({LeanMode::kLevelFingers, r});
+    }
+    std::string reason;
+    if (tryLeans(w, leans, reason)) return output();
+    // Where all of those fail near the axis, mostly for a thin (Z1) block: the lean that keeps
+    // the folded arm's elbow off the back wall at the travel height dips the lower pad so far
+    // that the TCP must rise above the body's top less min_pad_overlap_m, and the smaller lean
+    // that keeps the pads on the body brings the elbow too near the wall up there. The arm is
+    // less folded at the grasp, 0.34 m lower, where the smaller lean may keep it clear: each
+    // lean again, held above the block and turned to as much as keeps the pads on the body
+    // on the lowest lean_turn_m of the way down (and back on the way up). Tried only after every
+    // attempt above, so that what they plan is planned exactly as before, as fast.
+    if (r_block < radii.back()) {
+      std::vector<LeanChoice> less = leans;
+      for (LeanChoice& c : less) c.less_lean_at_grasp = true;
+      std::string ignored;  // the attempts above failed first: theirs is the reason reported
+      if (tryLeans(w, less, ignored)) return output();
+    }
+    throw PlanningError(reason);
+  }
+
+ private:
+  // What steps 5-18 go through, fixed for every attempt: the start at the travel height (and
+  // its orientation), above the block, the grasp, above the release and the release (base
+  // frame, m), the fingers open / closed (m), and the path before step 5 (its sample count).
+  struct Waypoints {
+    Eigen::Vector3d start_std;
+    Orient start_o;
+    Eigen::Vector3d brick_std, grasp, release_std, release;
+    double open, closed;
+    size_t mark;
+    FinePath before;  // corner blends may change the last samples before mark
+  };
+
+  // Plans steps 5-18 with each lean of `leans` in turn, each with every strip lean, until one
+  // reaches everything and keeps the gripper and the forearm clear: true then, with the plan in
+  // path_. Else false, and `reason` says why the last attempt without a strip lean failed (the
+  // one to report).
+  bool tryLeans(const Waypoints& w, const std::vector<LeanChoice>& leans, std::string& reason) {
+    const int n_attempts = static_cast<int>(leans.size()) * kStripLevels;
+    reason.clear();
     // The polar route is tried first where it applies; if no attempt succeeds with it, all are
     // made again on the report's circle route, whose failure is the one reported.
     allow_polar_ = params_.polar_route;
     polar_used_ = false;
     for (int attempt = 0; attempt < n_attempts; ++attempt) {
-      const LeanMode mode = attempt < per_mode ? LeanMode::kRadial : LeanMode::kLevelFingers;
-      const double wrist_r = radii[(attempt % per_mode) / kStripLevels];
+      const LeanChoice& choice = leans[attempt / kStripLevels];
       const int strip_level = attempt % kStripLevels;
-      path_ = before;
+      path_ = w.before;
       std::string failure;
+      bool made = true;  // false: the attempt would repeat one made before (nothing to learn)
       bool strip_may_help = true;
       try {
-        pickAndPlace(start_std, start_o, brick_std, grasp, slot_std, release, open, closed,
-                     wrist_r, strip_level, mode);
-        blendCorners(1);
-        const bool gripper_ok = gripperClear(mark);
-        if (gripper_ok && wallClear(mark)) {
-          reason.clear();
-          break;
+        made = pickAndPlace(w, choice, strip_level);
+        if (made) {
+          blendCorners(1);
+          const size_t hit = gripperHit(w.mark);
+          const bool gripper_ok = hit == kNoHit;
+          if (gripper_ok && wallClear(w.mark)) return true;
+          strip_may_help = !gripper_ok;
+          failure = gripper_ok ? wallMessage()
+                               : "unreachable: the gripper would hit the strip or the back wall "
+                                 "next to " + std::string(hitNearRelease(hit) ? releaseName()
+                                                                              : "the block");
         }
-        strip_may_help = !gripper_ok;
-        failure = gripper_ok ? wallMessage()
-                             : "unreachable: the gripper would hit the strip or the back wall "
-                               "next to the block";
       } catch (const PlanningError& e) {
         failure = e.what();
         strip_may_help = strip_level > 0;  // a strip lean cannot mend what fails without one
       }
-      if (strip_level == 0 || reason.empty()) reason = failure;
-      if (!strip_may_help) {  // on to the next wrist radius
-        attempt = (attempt / kStripLevels) * kStripLevels + kStripLevels - 1;
+      if (made) {
+        if (strip_level == 0 || reason.empty()) reason = failure;
+        if (!strip_may_help) {  // on to the next wrist radius
+          attempt = (attempt / kStripLevels) * kStripLevels + kStripLevels - 1;
+        }
       }
       if (attempt + 1 == n_attempts && allow_polar_ && polar_used_) {
         allow_polar_ = false;
@@ -287,44 +344,97 @@ class Planner {
         attempt = -1;
       }
     }
-    if (!reason.empty()) throw PlanningError(reason);
-    return output();
+    if (reason.empty()) reason = "unreachable: no lean of the tool reaches the block";
+    return false;
   }
 
- private:
-  // Steps 5-18 with the tool leaning (near the base axis) so that the wrist centre stays
-  // wrist_r from the axis.
-  void pickAndPlace(const Eigen::Vector3d& start_std, const Orient& start_o,
-                    const Eigen::Vector3d& brick_std, const Eigen::Vector3d& grasp,
-                    const Eigen::Vector3d& slot_std, const Eigen::Vector3d& release, double open,
-                    double closed, double wrist_r, int strip_level, LeanMode mode) {
-    // 5-7: around the circle to above the block, turning to the grasp yaw.
-    const Orient grasp_o = transfer(start_std, start_o, brick_std, req_.block_yaw,
-                                    Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
-                                    "the block", [&](double yaw) {
-                                      Orient o = mode == LeanMode::kRadial
-                                                     ? lean(brick_std, wrist_r)
-                                                     : leanLevel(brick_std, wrist_r, yaw);
-                                      o.yaw = yaw;
-                                      return withStripLean(o, strip_level);
-                                    },
-                                    cls_.graspSymmetryRad(),
-                                    [&](double yaw) { return housingOverStrip(yaw); });
-    const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
+  // Steps 5-18 with the tool leaning (near the base axis) as `choice` says, and the strip lean
+  // strip_level (withStripLean). False (the path unchanged) where a less_lean_at_grasp choice
+  // would lean at the grasp as much as above it: the same plan as without it.
+  bool pickAndPlace(const Waypoints& w, const LeanChoice& choice, int strip_level) {
+    const Eigen::Vector3d& brick_std = w.brick_std;
+    const Eigen::Vector3d& grasp = w.grasp;
+    const Eigen::Vector3d& release_std = w.release_std;
+    const double open = w.open;
+    // The orientation at grasp yaw `yaw` with the near-axis lean's tilt scaled by `scale`.
+    auto leaned = [&](double yaw, double scale) {
+      Orient o = choice.mode == LeanMode::kRadial ? lean(brick_std, choice.wrist_r)
+                                                  : leanLevel(brick_std, choice.wrist_r, yaw);
+      o.yaw = yaw;
+      o.tilt *= scale;
+      return withStripLean(o, strip_level);
+    };
+    auto grasp_orient = [&](double yaw) { return leaned(yaw, 1.0); };
     // The pads (centred on the TCP) must still close on the body: TCP below the block's top.
     const double top_base_z = req_.block_position.z() - cls_.heightM() / 2;  // base z points down
-    if (g.z() < top_base_z + params_.min_pad_overlap_m) {
+    auto pads_on_block = [&](const Orient& o) {
+      return std::min(grasp.z(), graspZLimit(o, open)) >= top_base_z + params_.min_pad_overlap_m;
+    };
+    if (choice.less_lean_at_grasp) {
+      // Where the pads stay on the block at the lean above it, whichever grasp yaw (the block's
+      // modulo its grasp symmetry) the transfer chooses, leaning less would plan what the same
+      // choice without it did.
+      const double sym = cls_.graspSymmetryRad();
+      bool all_fit = true;
+      for (int k = 0; k * sym < 2.0 * M_PI - 1e-9 && all_fit; ++k) {
+        all_fit = pads_on_block(grasp_orient(req_.block_yaw + k * sym));
+      }
+      if (all_fit) return false;
+    }
+    // 5-7: around the circle to above the block, turning to the grasp yaw.
+    const Orient above_o = transfer(w.start_std, w.start_o, brick_std, req_.block_yaw,
+                                    Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
+                                    "the block", grasp_orient, cls_.graspSymmetryRad(),
+                                    [&](double yaw) { return housingOverStrip(yaw); });
+    Orient grasp_o = above_o;
+    if (choice.less_lean_at_grasp && !pads_on_block(above_o)) {
+      // The folded arm above the block needs the lean for the wall; lower down its elbow stands
+      // further from the wall, and the grasp leans only as much as keeps the pads on the body
+      // (the largest such share of the lean, to 1 %), but keeps the wrist centre
+      // near_axis_wrist_radius_m from the axis.
+      double lo = 0.0, hi = 1.0;
+      for (int i = 0; i < 7; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (pads_on_block(leaned(above_o.yaw, mid)) ? lo : hi) = mid;
+      }
+      grasp_o = leaned(above_o.yaw, lo);
+      const Eigen::Vector3d wrist =
+          grasp - wristToTcpM() * (grasp_o.quat() * Eigen::Vector3d::UnitZ());
+      if (!pads_on_block(grasp_o) ||
+          wrist.head<2>().norm() < params_.near_axis_wrist_radius_m - 1e-9) {
+        throw PlanningError("unreachable: leaning this far, the pads would pass above the block");
+      }
+    }
+    const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
+    if (!pads_on_block(grasp_o)) {
       throw PlanningError("unreachable: leaning this far, the pads would pass above the block");
     }
     gripper(open, Segment::kOpen);                                                  // 8
-    line(brick_std, g, grasp_o, Segment::kDownToBlock, "down to the block");        // 9
-    gripper(closed, Segment::kClose);                                               // 10
-    line(g, brick_std, grasp_o, Segment::kUpFromBlock, "up from the block");        // 11
-    // 12-15: around the circle to above the slot; the slot yaw is a world yaw (base: minus). The
-    // block keeps the tilt it was grasped with: lean the tool alike so that it stands upright.
-    const Orient release_o = transfer(brick_std, grasp_o, slot_std, -kSlotYawRad,
+    if (choice.less_lean_at_grasp) {
+      lineTurning(brick_std, g, above_o, grasp_o, Segment::kDownToBlock, "down to the block");
+    } else {
+      line(brick_std, g, grasp_o, Segment::kDownToBlock, "down to the block");      // 9
+    }
+    gripper(w.closed, Segment::kClose);                                             // 10
+    if (choice.less_lean_at_grasp) {
+      lineTurning(g, brick_std, grasp_o, above_o, Segment::kUpFromBlock, "up from the block");
+    } else {
+      line(g, brick_std, grasp_o, Segment::kUpFromBlock, "up from the block");      // 11
+    }
+    // 12-15: around the circle to above the slot (or the place); the slot yaw is a world yaw
+    // (base: minus), the place's a base yaw already. The block keeps the tilt it was grasped
+    // with: lean the tool alike so that it stands upright (at a place too: a lean of the place's
+    // own would tip the block).
+    const double release_yaw_target = req_.has_place ? req_.place_yaw : -kSlotYawRad;
+    // Only the slot has neighbours for a square block's opened fingers to push.
+    std::function<bool(double)> avoid_at_release = nullptr;
+    if (!req_.has_place) {
+      avoid_at_release = [&](double yaw) { return fingersReachNeighbourSlots(yaw, open); };
+    }
+    const std::string where = releaseName();
+    const Orient release_o = transfer(brick_std, above_o, release_std, release_yaw_target,
                                       Segment::kToCircle2, Segment::kCircle2, Segment::kToSlot,
-                                      "the slot", [&](double yaw) {
+                                      where, [&](double yaw) {
                                         Orient o;
                                         o.yaw = yaw;
                                         o.tilt = grasp_o.tilt;
@@ -333,19 +443,20 @@ class Planner {
                                                  grasp_o.axis;
                                         return o;
                                       },
-                                      cls_.yawSymmetryRad(),
-                                      [&](double yaw) { return fingersReachNeighbourSlots(yaw, open); });
+                                      cls_.yawSymmetryRad(), avoid_at_release);
     // The block centre, held where it was at the grasp relative to the tool, goes to the slot
-    // centre + release_above_slot_m (`release` is the TCP there for a TCP grasping the centre).
+    // (place) centre + release_above_slot_m (`release` is the TCP there for a TCP grasping the
+    // centre).
     const Eigen::Vector3d centre_offset = req_.block_position - g;  // block centre - TCP, base
     const Eigen::Vector3d held = release_o.quat() * (grasp_o.quat().conjugate() * centre_offset);
-    const Eigen::Vector3d rel = release - held;
-    line(slot_std, rel, release_o, Segment::kDownToSlot, "down to the slot");       // 16
+    const Eigen::Vector3d rel = w.release - held;
+    line(release_std, rel, release_o, Segment::kDownToSlot, "down to " + where);    // 16
     gripper(open, Segment::kRelease);                                               // 17
-    line(rel, slot_std, release_o, Segment::kUpFromSlot, "up from the slot");       // 18
+    line(rel, release_std, release_o, Segment::kUpFromSlot, "up from " + where);    // 18
     out_.grasp_yaw = grasp_o.yaw;
     out_.release_yaw = release_o.yaw;
     out_.grasp_tilt = grasp_o.tilt;
+    return true;
   }
 
   const Ur5Model& model_;
@@ -362,6 +473,9 @@ class Planner {
 
   const Vector6d& q() const { return path_.q.back(); }
   const Eigen::Vector2d& fingers() const { return path_.fingers.back(); }
+
+  // Where the block is released, for messages.
+  std::string releaseName() const { return req_.has_place ? "the place" : "the slot"; }
 
   // Strip leans, tried in this order until the gripper clears the strip: none; about flange y
   // (the fingers stay level) by 0.2 and 0.35 rad; about base -x (the strip's edge) by 0.15, 0.3
@@ -392,11 +506,12 @@ class Planner {
     return o;
   }
 
-  // True when, at every sample from `from` on, the gripper housing and the finger plates stay
-  // gripper_clearance_m off the strip and the back wall.
-  bool gripperClear(size_t from) const {
+  // The first sample from `from` on where the gripper housing or a finger plate comes within
+  // gripper_clearance_m of the strip or the back wall; kNoHit where none does.
+  static constexpr size_t kNoHit = std::numeric_limits<size_t>::max();
+  size_t gripperHit(size_t from) const {
     const double m = params_.gripper_clearance_m;
-    if (m < 0.0) return true;  // check switched off
+    if (m < 0.0) return kNoHit;  // check switched off
     const double hx = kHousingSizeXM / 2, hy = kHousingSizeYM / 2, hz = kHousingHeightM;
     const double z_pad = params_.clik.tool_length_m + kPadHeightM / 2;
     for (size_t k = from; k < path_.q.size(); ++k) {
@@ -412,10 +527,17 @@ class Planner {
         const bool in_strip = w.x() > kStripXMinM - m && w.x() < kStripXMaxM + m &&
                               w.y() > kStripYMinM - m && w.y() < kStripYMaxM + m &&
                               w.z() < kStripTopZM + m;
-        if (in_strip || w.y() < kBackWallYM + m) return false;
+        if (in_strip || w.y() < kBackWallYM + m) return k;
       }
     }
-    return true;
+    return kNoHit;
+  }
+
+  // True when sample k lies on the way down to, at or up from the release (the slot or the
+  // place): a gripper collision there is reported next to it, any other next to the block
+  // (travelling at STD_HEIGHT the gripper is far above the strip).
+  bool hitNearRelease(size_t k) const {
+    return path_.segment[k] >= static_cast<int>(Segment::kDownToSlot);
   }
 
   // True when, released at TCP yaw `yaw` (base frame), the fingers opened to `open` would lie
@@ -562,6 +684,33 @@ class Planner {
     std::vector<Pose> d{path_.desired.back()};
     std::vector<int> labels{static_cast<int>(seg)};
     appendLine(d, labels, seg, a, b, o, o, params_);
+    trackAndAppend(d, labels, what);
+  }
+
+  // A straight vertical TCP line from a to b (base frame; base z points down) whose
+  // orientation is oa's or ob's, whichever belongs to the upper end, except on the lowest
+  // lean_turn_m, where it turns (slerp) to the lower end's: the way down to and up from a grasp
+  // that leans less than the tool above it. The turn is about the TCP; a point of the gripper
+  // or the held block rho from it dips at most rho * (turned angle) / lean_turn_m per metre the
+  // TCP rises, less than the metre for the pads and a block (rho < 0.07 m) turned by at most
+  // max_tilt_rad over 0.1 m, so nothing comes lower than it is at the grasp.
+  void lineTurning(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Orient& oa,
+                   const Orient& ob, Segment seg, const std::string& what) {
+    const bool down = b.z() > a.z();
+    const Eigen::Quaterniond q_high = (down ? oa : ob).quat(), q_low = (down ? ob : oa).quat();
+    const double len = (b - a).norm();
+    const double band =
+        std::clamp(params_.lean_turn_m, params_.fine_step_m, std::max(len, params_.fine_step_m));
+    // samples at most fine_step_rad apart in the turn, fine_step_m along the line
+    const int n = boundedCount(len, angleBetween(q_high, q_low) * len / band, params_);
+    std::vector<Pose> d{path_.desired.back()};
+    std::vector<int> labels{static_cast<int>(seg)};
+    for (int i = 1; i <= n; ++i) {
+      const double s = static_cast<double>(i) / n;
+      const double above_low = (down ? 1.0 - s : s) * len;  // m above the lower end
+      d.push_back({a + s * (b - a), slerp(q_low, q_high, std::min(1.0, above_low / band))});
+      labels.push_back(static_cast<int>(seg));
+    }
     trackAndAppend(d, labels, what);
   }
 
@@ -941,6 +1090,12 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
   checkFinite(request.fingers_start, "the start finger positions");
   checkFinite(request.block_position, "the block position");
   if (!std::isfinite(request.block_yaw)) throw std::invalid_argument("the block yaw must be finite");
+  if (request.has_place) {
+    checkFinite(request.place_position, "place_position (the block centre at the place)");
+    if (!std::isfinite(request.place_yaw)) {
+      throw std::invalid_argument("place_yaw (the block's yaw at the place) must be finite");
+    }
+  }
   Vector6d lo = model.q_min.array() - 1e-3, hi = model.q_max.array() + 1e-3;
   if ((request.q_start.array() < lo.array()).any() || (request.q_start.array() > hi.array()).any()) {
     std::ostringstream msg;

@@ -1,4 +1,5 @@
-"""Calling the C++ planner with a world-frame block, and measuring a planned path.
+"""Calling the C++ planner with a world-frame block (and optionally a world-frame place to set it
+down instead of its slot), and measuring a planned path.
 
 A path is the C++ `ur5_motion.JointPath`: joint_names (6 arm + 2 fingers), positions (N x 8:
 rad x 6, m x 2), times (N, s) and, for evaluation, desired_tcp (N x 7, base frame: position m,
@@ -14,22 +15,56 @@ from ur5_block_sorter import frames, ur5_motion
 from ur5_block_sorter.motion.request import BlockTarget, block_target_from_world
 
 
+@dataclass(frozen=True)
+class PlaceTarget:
+    """Where to set a block down instead of its slot, in the base frame: the block centre
+    resting there (m) and its yaw about base z (rad; the planner takes it modulo the class's
+    footprint symmetry)."""
+
+    position_base: np.ndarray
+    yaw_base: float
+
+
+def place_target_from_world(place_world) -> PlaceTarget:
+    """(x, y, z, yaw) in the world frame (block centre resting at the place, m; yaw of its local
+    x, the long side, about world z, rad) -> a PlaceTarget. Base z points down, so a world yaw w
+    is the base yaw -w (as block_target_from_world converts the block's). Raises ValueError
+    naming `place_world` for a wrong shape or a NaN / infinite number."""
+    p = np.asarray(place_world, dtype=float).reshape(-1)
+    if p.shape != (4,):
+        raise ValueError(f"place_world must be (x, y, z, yaw) in the world frame (m, rad), got "
+                         f"{p.size} numbers")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"place_world must be finite, got {p.tolist()}")
+    return PlaceTarget(frames.world_to_base(p[:3]), -float(p[3]))
+
+
 def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_name: str,
-                        model=None, params=None):
+                        model=None, params=None, place_world=None):
     """Validate the world pose, convert it to the base frame and plan.
+
+    place_world: None to release the block in its class's slot, or (x, y, z, yaw) in the world
+    frame: the block centre resting at the place (m) and its yaw about world z (rad), e.g. a
+    free spot on the table or a reject tray. Only finiteness is checked here; the planner
+    refuses a place it cannot reach.
 
     Raises ValueError for a bad request, ur5_motion.PlanningError for an unreachable one."""
     target: BlockTarget = block_target_from_world(position_world, quaternion_xyzw, class_name)
-    return plan_for_target(q_arm, fingers, target, model, params)
+    place = None if place_world is None else place_target_from_world(place_world)
+    return plan_for_target(q_arm, fingers, target, model, params, place)
 
 
-def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None):
-    """Plan for an already converted BlockTarget (base frame)."""
+def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None,
+                    place: PlaceTarget | None = None):
+    """Plan for an already converted BlockTarget (base frame), released in its slot or, with
+    `place`, there (base frame)."""
     model = model or ur5_motion.Ur5Model.course()
     params = params or ur5_motion.PlannerParams()
+    place_position = None if place is None else np.asarray(place.position_base, dtype=float)
+    place_yaw = None if place is None else float(place.yaw_base)
     return ur5_motion.plan_pick_and_place(
         np.asarray(q_arm, dtype=float), np.asarray(fingers, dtype=float), target.position_base,
-        target.yaw_base, target.class_name, model, params)
+        target.yaw_base, target.class_name, model, params, place_position, place_yaw)
 
 
 @dataclass(frozen=True)
