@@ -213,3 +213,55 @@ def test_a_bad_start_fails_with_what_is_wrong_and_the_node_keeps_serving(rospy_n
         request_from(rospy_node, start)
     assert movement.running()
     assert len(request_from(rospy_node, list(world.HOME_Q_RAD) + [0.01, 0.01]).path.points) > 50
+
+
+def request_to(rospy_node, place_xyz, place_yaw, block_id="X1-Y2-Z2", block_xy=(0.7, 0.5), start=(),
+               place_quat=None):
+    from geometry_msgs.msg import Pose
+    from ur5_block_sorter.srv import MovementHandlerTo
+
+    cls = block_classes.block_class(block_id)
+    pose, place = Pose(), Pose()
+    pose.position.x, pose.position.y, pose.position.z = block_xy[0], block_xy[1], cls.rest_centre_z_m
+    pose.orientation.w = 1.0
+    place.position.x, place.position.y, place.position.z = place_xyz
+    (place.orientation.x, place.orientation.y, place.orientation.z,
+     place.orientation.w) = place_quat or frames.yaw_to_quaternion(place_yaw)
+    return rospy_node.ServiceProxy("/movement_handler_to", MovementHandlerTo)(
+        pose=pose, block_id=block_id, place=place, start_positions=list(start))
+
+
+@pytest.mark.parametrize("place", [(0.13, 0.59), world.REJECT_SPOTS_XY_M[0]])
+def test_movement_handler_to_sets_the_block_down_at_the_place(rospy_node, movement, place):
+    movement.wait_for_service("/movement_handler_to")
+    z = block_classes.block_class("X1-Y2-Z2").rest_centre_z_m
+    path = request_to(rospy_node, (place[0], place[1], z), 0.7).path
+    q = np.array([p.positions for p in path.points])
+    assert q[0] == pytest.approx(list(world.HOME_Q_RAD) + [0.01, 0.01])
+    # the fingers open last where the block is released: the TCP is over the place then
+    opening = int(np.flatnonzero(np.diff(q[:, 6]) > 0)[-1])
+    tcp = frames.base_to_world(ur5_motion.tool_pose(q[opening, :6])[0])
+    assert math.hypot(tcp[0] - place[0], tcp[1] - place[1]) < 0.003
+    slot = block_classes.block_class("X1-Y2-Z2").slot_position_m()
+    assert math.hypot(tcp[0] - slot[0], tcp[1] - slot[1]) > 0.2
+
+
+@pytest.mark.parametrize("xyz, quat, message", [
+    ((1.5, 0.5, 0.889), None, "neither over the table"),
+    ((0.2, 0.5, 1.2), None, "place.position.z = 1.2 m is out of range"),
+    ((math.nan, 0.5, 0.889), None, "finite"),
+    ((0.2, 0.5, 0.889), (0.3, 0.0, 0.0, 0.954), "tilts the block"),
+    ((0.2, 0.5, 0.889), (0.0, 0.0, 0.0, 0.0), "unit quaternion"),
+])
+def test_a_bad_place_fails_with_what_is_wrong_and_the_node_keeps_serving(rospy_node, movement, xyz, quat,
+                                                                       message):
+    movement.wait_for_service("/movement_handler_to")
+    with pytest.raises(rospy_node.ServiceException, match=message):
+        request_to(rospy_node, xyz, 0.0, place_quat=quat)
+    assert movement.running()
+
+
+def test_an_unreachable_place_is_refused_saying_so(rospy_node, movement):
+    movement.wait_for_service("/movement_handler_to")
+    with pytest.raises(rospy_node.ServiceException, match="unreachable"):
+        request_to(rospy_node, (world.BASE_AXIS_XY_M[0], world.BASE_AXIS_XY_M[1], 0.889), 0.0)
