@@ -47,7 +47,8 @@ def test_a_z1_block_is_never_returned_as_z2_nor_the_reverse(true_name, said, noi
     block = SynthBlock(true_name, 0.45, 0.45, -0.8)
     result = _run([block], noise_m, seed=7, overrides={0: (said, 0.95)})
     assert said not in [b.class_name for b in result.blocks]
-    assert [b.class_name for b in result.blocks] in ([], [true_name])
+    for got in result.blocks:   # the cloud's own name, or one it is not sure of (looked at again)
+        assert got.class_name == true_name or (len(got.possible_classes) > 1 and true_name in got.possible_classes)
 
 
 def _two_blocks():

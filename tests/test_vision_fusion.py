@@ -262,11 +262,15 @@ def test_fit_names_a_misclassified_block_when_only_one_class_fits_its_points():
 
 def test_fit_does_not_name_a_block_whose_footprint_several_classes_share():
     # An X1-Y2-Z2 called X1-Y4-Z2, the top's shape left out: X1-Y2-Z2, its CHAMFER and its
-    # TWINFILLET all fit its points, so the cloud cannot name it.
+    # TWINFILLET all fit its points, so the cloud cannot name it: it is returned, not sure, with
+    # all three possible (the client looks at it again), never as a class it is sure of.
     lone = [SynthBlock("X1-Y2-Z2", 0.45, 0.50, 0.2)]
     frame = render(lone, noise_sigma_m=0.002, rng=np.random.default_rng(6))
     result = _run(frame, OracleDetector(lone, W, H, overrides={0: ("X1-Y4-Z2", 0.9)}), top_shape_check=False)
-    assert result.blocks == [] and result.rule == "none" and not result.finished
+    assert result.rule == "special_unsure" and not result.finished
+    (got,) = result.blocks
+    assert {"X1-Y2-Z2", "X1-Y2-Z2-CHAMFER", "X1-Y2-Z2-TWINFILLET"} <= set(got.possible_classes)
+    assert "X1-Y4-Z2" not in got.possible_classes
 
 
 @pytest.mark.parametrize("true_name, called, yaw", [
