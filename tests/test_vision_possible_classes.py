@@ -112,3 +112,14 @@ def test_a_block_no_rule_returns_whose_points_fit_several_classes_is_returned_no
     assert returned.class_name == "X1-Y1-Z2"
     assert returned.possible_classes[0] == "X1-Y1-Z2"
     assert {"X1-Y2-Z2-CHAMFER", "X1-Y3-Z2-FILLET"} <= set(returned.possible_classes)
+
+
+def test_a_block_the_detector_misses_is_named_by_its_cloud_when_nothing_else_is_returned():
+    block = synthetic.SynthBlock("X1-Y2-Z2", LOOK_XY[0], LOOK_XY[1], sight_rad(LOOK_XY) + math.pi / 4)
+    frame = synthetic.render([block], noise_sigma_m=0.002, rng=np.random.default_rng(7))
+    no_boxes = synthetic.OracleDetector([], 1280, 720)
+    result = VisionPipeline(no_boxes).process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    assert result.rule == "special_no_box"
+    (returned,) = result.blocks
+    assert returned.class_name == "X1-Y2-Z2" and returned.possible_classes[0] == "X1-Y2-Z2"
+    assert math.hypot(returned.position_m[0] - block.x_m, returned.position_m[1] - block.y_m) < 0.003

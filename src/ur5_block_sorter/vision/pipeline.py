@@ -445,14 +445,18 @@ class VisionPipeline:
 
     def _unsure(self, candidates: Sequence[fusion.Candidate], infos: Sequence[ClusterInfo]
                 ) -> tuple[list[fusion.Candidate], str]:
-        """The last special case, added here with the possible classes: when no rule returns a
-        block, the block in exactly one box nearest the camera whose points fit two classes or
-        more (in full, or plausibly with a part hidden) is returned, not sure: its possible
-        classes hold every class that fits, so the client looks at it again from nearer (a block
-        vision would otherwise hold back in every round is never left on the table unsaid). Its
-        class is the detector's where that fits, else the first that fits."""
+        """The last special cases, added here with the possible classes, when no rule returns a
+        block, nearest the camera first: a block in exactly one box whose points fit two
+        classes or more (in full, or plausibly with a part hidden) is returned, not sure
+        ("special_unsure": its possible classes hold every class that fits, so the client looks
+        at it again from nearer), named by the detector's class where that fits, else by the
+        first that fits; a cluster in no box at all (the detector saw too little of it) whose
+        points fit one class or more is returned named by the first ("special_no_box"), with
+        the others possible. A block vision would otherwise hold back in every round is then
+        not left on the table unsaid."""
         for cand in sorted(candidates, key=lambda c: c.vertex_x_m):
-            if cand.link.status not in ("linked", "resolved"):
+            boxed = cand.link.status in ("linked", "resolved")
+            if not boxed and cand.link.status != "no_box":
                 continue
             info = infos[cand.cluster_index]
             fitting = []
@@ -461,10 +465,10 @@ class VisionPipeline:
                                       cand.vertex_x_m)
                 if (trial.sides_ok or trial.plausible) and trial.centre_xy is not None:
                     fitting.append(trial)
-            if len(fitting) >= 2:
+            if len(fitting) >= (2 if boxed else 1):
                 named = next((t for t in fitting if t.class_name == cand.class_name), fitting[0])
                 named.alternatives = tuple(t.class_name for t in fitting)
-                return [named], "special_unsure"
+                return [named], "special_unsure" if boxed else "special_no_box"
         return [], "none"
 
     def _named_by_geometry(self, candidates: Sequence[fusion.Candidate],
