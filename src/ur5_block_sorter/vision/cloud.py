@@ -78,15 +78,9 @@ class PreparedCloud:
     table_noise_m: float = float("nan")
     table_seen_share: float = float("nan")   # see table_seen_share()
     #: the table region (u0, v0, u1, v1) of the image and each of its pixels' de-noising factor
-    #: (depth_scale): `denoised_region` rebuilds the organised, de-noised cloud of the region
+    #: (depth_scale), for who reads the region's rays again (vision.possible_classes)
     region: tuple[int, int, int, int] = (0, 0, 0, 0)
     region_scale: np.ndarray | None = None
-
-    def denoised_region(self, points_cam: np.ndarray) -> np.ndarray:
-        """(v1 - v0, u1 - u0, 3) the region of `points_cam` (the cloud this was prepared from,
-        camera frame) with every point moved to its median depth, NaN where none."""
-        u0, v0, u1, v1 = self.region
-        return points_cam[v0:v1, u0:u1] * self.region_scale[..., None]
 
     @property
     def slice_points(self) -> np.ndarray:

@@ -65,13 +65,16 @@ class PossibleConfig:
 @dataclass(frozen=True)
 class CameraRays:
     """The organised cloud (H, W, 3; camera optical frame, metres, NaN where nothing) and its
-    intrinsics (pixels): every pixel's ray and how far it saw."""
+    intrinsics (pixels): every pixel's ray and how far it saw; depth_scale (H, W), where given,
+    moves each point along its ray to its median depth (cloud.depth_scale), applied only to the
+    pixels a test reads."""
 
     points_cam: np.ndarray
     fx: float
     fy: float
     cx: float
     cy: float
+    depth_scale: np.ndarray | None = None
 
 
 def rays_of_prepared(prepared, points_cam: np.ndarray, fx: float, fy: float, cx: float, cy: float
@@ -81,9 +84,11 @@ def rays_of_prepared(prepared, points_cam: np.ndarray, fx: float, fy: float, cx:
     depths against the cloud the blocks' points came from, at its lower noise (a 5 x 5 median
     leaves about a quarter of it)."""
     from ur5_block_sorter.vision import cloud as cloud_mod   # (no cycle: cloud imports nothing here)
-    region = prepared.denoised_region(points_cam)
-    u0, v0 = prepared.region[:2]
-    return CameraRays(region, fx, fy, cx - u0, cy - v0), cloud_mod.table_height_noise(region)
+    u0, v0, u1, v1 = prepared.region
+    region, scale = points_cam[v0:v1, u0:u1], prepared.region_scale
+    # the noise of the de-noised table, on every third pixel (as table_height_noise samples it)
+    noise = cloud_mod.table_height_noise(region[::3, ::3] * scale[::3, ::3, None], stride=1)
+    return CameraRays(region, fx, fy, cx - u0, cy - v0, scale), noise
 
 
 @dataclass(frozen=True)
@@ -126,35 +131,38 @@ def _local(points_xy: np.ndarray, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
     return d[:, 0] * c + d[:, 1] * s, -d[:, 0] * s + d[:, 1] * c
 
 
+@functools.lru_cache(maxsize=None)
+def _stud_centres(name: str) -> np.ndarray:
+    """(k, 2) block-frame stud centres of the class (m; cached)."""
+    return np.array(block_shapes.stud_centres_m(block_classes.block_class(name)), dtype=float)
+
+
 def _near_stud(cls: BlockClass, lx: np.ndarray, ly: np.ndarray, radius_m: float) -> np.ndarray:
-    near = np.zeros(lx.shape, dtype=bool)
-    for sx, sy in block_shapes.stud_centres_m(cls):
-        near |= np.hypot(lx - sx, ly - sy) <= radius_m
-    return near
+    studs = _stud_centres(cls.name)
+    d2 = (lx[:, None] - studs[None, :, 0]) ** 2 + (ly[:, None] - studs[None, :, 1]) ** 2
+    return np.any(d2 <= radius_m * radius_m, axis=1)
 
 
 def unexplained_points(points: np.ndarray, cls: BlockClass, pose: Pose, margin_xy_m: float,
-                       margin_z_m: float) -> int:
+                       margin_z_m: float, stop_above: float | None = None,
+                       local: tuple[np.ndarray, np.ndarray] | None = None) -> int:
     """How many world points (N, 3) lie outside the class's solid at `pose` by more than the
     margins: beyond its footprint, or above its body's top where no stud stands (or above a
-    stud's top)."""
-    lx, ly = _local(points[:, :2], pose)
+    stud's top). With stop_above, a count of the points beyond the footprint alone over it is
+    returned as soon as it is known (the caller only asks whether the count exceeds it).
+    local: the points' block-frame (x, y) at the pose, when already known."""
+    lx, ly = _local(points[:, :2], pose) if local is None else local
     outside = (np.abs(lx) > cls.length_m / 2 + margin_xy_m) | (np.abs(ly) > cls.width_m / 2 + margin_xy_m)
-    z = points[:, 2] - world.TABLE_TOP_Z_M
-    body_top = _body_top_m(cls, lx)
+    n_outside = int(np.count_nonzero(outside))
+    if stop_above is not None and n_outside > stop_above:
+        return n_outside
+    inside = ~outside
+    lx, ly, z = lx[inside], ly[inside], points[inside, 2] - world.TABLE_TOP_Z_M
+    over_body = z > _body_top_m(cls, lx) + margin_z_m      # only a stud may explain these
+    lx, ly, z = lx[over_body], ly[over_body], z[over_body]
     on_stud = _near_stud(cls, lx, ly, STUD_RADIUS_M + margin_xy_m)
-    above = z > np.where(on_stud, cls.height_m + STUD_HEIGHT_M, body_top) + margin_z_m
-    return int(np.count_nonzero(outside | above))
-
-
-def _solid_top_m(cls: BlockClass, lx: np.ndarray, ly: np.ndarray, margin_m: float) -> np.ndarray:
-    """Height above the table (m) of the class's solid at block-frame (lx, ly) inside its
-    footprint, its studs drawn in by `margin_m` (the pose's uncertainty), its top lowered by
-    TOP_MARGIN_M (another mesh set's heights): a stud's top where a stud stands, else the
-    body's top."""
-    top = _body_top_m(cls, lx)
-    on_stud = _near_stud(cls, lx, ly, STUD_RADIUS_M - margin_m)
-    return np.where(on_stud, cls.height_m + STUD_HEIGHT_M, top) - TOP_MARGIN_M
+    above = ~on_stud | (z > cls.height_m + STUD_HEIGHT_M + margin_z_m)
+    return n_outside + int(np.count_nonzero(above))
 
 
 @dataclass(frozen=True)
@@ -204,7 +212,10 @@ def sample_rays(rays: CameraRays, centre_xy: np.ndarray, radius_m: float,
         return empty
     u0, v0, u1, v1 = box
     stride = max(1, int(math.ceil(math.sqrt((u1 - u0) * (v1 - v0) / config.max_rays))))
-    q_cam = rays.points_cam[v0:v1:stride, u0:u1:stride].reshape(-1, 3).astype(np.float64)
+    q_cam = rays.points_cam[v0:v1:stride, u0:u1:stride].astype(np.float64)
+    if rays.depth_scale is not None:
+        q_cam = q_cam * rays.depth_scale[v0:v1:stride, u0:u1:stride, None]
+    q_cam = q_cam.reshape(-1, 3)
     q_cam = q_cam[np.all(np.isfinite(q_cam), axis=1) & (q_cam[:, 2] > 0)]
     q = frames.camera_to_world(q_cam)
     origin = frames.WORLD_P_CAMERA
@@ -263,7 +274,11 @@ def rays_through_solid(cls: BlockClass, pose: Pose, samples: AxisSamples, margin
     lx, ly, height = lx[foot], ly[foot], height[foot]
     if pose.turned:
         lx, ly = -lx, -ly
-    inside = height < _solid_top_m(cls, lx, ly, margin_m)
+    # under the body's top a sample is inside; over it, only where a stud stands
+    inside = height < _body_top_m(cls, lx) - TOP_MARGIN_M
+    over = np.flatnonzero(~inside)
+    inside[over] = (height[over] < cls.height_m + STUD_HEIGHT_M - TOP_MARGIN_M) & \
+        _near_stud(cls, lx[over], ly[over], STUD_RADIUS_M - margin_m)
     ray = samples.ray[lo:hi][foot][inside]
     path_m = np.bincount(ray, minlength=len(samples.path_per_step_m)) * samples.path_per_step_m
     return int(np.count_nonzero(path_m > allowed_path_m))
@@ -273,20 +288,30 @@ def rays_through_solid(cls: BlockClass, pose: Pose, samples: AxisSamples, margin
 class Spans:
     """Where a block's points lie along two axes, for each of two orientations (the fitted
     yaw and a quarter turn from it): (yaw, (lo, hi) along it, (lo, hi) across it), metres,
-    from the 1st and 99th percentiles (a stray point does not widen them)."""
+    from the 1st and 99th percentiles (a stray point does not widen them); and the points'
+    coordinates along and across each orientation."""
 
     rows: tuple[tuple[float, tuple[float, float], tuple[float, float]], ...]
+    coords: tuple[tuple[np.ndarray, np.ndarray], ...] = ()
 
 
 def spans_of(points_xy: np.ndarray, yaw_rad: float) -> Spans:
-    rows = []
+    rows, coords = [], []
     for base in (yaw_rad, yaw_rad + math.pi / 2):
         u = np.array([math.cos(base), math.sin(base)])
         a = points_xy @ u
         b = points_xy @ np.array([-u[1], u[0]])
         pa, pb = np.percentile(a, (1, 99)), np.percentile(b, (1, 99))
         rows.append((base, (float(pa[0]), float(pa[1])), (float(pb[0]), float(pb[1]))))
-    return Spans(tuple(rows))
+        coords.append((a, b))
+    return Spans(tuple(rows), tuple(coords))
+
+
+def _pose_local(spans: Spans, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+    """The points' block-frame (x, y) at `pose`, from their coordinates in its orientation."""
+    a, b = spans.coords[pose.orientation]
+    lx, ly = a - pose.along_m, b - pose.across_m
+    return (-lx, -ly) if pose.turned else (lx, ly)
 
 
 def candidate_poses(spans: Spans, cls: BlockClass, tol_m: float) -> list[Pose]:
@@ -296,7 +321,9 @@ def candidate_poses(spans: Spans, cls: BlockClass, tol_m: float) -> list[Pose]:
     sloped top."""
     poses: list[Pose] = []
     turns = (0.0, math.pi) if cls.top != "STUDS" else (0.0,)
-    for orientation, (base, (a_lo, a_hi), (b_lo, b_hi)) in enumerate(spans.rows):
+    # a plain square's solid is the same a quarter turn round: one orientation gives them all
+    rows = spans.rows[:1] if cls.top == "STUDS" and cls.nx == cls.ny else spans.rows
+    for orientation, (base, (a_lo, a_hi), (b_lo, b_hi)) in enumerate(rows):
         u = np.array([math.cos(base), math.sin(base)])
         v = np.array([-u[1], u[0]])
         for ca in _anchors(a_lo, a_hi, cls.length_m, tol_m):
@@ -320,19 +347,38 @@ def _anchors(lo: float, hi: float, side_m: float, tol_m: float) -> list[float]:
     return out
 
 
-def class_possible(points: np.ndarray, cls: BlockClass, spans: Spans, samples: list[AxisSamples],
+class _LazySamples:
+    """The ray samples of a block in the frame of each orientation of its Spans, drawn when a
+    pose first needs them (a block whose alternatives all fail the explained test needs none)."""
+
+    def __init__(self, draw, spans: Spans) -> None:
+        self._draw, self._spans = draw, spans
+        self._drawn: RaySamples | None = None
+        self._axes: dict[int, AxisSamples] = {}
+
+    def __getitem__(self, orientation: int) -> AxisSamples:
+        if orientation not in self._axes:
+            if self._drawn is None:
+                self._drawn = self._draw()
+            self._axes[orientation] = axis_samples(self._drawn, self._spans.rows[orientation][0])
+        return self._axes[orientation]
+
+
+def class_possible(points: np.ndarray, cls: BlockClass, spans: Spans, samples,
                    noise_m: float, config: PossibleConfig = PossibleConfig(),
                    poses: list[Pose] | None = None) -> Pose | None:
     """A pose at which a block of class `cls` explains the points (N, 3, world; their spans
     `spans_of`) and leaves the sampled rays free (`sample_rays` around the points, in the frame
-    of each orientation of `spans`), or None when none does (the class is ruled out). poses:
+    of each orientation of `spans`: indexable by orientation), or None when none does (the
+    class is ruled out). poses:
     the candidate poses, when already drawn (`candidate_poses`)."""
     m_xy, m_z = margins_m(noise_m, config)
     allowed_bad = max(config.min_bad_points, config.max_bad_share * len(points))
     noise = noise_m if math.isfinite(noise_m) else 0.0
     allowed_path = config.path_margin_m + config.path_noise_factor * noise
     for pose in poses if poses is not None else candidate_poses(spans, cls, 2 * m_xy):
-        if unexplained_points(points, cls, pose, m_xy, m_z) > allowed_bad:
+        local = _pose_local(spans, pose) if spans.coords else None
+        if unexplained_points(points, cls, pose, m_xy, m_z, allowed_bad, local) > allowed_bad:
             continue
         through = rays_through_solid(cls, pose, samples[pose.orientation], config.solid_margin_m,
                                      allowed_path)
@@ -349,9 +395,15 @@ def possible_classes(points: np.ndarray, returned: str, yaw_rad: float, rays: Ca
     if len(points) > config.max_points:
         points = points[np.linspace(0, len(points) - 1, config.max_points).astype(int)]
     spans = spans_of(points[:, :2], yaw_rad)
-    tol = 2 * margins_m(noise_m, config)[0]
-    poses = {cls.name: candidate_poses(spans, cls, tol) for cls in block_classes.BLOCK_CLASSES
-             if cls.name != returned}
+    m_xy, m_z = margins_m(noise_m, config)
+    allowed_bad = max(config.min_bad_points, config.max_bad_share * len(points))
+    z = points[:, 2] - world.TABLE_TOP_Z_M
+    # a class whose top of studs is lower than more than allowed_bad points explains them at
+    # no pose (they stand above all of it): out at once
+    low = {cls.name for cls in block_classes.BLOCK_CLASSES
+           if np.count_nonzero(z > cls.top_of_studs_m + m_z) > allowed_bad}
+    poses = {cls.name: candidate_poses(spans, cls, 2 * m_xy) for cls in block_classes.BLOCK_CLASSES
+             if cls.name != returned and cls.name not in low}
     poses = {name: p for name, p in poses.items() if p}
     if not poses:
         return [returned]
@@ -362,8 +414,7 @@ def possible_classes(points: np.ndarray, returned: str, yaw_rad: float, rays: Ca
                  + math.hypot(block_classes.block_class(name).length_m, block_classes.block_class(name).width_m) / 2
                  for name, ps in poses.items() for pose in ps)
     top = max(block_classes.block_class(name).top_of_studs_m for name in poses)
-    drawn = sample_rays(rays, centre, radius, config, top)
-    samples = [axis_samples(drawn, base) for base, _, _ in spans.rows]
+    samples = _LazySamples(lambda: sample_rays(rays, centre, radius, config, top), spans)
     out = [returned]
     for name in poses:
         if class_possible(points, block_classes.block_class(name), spans, samples, noise_m, config,
