@@ -217,15 +217,16 @@ class SimWorld:
         if speed > MAX_PUSH_SPEED_M_S:
             raise ValueError(f"velocity: speed {speed:.3g} m/s is out of range; allowed 0 .. "
                              f"{MAX_PUSH_SPEED_M_S} m/s")
-        if self.arm is not None and self.arm.grasped_body == body:
+        held = self.arm is not None and self.arm.grasped_body == body
+        if held:
             self.arm.release(collide_now=True)
         pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
         pb.resetBaseVelocity(body, v.tolist(), [0, 0, 0], physicsClientId=self.client)
 
     def place_block(self, index: int, x_m: float, y_m: float, yaw_rad: float = 0.0,
-                    z_m: float | None = None) -> None:
+                    z_m: float | None = None) -> bool:
         """Teleport block `index` upright to world (x, y[, z]) at yaw (out of the grasp if held);
-        z defaults to resting on the table top."""
+        z defaults to resting on the table top. True when it was taken out of the grasp."""
         body = self._block_body(index)
         vals = [x_m, y_m, yaw_rad] + ([] if z_m is None else [z_m])
         if not all(math.isfinite(float(v)) for v in vals):
@@ -235,7 +236,8 @@ class SimWorld:
             if value is not None and not lo <= float(value) <= hi:
                 raise ValueError(f"{field} = {float(value):.4g} m is out of range; allowed {lo:.3f} .. {hi:.3f} m "
                                  "(over the table or the strip)")
-        if self.arm is not None and self.arm.grasped_body == body:
+        held = self.arm is not None and self.arm.grasped_body == body
+        if held:
             self.arm.release(collide_now=True)
         cls = block_classes.block_class(self._blocks[index][1])
         z = cls.rest_centre_z_m + 1e-4 if z_m is None else float(z_m)
@@ -244,6 +246,7 @@ class SimWorld:
                                            physicsClientId=self.client)
         pb.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
         pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
+        return held
 
     def _block_body(self, index: int) -> int:
         self._check_open()
