@@ -17,6 +17,12 @@ REJECT_TRAY_CENTRE_M: tuple[float, float] = (0.5, 0.9)
 REJECT_TRAY_SIZE_M: tuple[float, float] = (0.4, 0.16)
 REJECT_SPOTS_XY_M: tuple[tuple[float, float], ...] = ((0.35, 0.9), (0.45, 0.9), (0.55, 0.9), (0.65, 0.9))
 
+
+def over_reject_tray(x_m: float, y_m: float) -> bool:
+    """True when the world point (x, y) lies over the reject tray."""
+    return (abs(x_m - REJECT_TRAY_CENTRE_M[0]) <= REJECT_TRAY_SIZE_M[0] / 2
+            and abs(y_m - REJECT_TRAY_CENTRE_M[1]) <= REJECT_TRAY_SIZE_M[1] / 2)
+
 # The back wall: the plane y = -0.02.
 BACK_WALL_Y_M: float = -0.02
 

@@ -101,6 +101,4 @@ def reject_place(spot_xy: Sequence[float], class_name: str) -> Place:
 
 def in_reject_tray(xy: Sequence[float]) -> bool:
     """True when a world point lies over the reject tray."""
-    cx, cy = world.REJECT_TRAY_CENTRE_M
-    sx, sy = world.REJECT_TRAY_SIZE_M
-    return abs(xy[0] - cx) <= sx / 2 and abs(xy[1] - cy) <= sy / 2
+    return world.over_reject_tray(xy[0], xy[1])

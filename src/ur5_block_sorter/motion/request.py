@@ -43,6 +43,19 @@ def _rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndar
     ])
 
 
+def _pose_arrays(position_world, quaternion_xyzw, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """(position (3,), quaternion (4,)) as floats; ValueError for other shapes or a position
+    that is not finite. what: "block" or "place", for the messages."""
+    p = np.asarray(position_world, dtype=float).reshape(-1)
+    quat = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
+    if p.shape != (3,) or quat.shape != (4,):
+        article = "a place position" if what == "place" else "a position"
+        raise ValueError(f"expected {article} (3) and a quaternion (4), got {p.shape} and {quat.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{what} position must be finite, got {p.tolist()}")
+    return p, quat
+
+
 def block_target_from_world(position_world, quaternion_xyzw, class_name: str) -> BlockTarget:
     """Validate a world pose and convert it to a BlockTarget.
 
@@ -52,12 +65,7 @@ def block_target_from_world(position_world, quaternion_xyzw, class_name: str) ->
     check comes before any planning, so no request can make the planner track a path to 1e6 m.
     """
     cls = block_classes.block_class(class_name)  # ValueError naming the known classes
-    p = np.asarray(position_world, dtype=float).reshape(-1)
-    quat = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
-    if p.shape != (3,) or quat.shape != (4,):
-        raise ValueError(f"expected a position (3) and a quaternion (4), got {p.shape} and {quat.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"block position must be finite, got {p.tolist()}")
+    p, quat = _pose_arrays(position_world, quaternion_xyzw, "block")
     z_rest = cls.rest_centre_z_m
     for field, value, (lo, hi), what in (
             ("x", p[0], TABLE_X_RANGE_M, "over the table"), ("y", p[1], TABLE_Y_RANGE_M, "over the table"),
@@ -83,26 +91,15 @@ def block_target_from_world(position_world, quaternion_xyzw, class_name: str) ->
     return BlockTarget(frames.world_to_base(p), yaw_base, cls.name)
 
 
-def _over_reject_tray(x: float, y: float) -> bool:
-    cx, cy = world.REJECT_TRAY_CENTRE_M
-    sx, sy = world.REJECT_TRAY_SIZE_M
-    return abs(x - cx) <= sx / 2 and abs(y - cy) <= sy / 2
-
-
 def place_from_world(position_world, quaternion_xyzw, class_name: str) -> tuple[float, float, float, float]:
     """Validate where a block is to be set down instead of its slot and return it as
     (x, y, z, yaw) in the world frame (m, rad). The place must lie over the table or the reject
     tray (world.REJECT_TRAY_*), at the height of a block of its class resting there, upright;
     ValueError saying which field is wrong, its value and what is allowed."""
     cls = block_classes.block_class(class_name)
-    p = np.asarray(position_world, dtype=float).reshape(-1)
-    quat = np.asarray(quaternion_xyzw, dtype=float).reshape(-1)
-    if p.shape != (3,) or quat.shape != (4,):
-        raise ValueError(f"expected a place position (3) and a quaternion (4), got {p.shape} and {quat.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"place position must be finite, got {p.tolist()}")
+    p, quat = _pose_arrays(position_world, quaternion_xyzw, "place")
     on_table = (TABLE_X_RANGE_M[0] <= p[0] <= TABLE_X_RANGE_M[1] and TABLE_Y_RANGE_M[0] <= p[1] <= TABLE_Y_RANGE_M[1])
-    if not (on_table or _over_reject_tray(p[0], p[1])):
+    if not (on_table or world.over_reject_tray(p[0], p[1])):
         raise ValueError(f"place.position ({p[0]:.4g}, {p[1]:.4g}) m is neither over the table (x "
                          f"{TABLE_X_RANGE_M[0]:.2f} .. {TABLE_X_RANGE_M[1]:.2f}, y {TABLE_Y_RANGE_M[0]:.2f} .. "
                          f"{TABLE_Y_RANGE_M[1]:.2f}) nor over the reject tray (centre {world.REJECT_TRAY_CENTRE_M}, "

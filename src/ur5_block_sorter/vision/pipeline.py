@@ -443,6 +443,13 @@ class VisionPipeline:
                 out.append(cand)
         return out
 
+    def _fitting(self, cand: fusion.Candidate, info: ClusterInfo) -> list[fusion.Candidate]:
+        """The cluster measured as each of the 11 classes, those that fit it (in full, or
+        plausibly with a part hidden) and give a pose."""
+        trials = (self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence, cand.vertex_x_m)
+                  for cls in block_classes.BLOCK_CLASSES)
+        return [t for t in trials if (t.sides_ok or t.plausible) and t.centre_xy is not None]
+
     def _unsure(self, candidates: Sequence[fusion.Candidate], infos: Sequence[ClusterInfo]
                 ) -> tuple[list[fusion.Candidate], str]:
         """The last special cases, added here with the possible classes, when no rule returns a
@@ -458,13 +465,7 @@ class VisionPipeline:
             boxed = cand.link.status in ("linked", "resolved")
             if not boxed and cand.link.status != "no_box":
                 continue
-            info = infos[cand.cluster_index]
-            fitting = []
-            for cls in block_classes.BLOCK_CLASSES:
-                trial = self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
-                                      cand.vertex_x_m)
-                if (trial.sides_ok or trial.plausible) and trial.centre_xy is not None:
-                    fitting.append(trial)
+            fitting = self._fitting(cand, infos[cand.cluster_index])
             if len(fitting) >= (2 if boxed else 1):
                 named = next((t for t in fitting if t.class_name == cand.class_name), fitting[0])
                 named.alternatives = tuple(t.class_name for t in fitting)
@@ -483,13 +484,7 @@ class VisionPipeline:
         for cand in sorted(candidates, key=lambda c: c.vertex_x_m):
             if cand.link.status != "linked" or cand.sides_ok:
                 continue
-            info = infos[cand.cluster_index]
-            fitting = []
-            for cls in block_classes.BLOCK_CLASSES:
-                trial = self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
-                                      cand.vertex_x_m)
-                if (trial.sides_ok or trial.plausible) and trial.centre_xy is not None:
-                    fitting.append(trial)
+            fitting = self._fitting(cand, infos[cand.cluster_index])
             if len(fitting) == 1:
                 return fitting, "special_geometry_class"
         return [], "none"

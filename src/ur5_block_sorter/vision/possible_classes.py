@@ -175,7 +175,6 @@ class RaySamples:
     height_m: np.ndarray      # (S,)
     xy: np.ndarray            # (S, 2)
     path_per_step_m: np.ndarray   # (M,)
-    step_m: float
     pixels_per_ray: int = 1       # the window's pixel stride squared
 
 
@@ -206,7 +205,7 @@ def sample_rays(rays: CameraRays, centre_xy: np.ndarray, radius_m: float,
     config.ray_step_m of height from the table up to top_m (default: the tallest block's top),
     before the point each measured. Pixels without a point say nothing and are left out."""
     top = max(c.top_of_studs_m for c in block_classes.BLOCK_CLASSES) if top_m is None else top_m
-    empty = RaySamples(np.zeros(0, int), np.zeros(0), np.zeros((0, 2)), np.zeros(0), config.ray_step_m)
+    empty = RaySamples(np.zeros(0, int), np.zeros(0), np.zeros((0, 2)), np.zeros(0))
     box = _window(np.asarray(centre_xy, float), radius_m, top, rays)
     if box is None:
         return empty
@@ -230,7 +229,7 @@ def sample_rays(rays: CameraRays, centre_xy: np.ndarray, radius_m: float,
     xy = origin[:2] + t[:, None] * (q[ray, :2] - origin[:2])
     # each height step is step / sin(elevation) of the ray's length
     per_step = config.ray_step_m * np.linalg.norm(q - origin, axis=1) / drop
-    return RaySamples(ray, heights[k], xy, per_step, config.ray_step_m, stride * stride)
+    return RaySamples(ray, heights[k], xy, per_step, stride * stride)
 
 
 @dataclass(frozen=True)
