@@ -42,3 +42,14 @@ def test_yaw_error_modulo_symmetry():
     assert bc.yaw_error_rad(0.1, math.pi + 0.1, math.pi) == pytest.approx(0.0, abs=1e-12)
     assert bc.yaw_error_rad(0.0, math.pi / 2 - 0.05, math.pi / 2) == pytest.approx(0.05)
     assert bc.yaw_error_rad(0.0, 0.3, math.pi) == pytest.approx(0.3)
+
+
+def test_longest_alike_is_the_longest_possible_class_of_the_same_width_height_and_top():
+    from ur5_block_sorter.block_classes import longest_alike
+
+    assert longest_alike("X1-Y1-Z2", ["X1-Y1-Z2", "X1-Y3-Z2", "X1-Y2-Z2"]) == "X1-Y3-Z2"
+    assert longest_alike("X1-Y1-Z2", ["X1-Y2-Z2-CHAMFER", "X2-Y2-Z2", "X1-Y4-Z1"]) == "X1-Y1-Z2"
+    assert longest_alike("X1-Y2-Z2", ["X1-Y4-Z2"]) == "X1-Y4-Z2"
+    assert longest_alike("X1-Y4-Z2", ["X1-Y2-Z2"]) == "X1-Y4-Z2"
+    with pytest.raises(ValueError, match="unknown block class"):
+        longest_alike("X1-Y1-Z2", ["X9"])

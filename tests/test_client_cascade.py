@@ -7,8 +7,8 @@ import pytest
 from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, Execution, ExecutionFailed,
                                      PlanFailed, VisionAnswer, VisionFailed)
 from ur5_block_sorter.client.cascade import summary_lines
-from ur5_block_sorter.client.joint_moves import (arrived, holds_block, joint_move, opens_fingers,
-                                                 starts_finger_move)
+from ur5_block_sorter.client.joint_moves import (arrived, ends_finger_close, holds_block, joint_move,
+                                                 opens_fingers, starts_finger_move)
 
 
 class TableModel:
@@ -141,6 +141,22 @@ def test_a_release_is_a_finger_move_outwards():
     assert not opens_fingers(path, 1)     # closing
     assert not opens_fingers(path, 2)     # still
     assert opens_fingers(path, 3)
+
+
+def test_the_row_after_a_close_is_where_the_grasp_is_checked():
+    path = np.zeros((6, 8))
+    path[:, 6:] = [[0.03, 0.03], [0.03, 0.03], [0.0125, 0.0125], [0.0125, 0.0125], [0.0125, 0.0125],
+                   [0.03, 0.03]]
+    path[4, 0] = 0.1                              # the lift
+    assert [i for i in range(len(path)) if ends_finger_close(path, i)] == [3]
+    assert not ends_finger_close(path, 1)         # no row before the first two to compare
+    assert not ends_finger_close(path, 0)
+
+
+def test_a_close_over_several_rows_ends_where_the_fingers_stop():
+    path = np.zeros((5, 8))
+    path[:, 6:] = np.array([0.03, 0.025, 0.02, 0.02, 0.02])[:, None]
+    assert [i for i in range(len(path)) if ends_finger_close(path, i)] == [3]
 
 
 def test_execution_failure_is_reported_and_not_counted_as_placed():

@@ -185,3 +185,25 @@ def test_a_look_again_spot_may_be_where_a_block_stood_that_this_round_has_moved_
     result, _ = run(model)
     assert [r.destination for r in result.placed][:2] == ["slot", "look_again"]
     assert tuple(result.looks_again[0].slot_position_m[:2]) == first_spot
+
+
+def test_a_square_that_may_be_a_longer_block_is_picked_as_the_longest_of_its_width():
+    # a far X1-Y4-Z2 whose near end vision saw as an X1-Y1-Z2: the pick to the look-again spot
+    # asks the planner for the X1-Y4-Z2 grasp (a half-turn symmetry: across its width), the
+    # records keep the class vision gave it
+    long_one = Block("X1-Y4-Z2", FAR, seen_as="X1-Y1-Z2",
+                     possible=("X1-Y2-Z2-CHAMFER", "X1-Y3-Z2", "X1-Y4-Z2"), sure_after_looks=1)
+    model = LookTable([long_one])
+    result, _ = run(model)
+    assert result.finished and long_one.where == "slot"
+    assert [c.split(" at ")[0] for c in model.calls if c.startswith("place")] == ["place X1-Y4-Z2"]
+    assert result.looks_again[0].block.class_name == "X1-Y1-Z2"
+
+
+def test_grasped_as_keeps_a_block_with_no_longer_class_of_its_shape():
+    from ur5_block_sorter.client.cascade import grasped_as
+
+    chamfer_or_cube = DetectedBlock("X1-Y1-Z2", (0.5, 0.5, 0.889), 0.0, ("X1-Y1-Z2", "X1-Y2-Z2-CHAMFER"))
+    assert grasped_as(chamfer_or_cube) is chamfer_or_cube
+    wider = DetectedBlock("X1-Y1-Z2", (0.5, 0.5, 0.889), 0.0, ("X1-Y1-Z2", "X2-Y2-Z2"))
+    assert grasped_as(wider) is wider

@@ -123,3 +123,19 @@ def test_a_block_the_detector_misses_is_named_by_its_cloud_when_nothing_else_is_
     (returned,) = result.blocks
     assert returned.class_name == "X1-Y2-Z2" and returned.possible_classes[0] == "X1-Y2-Z2"
     assert math.hypot(returned.position_m[0] - block.x_m, returned.position_m[1] - block.y_m) < 0.003
+
+
+@pytest.mark.parametrize("turn", [0.0, 0.2])
+def test_a_square_that_may_be_a_longer_block_gets_the_yaw_along_that_blocks_length(turn):
+    # an X1-Y4-Z2 at the far edge, its far part out of the camera's view, named X1-Y1-Z2: of the
+    # square's equal yaws vision gives the one along the long block, so that a grasp at that
+    # yaw closes across the width whichever block it is
+    xy = (0.94, 0.65)
+    yaw = sight_rad(xy) + turn
+    block = synthetic.SynthBlock("X1-Y4-Z2", xy[0], xy[1], yaw)
+    frame = synthetic.render([block], noise_sigma_m=0.002, rng=np.random.default_rng(7))
+    det = synthetic.OracleDetector([block], 1280, 720, overrides={0: ("X1-Y1-Z2", 0.95)})
+    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    (returned,) = result.blocks
+    assert returned.class_name == "X1-Y1-Z2" and "X1-Y4-Z2" in returned.possible_classes
+    assert abs(math.degrees(math.remainder(returned.yaw_rad - yaw, math.pi))) < 3.0

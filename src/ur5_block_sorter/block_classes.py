@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Sequence
 
 from ur5_block_sorter import world
 
@@ -124,3 +125,17 @@ def yaw_error_rad(yaw_a: float, yaw_b: float, symmetry_rad: float) -> float:
     """Smallest |yaw_a - yaw_b| modulo the block's symmetry (radians, in [0, symmetry/2])."""
     d = (yaw_a - yaw_b) % symmetry_rad
     return min(d, symmetry_rad - d)
+
+
+def longest_alike(returned: str, possible: Sequence[str]) -> str:
+    """The longest class among `possible` with the same width, height and top as `returned`
+    (`returned` itself when none is longer): the class to grasp a block by when vision is not
+    sure how long it is (its far end may be hidden). Pads closed across its width hold any of
+    them; closed on a quarter turn of a square's grasp, they would meet a longer block's length."""
+    seen = block_class(returned)
+    best = seen
+    for name in possible:
+        cls = block_class(name)
+        if (cls.nx, cls.nz, cls.top) == (seen.nx, seen.nz, seen.top) and cls.ny > best.ny:
+            best = cls
+    return best.name

@@ -38,13 +38,14 @@ dropped and the round asks as usual.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol, Sequence
 
-from ur5_block_sorter import world
+from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.block_classes import block_class
 from ur5_block_sorter.client import places
 from ur5_block_sorter.client.places import Obstacle, Place
@@ -75,6 +76,15 @@ class DetectedBlock:
     @property
     def sure(self) -> bool:
         return len(set(self.possible_classes) | {self.class_name}) == 1
+
+
+def grasped_as(block: DetectedBlock) -> DetectedBlock:
+    """The block as the planner is asked to pick it when it goes to a look-again spot or the
+    reject tray: as the longest of its possible classes of its width, height and top
+    (block_classes.longest_alike; vision gives a square that may be such a block the yaw
+    along its length), so that the grasp closes across its width whichever it is."""
+    name = block_classes.longest_alike(block.class_name, block.possible_classes or (block.class_name,))
+    return block if name == block.class_name else dataclasses.replace(block, class_name=name)
 
 
 @dataclass(frozen=True)
@@ -345,7 +355,7 @@ class Cascade:
                 except PlanFailed:   # planned again from where the arm stands, which says why
                     path = None
             if path is None:
-                path = self._plan(block) if place is None else self._plan_place(block, place)
+                path = self._plan(block) if place is None else self._plan_place(grasped_as(block), place)
         except PlanFailed as err:
             record.message = f"plan failed: {err}"
             self._log(f"[round {round_index}] {line}  SKIPPED ({record.message})")

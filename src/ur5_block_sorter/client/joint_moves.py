@@ -62,6 +62,17 @@ def starts_finger_move(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bo
     return changes and was_still
 
 
+def ends_finger_close(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bool:
+    """True when row i (>= 2) of a path (N x 8) is the first after a close: row i-1's fingers
+    moved inwards from row i-2's (by more than tol_m on average) and row i's equal row i-1's.
+    Before row i goes out, the fingers must have closed on the block as its class says."""
+    if i < 2:
+        return False
+    closed = bool(np.mean(positions[i - 1, 6:] - positions[i - 2, 6:]) < -tol_m)
+    still = not np.any(np.abs(positions[i, 6:] - positions[i - 1, 6:]) > tol_m)
+    return closed and still
+
+
 def opens_fingers(positions: np.ndarray, i: int, tol_m: float = 1e-3) -> bool:
     """True when row i (>= 1) of a path (N x 8) moves the fingers outwards from row i-1's (by
     more than tol_m on average): a release, when row i-1 holds them closed on a block."""

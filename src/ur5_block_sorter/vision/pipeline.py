@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Protocol, Sequence
@@ -179,6 +180,26 @@ def _merged(possible: Sequence[str], alternatives: Sequence[str]) -> tuple[str, 
     return (possible[0],) + tuple(n for n in block_classes.CLASS_NAMES if n in rest)
 
 
+def _with_possible(block: BlockEstimate, alternatives: Sequence[str],
+                   poses: Sequence[tuple[str, "possible_classes.Pose | None"]]) -> BlockEstimate:
+    """`block` with its possible classes (`possible_classes.possible_poses` merged with the
+    rule's alternatives). A square block (yaw known modulo a quarter turn) that may be a
+    longer block of its width and height (block_classes.longest_alike) gets, of its equal yaws,
+    the one along that block's length: grasped there, the pads close across its width
+    whichever it is."""
+    names = _merged([name for name, _ in poses], alternatives)
+    yaw = block.yaw_rad
+    cls = block_classes.block_class(block.class_name)
+    longest = block_classes.longest_alike(block.class_name, names)
+    pose = dict(poses).get(longest)
+    if cls.nx == cls.ny and longest != block.class_name and pose is not None:
+        quarter = math.pi / 2
+        # of yaw + k quarter turns, the one nearest the long block's yaw (modulo a half turn)
+        k = round(((pose.yaw_rad - yaw + quarter) % math.pi - quarter) / quarter)
+        yaw = math.remainder(yaw + k * quarter, 2 * math.pi)
+    return dataclasses.replace(block, yaw_rad=float(yaw), possible_classes=names)
+
+
 @dataclass(frozen=True)
 class DetectionJob:
     """The detector running on `image_rgb` in the pipeline's detector thread."""
@@ -291,10 +312,8 @@ class VisionPipeline:
         timings["fusion_ms"] = 1e3 * (t4 - t3)
         if cfg.possible is not None and blocks:
             rays, noise = possible_classes.rays_of_prepared(prepared, points_cam, fx, fy, cx, cy)
-            blocks = [dataclasses.replace(b, possible_classes=_merged(
-                          possible_classes.possible_classes(infos[cand.cluster_index].points, b.class_name,
-                                                            b.yaw_rad, rays, noise, cfg.possible),
-                          cand.alternatives))
+            blocks = [_with_possible(b, cand.alternatives, possible_classes.possible_poses(
+                          infos[cand.cluster_index].points, b.class_name, b.yaw_rad, rays, noise, cfg.possible))
                       for b, cand in zip(blocks, chosen)]
         t4b = time.perf_counter()
         timings["possible_ms"] = 1e3 * (t4b - t4)

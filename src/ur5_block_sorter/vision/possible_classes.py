@@ -391,6 +391,14 @@ def possible_classes(points: np.ndarray, returned: str, yaw_rad: float, rays: Ca
     """The classes the block's points (N, 3, world; its cluster) cannot rule out: `returned`
     (the class vision gives it) first, then the others that pass both tests, in class order.
     yaw_rad: the block's fitted yaw; noise_m: the height noise of the cloud `rays` holds."""
+    return [name for name, _ in possible_poses(points, returned, yaw_rad, rays, noise_m, config)]
+
+
+def possible_poses(points: np.ndarray, returned: str, yaw_rad: float, rays: CameraRays,
+                   noise_m: float, config: PossibleConfig = PossibleConfig()
+                   ) -> list[tuple[str, Pose | None]]:
+    """`possible_classes` with, for each class but `returned` (whose pose is the fit's: None),
+    the first pose at which it passes both tests."""
     if len(points) > config.max_points:
         points = points[np.linspace(0, len(points) - 1, config.max_points).astype(int)]
     spans = spans_of(points[:, :2], yaw_rad)
@@ -405,7 +413,7 @@ def possible_classes(points: np.ndarray, returned: str, yaw_rad: float, rays: Ca
              if cls.name != returned and cls.name not in low}
     poses = {name: p for name, p in poses.items() if p}
     if not poses:
-        return [returned]
+        return [(returned, None)]
     # the rays any of those poses can meet, sampled once: the circle around the points that
     # holds every pose's footprint, up to the tallest of their classes
     centre = points[:, :2].mean(axis=0)
@@ -414,9 +422,10 @@ def possible_classes(points: np.ndarray, returned: str, yaw_rad: float, rays: Ca
                  for name, ps in poses.items() for pose in ps)
     top = max(block_classes.block_class(name).top_of_studs_m for name in poses)
     samples = _LazySamples(lambda: sample_rays(rays, centre, radius, config, top), spans)
-    out = [returned]
+    out: list[tuple[str, Pose | None]] = [(returned, None)]
     for name in poses:
-        if class_possible(points, block_classes.block_class(name), spans, samples, noise_m, config,
-                          poses[name]) is not None:
-            out.append(name)
+        pose = class_possible(points, block_classes.block_class(name), spans, samples, noise_m, config,
+                              poses[name])
+        if pose is not None:
+            out.append((name, pose))
     return out
