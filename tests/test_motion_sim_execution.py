@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from ur5_block_sorter import block_classes, frames
+from ur5_block_sorter import block_classes, frames, ur5_motion
 from ur5_block_sorter.evaluation import SLOT_TOLERANCE_M
 from ur5_block_sorter.motion import planning
 
@@ -99,3 +99,29 @@ def test_a_square_fillet_block_is_grasped_across_its_slope_and_placed(sim, yaw):
     assert block_classes.yaw_error_rad(grasp_world_yaw, block.yaw_rad, math.pi) < 1e-6
     _, slot_err, yaw_err, tilt = sort_block(sim, 0)
     assert slot_err < 0.005 and yaw_err < math.radians(3) and tilt < math.radians(3)
+
+
+@pytest.mark.parametrize("name, xy, yaw_deg", [("X1-Y4-Z1", (0.361, 0.43), 67.5),
+                                                ("X1-Y2-Z1", (0.42, 0.489), 22.5)])
+def test_a_thin_block_no_centred_grasp_reaches_is_grasped_off_centre_and_stands_in_its_slot(sim, name, xy, yaw_deg):
+    # 0.16 m from the base axis, at this yaw every centred grasp leans so far that the pads would
+    # pass above the 18.5 mm body; grasped along its length further from the axis, it is not
+    sim.reset(seed=11, n_blocks=1, classes=[name])
+    sim.place_block(0, xy[0], xy[1], yaw_rad=math.radians(yaw_deg))
+    sim.step(24)
+    block = sim.ground_truth()[0]
+    q, fingers = sim.arm_state()
+    path = planning.plan_for_world_pose(q, fingers, block.position_m, frames.yaw_to_quaternion(block.yaw_rad), name)
+    segments = np.asarray(path.segment)
+    close = int(np.nonzero(segments == list(ur5_motion.SEGMENT_NAMES).index("close"))[0][0])
+    tcp = frames.WORLD_T_BASE[:3, :3] @ np.asarray(path.desired_tcp)[close, :3] + frames.WORLD_T_BASE[:3, 3]
+    offset_m = math.hypot(tcp[0] - block.position_m[0], tcp[1] - block.position_m[1])
+    assert offset_m > 0.01                       # off its centre: the centred grasps were refused
+    cls = block_classes.block_class(name)
+    assert offset_m < cls.length_m / 2 - 0.01    # the pads stay on the body
+    execute(sim, path)
+    after = sim.ground_truth()[0]
+    slot_err = float(np.linalg.norm(after.position_m - np.array(cls.slot_position_m())))
+    yaw_err = block_classes.yaw_error_rad(after.yaw_rad, block_classes.SLOT_YAW_RAD, cls.yaw_symmetry_rad)
+    assert slot_err < SLOT_TOLERANCE_M and yaw_err < math.radians(5) and after.tilt_rad < math.radians(3), \
+        f"{slot_err * 1000:.1f} mm, {math.degrees(yaw_err):.1f} deg from its slot"

@@ -275,16 +275,41 @@ class Planner {
     // lean again, held above the block and turned to as much as keeps the pads on the body
     // on the lowest lean_turn_m of the way down (and back on the way up). Tried only after every
     // attempt above, so that what they plan is planned exactly as before, as fast.
+    std::vector<LeanChoice> less = leans;
+    for (LeanChoice& c : less) c.less_lean_at_grasp = true;
     if (r_block < radii.back()) {
-      std::vector<LeanChoice> less = leans;
-      for (LeanChoice& c : less) c.less_lean_at_grasp = true;
       std::string ignored;  // the attempts above failed first: theirs is the reason reported
       if (tryLeans(w, less, ignored)) return output();
+    }
+    // Last, for a long block: grasped off its centre, along its length towards the side away
+    // from the base axis, where the tool leans less (a thin block 0.16 m from the axis is
+    // refused at some yaws, not at 0.18 m) and the gripper stands further from the strip. The
+    // block hangs off-centre in the pads; the release sets its centre on the slot all the same
+    // (pickAndPlace carries the centre's offset from the TCP). Only after every centred grasp,
+    // so that what those plan is planned exactly as before.
+    const double reach = cls_.lengthM() / 2 - kPadWidthM / 2 - kOffCentreMarginM;
+    if (reach > kMinOffCentreM) {
+      const Eigen::Vector2d u(std::cos(req_.block_yaw), std::sin(req_.block_yaw));
+      const double outward = grasp.head<2>().dot(u) >= 0.0 ? 1.0 : -1.0;
+      for (double share : {1.0, 0.5}) {
+        const Eigen::Vector3d shift(outward * share * reach * u.x(), outward * share * reach * u.y(), 0.0);
+        Waypoints off = w;
+        off.grasp = grasp + shift;
+        off.brick_std = brick_std + shift;
+        std::string ignored;
+        if (tryLeans(off, leans, ignored)) return output();
+        if (off.grasp.head<2>().norm() < radii.back() && tryLeans(off, less, ignored)) return output();
+      }
     }
     throw PlanningError(reason);
   }
 
  private:
+  // An off-centre grasp keeps the pads this far (m) inside the block's ends, and is tried only
+  // where it can move the grasp at least kMinOffCentreM along the block.
+  static constexpr double kOffCentreMarginM = 0.004;
+  static constexpr double kMinOffCentreM = 0.01;
+
   // What steps 5-18 go through, fixed for every attempt: the start at the travel height (and
   // its orientation), above the block, the grasp, above the release and the release (base
   // frame, m), the fingers open / closed (m), and the path before step 5 (its sample count).
