@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ur5_block_sorter import block_classes, frames, gripper, ur5_motion
+from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 
 SEGMENTS = ("up_to_std", "to_circle", "circle", "to_block", "open", "down_to_block", "close",
             "up_from_block", "to_circle_2", "circle_2", "to_slot", "down_to_slot", "release",
@@ -647,7 +648,7 @@ class Planner:
                 t_since = 0.0
         t_abs = np.cumsum(self.DT)
         positions = np.array([np.r_[self.Q[j], self.F[j]] for j in keep])
-        names = list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+        names = list(JOINT_NAMES)
         return names, positions, t_abs[keep]
 
 

@@ -48,3 +48,19 @@ def test_focal_length_of_spec_at_1280():
 @pytest.mark.parametrize("yaw", [0.0, 0.3, -1.2, math.pi / 2, 3.0])
 def test_yaw_quaternion_round_trip(yaw):
     assert frames.quaternion_to_yaw(*frames.yaw_to_quaternion(yaw)) == pytest.approx(yaw)
+
+
+@pytest.mark.parametrize("quaternion", [(0.0, 0.0, 0.0, 1.0), (1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0),
+                                        (0.0, 0.0, 1.0, 0.0), (0.3, -0.5, 0.2, 0.787), (0.7, 0.1, -0.7, 0.1)])
+def test_rotation_and_quaternion_are_each_others_inverse(quaternion):
+    q = np.asarray(quaternion) / np.linalg.norm(quaternion)
+    r = frames.rotation_from_quaternion(*q)
+    np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    back = np.asarray(frames.quaternion_from_rotation(r))
+    assert abs(np.dot(back, q)) == pytest.approx(1.0)          # q and -q are the same rotation
+
+
+def test_a_yaw_quaternion_turns_x_towards_y():
+    r = frames.rotation_from_quaternion(*frames.yaw_to_quaternion(math.pi / 2))
+    np.testing.assert_allclose(r @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-12)

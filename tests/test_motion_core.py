@@ -179,34 +179,33 @@ def test_tracking_through_a_near_singular_configuration_stays_bounded():
     assert res["max_pos_error_m"] < 3e-3 and res["max_rot_error_rad"] < math.radians(1)
 
 
-# ---- the numbers the C++ core mirrors from Python ----
+# ---- the numbers of SPEC.md, defined once in the C++ core (Python reads them) ----
 
-def test_tool_and_finger_numbers_agree_with_the_python_gripper():
-    assert m.TOOL_LENGTH_M == gripper.TOOL_LENGTH_M
-    assert m.FINGER_MAX_M == gripper.FINGER_MAX_M
-    assert m.FINGER_SPEED_M_S == gripper.FINGER_SPEED_M_S
-    assert m.OPEN_MARGIN_M == gripper.OPEN_MARGIN_M and m.SQUEEZE_M == gripper.SQUEEZE_M
-    assert m.PAD_HEIGHT_M == gripper.PAD_HEIGHT_M and m.PAD_WIDTH_M == gripper.PAD_WIDTH_M
-    assert m.PAD_THICKNESS_M == gripper.PAD_THICKNESS_M
-    assert tuple(m.FINGER_JOINT_NAMES) == gripper.FINGER_JOINT_NAMES
+def test_the_tool_and_gripper_numbers_are_spec_s():
+    assert gripper.TOOL_LENGTH_M == m.TOOL_LENGTH_M == 0.13
+    assert gripper.FINGER_MAX_M == 0.06 and gripper.FINGER_SPEED_M_S == 0.2
+    assert gripper.FINGER_JOINT_NAMES == ("finger_left_joint", "finger_right_joint")
     for cls in block_classes.BLOCK_CLASSES:
-        assert m.finger_position_open(cls.width_m) == pytest.approx(gripper.finger_position_open(cls.width_m))
-        assert m.finger_position_closed(cls.width_m) == pytest.approx(gripper.finger_position_closed(cls.width_m))
+        # open: the pads stand OPEN_MARGIN_M off the faces; closed: SQUEEZE_M into them
+        assert gripper.finger_position_open(cls.width_m) == pytest.approx(cls.width_m / 2 + gripper.OPEN_MARGIN_M)
+        assert gripper.finger_position_closed(cls.width_m) == pytest.approx(cls.width_m / 2 - gripper.SQUEEZE_M)
 
 
-def test_block_table_agrees_with_the_python_catalogue():
+def test_the_block_table_and_the_world_numbers_are_spec_s():
     cpp = m.block_classes()
     assert [c["name"] for c in cpp] == list(block_classes.CLASS_NAMES)
+    assert len(cpp) == 11 and block_classes.CLASS_NAMES[0] == "X1-Y1-Z2"
     for c, py in zip(cpp, block_classes.BLOCK_CLASSES):
-        assert c["index"] == py.index
-        assert c["width_m"] == pytest.approx(py.width_m)
-        assert c["length_m"] == pytest.approx(py.length_m)
-        assert c["height_m"] == pytest.approx(py.height_m)
-        assert c["yaw_symmetry_rad"] == pytest.approx(py.yaw_symmetry_rad)
+        assert c["width_m"] == pytest.approx(py.nx * 0.032 - 0.001)
+        assert c["length_m"] == pytest.approx(py.ny * 0.032 - 0.001)
+        assert c["height_m"] == pytest.approx(py.nz * 0.019 - 0.0005)
         assert c["slot_position_m"] == pytest.approx(py.slot_position_m())
-    assert m.TABLE_TOP_Z_M == world.TABLE_TOP_Z_M and m.STRIP_TOP_Z_M == world.STRIP_TOP_Z_M
-    assert m.BACK_WALL_Y_M == world.BACK_WALL_Y_M
-    assert m.SLOT_Y_M == block_classes.SLOT_Y_M and m.SLOT_YAW_RAD == block_classes.SLOT_YAW_RAD
+    assert world.TABLE_TOP_Z_M == 0.87 and world.STRIP_TOP_Z_M == 1.025
+    assert world.STRIP_CENTRE_M == pytest.approx((0.5, 0.08, 0.95))
+    assert world.STRIP_SIZE_M == pytest.approx((1.0, 0.15, 0.15))
+    assert world.BACK_WALL_Y_M == -0.02
+    assert world.HOME_Q_RAD == pytest.approx((-0.32, -0.78, -2.56, -1.63, -1.57, 3.49))
+    assert block_classes.SLOT_Y_M == 0.075 and block_classes.SLOT_YAW_RAD == pytest.approx(math.pi / 2)
 
 
 def test_tool_jacobian_matches_finite_differences_of_the_tcp():

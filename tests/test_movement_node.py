@@ -10,7 +10,8 @@ import yaml
 
 from ros_harness import REPO_ROOT, NodeProcess, python_node, rosservice_call, script
 
-from ur5_block_sorter import block_classes, frames, gripper, ur5_motion, world
+from ur5_block_sorter import block_classes, frames, ur5_motion, world
+from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 
 PUBLISHER = REPO_ROOT / "tests" / "nodes" / "joint_state_publisher_node.py"
 
@@ -49,7 +50,7 @@ def test_plan_from_rospy_starts_at_the_joint_states_and_reaches_the_block(rospy_
     cls = block_classes.block_class("X1-Y2-Z2")
     res = request(rospy_node, 0.3, 0.6, cls.rest_centre_z_m, frames.yaw_to_quaternion(0.5), cls.name)
     path = res.path
-    assert list(path.joint_names) == list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+    assert list(path.joint_names) == list(JOINT_NAMES)
     q = np.array([p.positions for p in path.points])
     t = np.array([p.time_from_start.to_sec() for p in path.points])
     assert q.shape[1] == 8 and len(q) > 50

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from ur5_block_sorter import block_classes, block_shapes, frames, gripper, ur5_motion
-from ur5_block_sorter.sim import SimConfig, SimWorld, block_models, paths, table_model, ur5_urdf
+from ur5_block_sorter import paths
+from ur5_block_sorter.sim import SimConfig, SimWorld, block_models, table_model, ur5_urdf
 
 
 def _read_obj(path):

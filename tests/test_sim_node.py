@@ -10,7 +10,8 @@ import pytest
 
 from ros_harness import python_node, script
 
-from ur5_block_sorter import block_classes, block_shapes, frames, gripper, ur5_motion, world
+from ur5_block_sorter import block_classes, block_shapes, frames, world
+from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.sim.ros_convert import cloud_from_bytes
 
 TOPICS = ("/clock", "/ur5/joint_states", "/ur5/zed_node/left/image_rect_color",
@@ -70,7 +71,7 @@ def test_node_publishes_every_topic_with_sim_time_and_a_cloud_that_fits_the_worl
         cloud = subs[3].wait(timeout_s=60)
         img = subs[2].wait(lambda m: m.header.stamp == cloud.header.stamp, timeout_s=30)
         js = subs[1].wait()
-        assert js.name == list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+        assert js.name == list(JOINT_NAMES)
         clock = subs[0].wait()
         assert clock.clock.to_sec() > 0
         # Joint states at >= 100 Hz of simulation time.

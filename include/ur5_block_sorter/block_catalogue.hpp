@@ -1,5 +1,6 @@
-// The 11 block classes and the numbers of the scene the planner needs, mirrored from the Python
-// modules ur5_block_sorter.block_classes and ur5_block_sorter.world (a test checks they agree).
+// The 11 block classes and the numbers of the scene the planner needs: their one definition.
+// The Python modules ur5_block_sorter.block_classes and ur5_block_sorter.world read them
+// through the bindings (ur5_motion.UNIT_XY_M, TABLE_TOP_Z_M, block_classes(), ...).
 //
 // World frame = table frame, z up, metres. Block frame: origin at the body centre, local x along
 // the long side, local y along the short side (the block's width), z up.

@@ -1,5 +1,5 @@
-// The gripper mounted on the flange: tool length and finger positions, the same numbers as the
-// Python module ur5_block_sorter.gripper (a test checks that they agree).
+// The gripper mounted on the flange: tool length and finger positions, defined here once (the
+// Python module ur5_block_sorter.gripper reads them through the bindings).
 //
 // Tool frame = flange frame translated by kToolLengthM along flange z; its origin is the tool
 // centre point (TCP), between the finger pads. Finger joint position = distance (m) of a pad's

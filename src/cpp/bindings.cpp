@@ -267,6 +267,13 @@ PYBIND11_MODULE(ur5_motion, m) {
       "loop; returns q (N x 6) and the tracking errors.");
 
   // ---- blocks ----
+  m.attr("UNIT_XY_M") = ur5::kUnitXYM;
+  m.attr("SIDE_GAP_M") = ur5::kSideGapM;
+  m.attr("UNIT_Z_M") = ur5::kUnitZM;
+  m.attr("HEIGHT_GAP_M") = ur5::kHeightGapM;
+  m.attr("STUD_HEIGHT_M") = ur5::kStudHeightM;
+  m.attr("STRIP_X_RANGE_M") = py::make_tuple(ur5::kStripXMinM, ur5::kStripXMaxM);
+  m.attr("STRIP_Y_RANGE_M") = py::make_tuple(ur5::kStripYMinM, ur5::kStripYMaxM);
   m.attr("TABLE_TOP_Z_M") = ur5::kTableTopZM;
   m.attr("STRIP_TOP_Z_M") = ur5::kStripTopZM;
   m.attr("SLOT_Y_M") = ur5::kSlotYM;

@@ -24,22 +24,22 @@ import re
 from dataclasses import dataclass
 from typing import Sequence
 
-from ur5_block_sorter import world
+from ur5_block_sorter import ur5_motion, world
 
-UNIT_XY_M: float = 0.032        # footprint pitch (m): a side of n units is n * UNIT_XY_M - SIDE_GAP_M
-SIDE_GAP_M: float = 0.001       # what a side lacks of a whole number of pitches (m)
-UNIT_Z_M: float = 0.019         # height pitch (m): a body of n units is n * UNIT_Z_M - HEIGHT_GAP_M
-HEIGHT_GAP_M: float = 0.0005
-STUD_HEIGHT_M: float = 0.0195   # studs on top of the body (m); not part of height_m
+# Defined once in the C++ core (block_catalogue.hpp: the planner needs them too), read through
+# its bindings.
+UNIT_XY_M: float = float(ur5_motion.UNIT_XY_M)     # footprint pitch (m): a side of n units is n * UNIT_XY_M - SIDE_GAP_M
+SIDE_GAP_M: float = float(ur5_motion.SIDE_GAP_M)   # what a side lacks of a whole number of pitches (m)
+UNIT_Z_M: float = float(ur5_motion.UNIT_Z_M)       # height pitch (m): a body of n units is n * UNIT_Z_M - HEIGHT_GAP_M
+HEIGHT_GAP_M: float = float(ur5_motion.HEIGHT_GAP_M)
+STUD_HEIGHT_M: float = float(ur5_motion.STUD_HEIGHT_M)   # studs on top of the body (m); not part of height_m
+SLOT_Y_M: float = float(ur5_motion.SLOT_Y_M)       # world y of every slot centre (m)
+SLOT_YAW_RAD: float = float(ur5_motion.SLOT_YAW_RAD)
+#: The class names in slot order (the C++ core's table).
+CLASS_NAMES: tuple[str, ...] = tuple(c["name"] for c in ur5_motion.block_classes())
+# Python's alone (vision and the simulation's models use them, the planner does not):
 STUD_RADIUS_M: float = 0.0133   # stud cylinder radius (m)
 STUD_CHAMFER_M: float = 0.003   # the stud's top edge is cut by this much, radially and in height
-SLOT_Y_M: float = 0.075       # world y of every slot centre (m)
-SLOT_YAW_RAD: float = math.pi / 2
-
-CLASS_NAMES: tuple[str, ...] = (
-    "X1-Y1-Z2", "X1-Y2-Z1", "X1-Y2-Z2", "X1-Y2-Z2-CHAMFER", "X1-Y2-Z2-TWINFILLET",
-    "X1-Y3-Z2", "X1-Y3-Z2-FILLET", "X1-Y4-Z1", "X1-Y4-Z2", "X2-Y2-Z2", "X2-Y2-Z2-FILLET",
-)
 
 _NAME_RE = re.compile(r"^X(\d)-Y(\d)-Z(\d)(?:-(CHAMFER|FILLET|TWINFILLET))?$")
 

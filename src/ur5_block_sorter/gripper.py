@@ -11,22 +11,25 @@ Commands and paths carry both finger joints after the 6 arm joints (8 values).
 """
 from __future__ import annotations
 
-TOOL_LENGTH_M: float = 0.13          # flange origin -> TCP, along flange z
-FINGER_JOINT_NAMES: tuple[str, str] = ("finger_left_joint", "finger_right_joint")
-FINGER_MAX_M: float = 0.06           # each finger: pad face to tool axis when fully open
-FINGER_SPEED_M_S: float = 0.2        # finger travel speed limit
-PAD_HEIGHT_M: float = 0.02           # pad extent along tool z, centred on the TCP
-PAD_WIDTH_M: float = 0.02            # pad extent along flange x
-PAD_THICKNESS_M: float = 0.008       # pad extent along flange y
-OPEN_MARGIN_M: float = 0.015         # each side: how far a pad stands off the block before closing
-SQUEEZE_M: float = 0.003             # each side: commanded closure past the block face when closed
+from ur5_block_sorter import ur5_motion
+
+# Defined once in the C++ core (tool.hpp), read through its bindings.
+TOOL_LENGTH_M: float = float(ur5_motion.TOOL_LENGTH_M)          # flange origin -> TCP, along flange z
+FINGER_JOINT_NAMES: tuple[str, str] = tuple(ur5_motion.FINGER_JOINT_NAMES)
+FINGER_MAX_M: float = float(ur5_motion.FINGER_MAX_M)            # each finger: pad face to tool axis, fully open
+FINGER_SPEED_M_S: float = float(ur5_motion.FINGER_SPEED_M_S)    # finger travel speed limit
+PAD_HEIGHT_M: float = float(ur5_motion.PAD_HEIGHT_M)            # pad extent along tool z, centred on the TCP
+PAD_WIDTH_M: float = float(ur5_motion.PAD_WIDTH_M)              # pad extent along flange x
+PAD_THICKNESS_M: float = float(ur5_motion.PAD_THICKNESS_M)      # pad extent along flange y
+OPEN_MARGIN_M: float = float(ur5_motion.OPEN_MARGIN_M)          # each side: pad stand-off before closing
+SQUEEZE_M: float = float(ur5_motion.SQUEEZE_M)                  # each side: closure past the block face
 
 
 def finger_position_open(block_width_m: float) -> float:
     """Finger joint position (m) wide enough to pass around a block `block_width_m` wide."""
-    return min(FINGER_MAX_M, block_width_m / 2 + OPEN_MARGIN_M)
+    return float(ur5_motion.finger_position_open(block_width_m))
 
 
 def finger_position_closed(block_width_m: float) -> float:
     """Finger joint position (m) that presses the pads on a block `block_width_m` wide."""
-    return max(0.0, block_width_m / 2 - SQUEEZE_M)
+    return float(ur5_motion.finger_position_closed(block_width_m))

@@ -8,13 +8,14 @@ import sys
 import rospy
 from sensor_msgs.msg import JointState
 
-from ur5_block_sorter import gripper, ur5_motion, world
+from ur5_block_sorter import world
+from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 
 
 def main():
     rospy.init_node("test_joint_state_publisher")
     values = [float(v) for v in sys.argv[1:9]] if len(sys.argv) >= 9 else list(world.HOME_Q_RAD) + [0.0, 0.0]
-    names = list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+    names = list(JOINT_NAMES)
     order = [7, 2, 0, 5, 1, 6, 4, 3]
     pub = rospy.Publisher("/ur5/joint_states", JointState, queue_size=1)
     msg = JointState(name=[names[i] for i in order], position=[values[i] for i in order])

@@ -74,8 +74,3 @@ def bbox_ciou(box1: torch.Tensor, box2: torch.Tensor, eps: float = 1e-7) -> torc
         alpha = v / (v - iou + (1 + eps))
     return iou - (rho2 / c2 + v * alpha)
 
-
-def xywh_to_xyxy(b: torch.Tensor) -> torch.Tensor:
-    """(..., 4) centre-size boxes -> corner boxes."""
-    c, wh = b[..., :2], b[..., 2:] / 2
-    return torch.cat((c - wh, c + wh), -1)

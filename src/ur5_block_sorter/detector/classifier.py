@@ -25,11 +25,11 @@ import numpy as np
 import torch
 from torch import nn
 
+from ur5_block_sorter import paths
 from ur5_block_sorter.block_classes import CLASS_NAMES
 
 #: The shipped classifier weights (fp16 state dict with its configuration).
-DEFAULT_CLASSIFIER_WEIGHTS: Path = (Path(__file__).resolve().parents[3] / "models" / "detector"
-                                    / "classifier.pt")
+DEFAULT_CLASSIFIER_WEIGHTS: Path = paths.models_dir() / "detector" / "classifier.pt"
 #: Weight of the detector's class probabilities in the vote (p_cls * p_det ** power).
 DETECTOR_PROB_POWER: float = 0.25
 #: Window side = WINDOW_GAIN * long side of the box + WINDOW_MARGIN_PX.

@@ -14,6 +14,7 @@ import cv2
 import numpy as np
 import torch
 
+from ur5_block_sorter import paths
 from ur5_block_sorter.block_classes import CLASS_NAMES
 from ur5_block_sorter.detector.classifier import (DEFAULT_CLASSIFIER_WEIGHTS, BoxClassifier,
                                                   fuse_class_probs)
@@ -21,7 +22,7 @@ from ur5_block_sorter.detector.crop import CROP_NORM, INPUT_SIZE, CropTransform,
 from ur5_block_sorter.detector.model import ModelConfig, YoloDetector, fuse_conv_bn
 
 #: The shipped weights (fp16 state dict with its configuration).
-DEFAULT_WEIGHTS: Path = Path(__file__).resolve().parents[3] / "models" / "detector" / "detector.pt"
+DEFAULT_WEIGHTS: Path = paths.models_dir() / "detector" / "detector.pt"
 
 
 @dataclass(frozen=True)

@@ -110,7 +110,8 @@ def write_dataset_chunk(root: str, indices: list[int], seed0: int, width: int,
     import cv2
 
     from ur5_block_sorter.detector.dataset import format_labels
-    from ur5_block_sorter.sim import SimConfig, SimWorld, paths
+    from ur5_block_sorter import paths
+    from ur5_block_sorter.sim import SimConfig, SimWorld
 
     global _WORKER_WORLD, _WORKER_VARIANTS
     out = []

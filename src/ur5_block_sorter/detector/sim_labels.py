@@ -34,13 +34,6 @@ class SceneLabels:
     kept: np.ndarray
 
 
-def _rotation_xyzw(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = (float(v) for v in q)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
 def expected_pixels(class_name: str, position_m: np.ndarray, orientation_xyzw: np.ndarray,
                     fx: float, fy: float, cx: float, cy: float) -> float:
     """Pixels the block would cover if nothing hid it: area of the convex hull of its projected
@@ -49,7 +42,7 @@ def expected_pixels(class_name: str, position_m: np.ndarray, orientation_xyzw: n
     hx, hy, hz = c.length_m / 2, c.width_m / 2, c.height_m / 2
     corners = np.array([[sx * hx, sy * hy, z] for sx in (-1, 1) for sy in (-1, 1)
                         for z in (-hz, hz + STUD_HEIGHT_M)])
-    pw = corners @ _rotation_xyzw(orientation_xyzw).T + np.asarray(position_m, float)
+    pw = corners @ frames.rotation_from_quaternion(*(float(v) for v in orientation_xyzw)).T + np.asarray(position_m, float)
     pc = frames.world_to_camera(pw)
     if np.any(pc[:, 2] <= 1e-3):
         return 0.0

@@ -35,14 +35,6 @@ class BlockTarget:
     class_name: str
 
 
-def _rotation_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
 def _pose_arrays(position_world, quaternion_xyzw, what: str) -> tuple[np.ndarray, np.ndarray]:
     """(position (3,), quaternion (4,)) as floats; ValueError for other shapes or a position
     that is not finite. what: "block" or "place", for the messages."""
@@ -81,7 +73,7 @@ def block_target_from_world(position_world, quaternion_xyzw, class_name: str) ->
         raise ValueError("block orientation is a zero quaternion")
     if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
         raise ValueError(f"block orientation is not a unit quaternion (norm {norm:.6g})")
-    r_world = _rotation_from_quaternion(*(quat / norm))
+    r_world = frames.rotation_from_quaternion(*(quat / norm))
     tilt = math.acos(max(-1.0, min(1.0, r_world[2, 2])))
     if tilt > MAX_TILT_RAD:
         raise ValueError(f"block is not upright: its z axis leans {math.degrees(tilt):.1f} deg "

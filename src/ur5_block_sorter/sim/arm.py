@@ -21,8 +21,8 @@ from typing import Sequence
 import numpy as np
 import pybullet as pb
 
-from ur5_block_sorter import gripper, ur5_motion, world
-from ur5_block_sorter.sim import paths
+from ur5_block_sorter import frames, gripper, paths, ur5_motion, world
+from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 
 ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits (stiff tracking)
 FINGER_FORCE_N = 25.0
@@ -52,7 +52,7 @@ class SimArm:
             raise FileNotFoundError(f"robot model {urdf} missing: "
                                     "run python -m ur5_block_sorter.sim.ur5_urdf")
         wtb = np.array(ur5_motion.world_T_base())
-        quat = _matrix_to_quaternion(wtb[:3, :3])
+        quat = list(frames.quaternion_from_rotation(wtb[:3, :3]))
         self.body = pb.loadURDF(str(urdf), basePosition=wtb[:3, 3].tolist(), baseOrientation=quat,
                                 useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
                                 physicsClientId=client)
@@ -94,7 +94,7 @@ class SimArm:
             raise CommandError(f"command has non-finite values: {target.tolist()}")
         bad = np.nonzero((target < self.q_min - 1e-9) | (target > self.q_max + 1e-9))[0]
         if bad.size:
-            names = list(ur5_motion.ARM_JOINT_NAMES) + list(gripper.FINGER_JOINT_NAMES)
+            names = list(JOINT_NAMES)
             what = ", ".join(f"{names[i]}={target[i]:.4g} not in [{self.q_min[i]:.4g}, {self.q_max[i]:.4g}]"
                              for i in bad)
             raise CommandError(f"command beyond joint limits: {what}")
@@ -248,10 +248,6 @@ class SimArm:
         states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
         return np.array([s[1] for s in states])
 
-    def efforts(self) -> np.ndarray:
-        states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
-        return np.array([s[3] for s in states])
-
     def moving(self) -> bool:
         """True while a set-point still travels towards its target."""
         return bool(np.any(np.abs(self._goal() - self.setpoint) > 1e-9))
@@ -283,24 +279,4 @@ def _squared_to_pads(rel_orn: Sequence[float]) -> list[float]:
         return list(rel_orn)
     c, s = np.cos(turn), np.sin(turn)
     rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return _matrix_to_quaternion(rz @ r)
-
-
-def _matrix_to_quaternion(r: np.ndarray) -> list[float]:
-    """(x, y, z, w) of a rotation matrix."""
-    r = np.asarray(r, float)
-    tr = np.trace(r)
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
-    else:
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
-        q = np.zeros(3)
-        q[i] = 0.25 * s
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-        w = (r[k, j] - r[j, k]) / s
-        x, y, z = q
-    return [float(x), float(y), float(z), float(w)]
+    return list(frames.quaternion_from_rotation(rz @ r))

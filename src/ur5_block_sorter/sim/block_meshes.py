@@ -184,7 +184,7 @@ def default_cache_dir() -> Path:
     env = os.environ.get("UR5BS_MESH_CACHE")
     if env:
         return Path(env)
-    from ur5_block_sorter.sim import paths
+    from ur5_block_sorter import paths
     return paths.repo_root() / "runs" / "block_mesh_cache"
 
 

@@ -27,7 +27,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
 from ur5_block_sorter.block_shapes import (NOMINAL, ShapeParams, block_to_mesh_frame, body_halfspaces,
                                            stud_centres_m)
-from ur5_block_sorter.sim import paths
+from ur5_block_sorter import paths
 from ur5_block_sorter.sim.convex import hulls_obj_text, inset_hull, outward_triangles
 
 DENSITY_KG_M3: float = 450.0     # hollow ABS brick: plausible masses of 15-80 g

@@ -13,20 +13,9 @@ CLOUD_POINT_STEP = 16
 CLOUD_FIELDS = (("x", 0), ("y", 4), ("z", 8), ("rgb", 12))
 
 
-def cloud_bytes(points_cam: np.ndarray, rgb: np.ndarray) -> bytes:
-    """Row-major bytes of an organised x, y, z, rgb float32 cloud from (H, W, 3) points (m)
-    and an (H, W, 3) uint8 image."""
-    h, w, _ = points_cam.shape
-    buf = np.empty((h, w, 4), np.float32)
-    buf[..., :3] = points_cam
-    packed = ((rgb[..., 0].astype(np.uint32) << 16) | (rgb[..., 1].astype(np.uint32) << 8)
-              | rgb[..., 2].astype(np.uint32))
-    buf[..., 3] = packed.view(np.float32)
-    return buf.tobytes()
-
-
 def cloud_from_bytes(data: bytes, height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """Inverse of cloud_bytes: ((H, W, 3) float32 points, (H, W, 3) uint8 rgb)."""
+    """An organised x, y, z, rgb float32 cloud's row-major bytes (CLOUD_FIELDS) -> ((H, W, 3)
+    float32 points, (H, W, 3) uint8 rgb)."""
     buf = np.frombuffer(data, np.float32).reshape(height, width, 4)
     packed = buf[..., 3].copy().view(np.uint32)
     rgb = np.stack([(packed >> 16) & 255, (packed >> 8) & 255, packed & 255], -1).astype(np.uint8)

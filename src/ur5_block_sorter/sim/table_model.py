@@ -12,7 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ur5_block_sorter import world
-from ur5_block_sorter.sim import paths
+from ur5_block_sorter import paths
 
 SLAB_THICKNESS_M: float = 0.04
 WALL_THICKNESS_M: float = 0.02

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ur5_block_sorter import gripper, ur5_motion
-from ur5_block_sorter.sim import paths
+from ur5_block_sorter import paths
 
 LINK_NAMES = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link",
               "wrist_2_link", "wrist_3_link")

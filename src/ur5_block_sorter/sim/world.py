@@ -18,7 +18,8 @@ import pybullet as pb
 
 from ur5_block_sorter import block_classes, frames, gripper, world
 from ur5_block_sorter.sim import camera as cam
-from ur5_block_sorter.sim import block_meshes, paths, spawner
+from ur5_block_sorter import paths
+from ur5_block_sorter.sim import block_meshes, spawner
 from ur5_block_sorter.sim.arm import CommandError, SimArm
 from ur5_block_sorter.sim.config import BlockState, CameraFrame, SimConfig
 

@@ -17,6 +17,8 @@ from typing import Callable, Mapping, Sequence
 
 import rosgraph
 
+from ur5_block_sorter import paths
+
 _CALLER_ID = "/ur5bs_launcher"
 
 
@@ -165,7 +167,7 @@ def start_roscore(port: int, env: Mapping[str, str], log_path: Path,
     log_path = Path(log_path)
     master = ManagedProcess(["rosmaster", "--core", "-p", str(port), "-w", "3"], env, log_path,
                             name="rosmaster").start()
-    rosout_script = Path(__file__).resolve().parents[3] / "scripts" / "rosout_node"
+    rosout_script = paths.scripts_dir() / "rosout_node"
     rosout_log = log_path.with_suffix(".rosout.log")
     try:
         master.wait_until(f"the master at {uri}", lambda: master_is_up(uri), timeout_s)

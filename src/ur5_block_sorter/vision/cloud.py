@@ -90,10 +90,6 @@ class PreparedCloud:
     def object_points(self) -> np.ndarray:
         return self.points_world[self.is_object]
 
-    @property
-    def slice_empty(self) -> bool:
-        return not bool(self.in_slice.any())
-
 
 def table_region(width: int, height: int, margin_px: int = REGION_MARGIN_PX) -> tuple[int, int, int, int]:
     """(u0, v0, u1, v1) of the table region (half-open u0..u1, v0..v1) for an image width x height."""
@@ -126,14 +122,6 @@ def depth_scale(points_cam: np.ndarray, median_px: int) -> np.ndarray:
     z_med = cv2.medianBlur(np.ascontiguousarray(z_filled), median_px)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(valid & (z_med < 50.0), z_med / z, np.float32(np.nan))
-
-
-def denoise_depth(points_cam: np.ndarray, median_px: int) -> np.ndarray:
-    """Points (H, W, 3, camera frame) moved along their rays to the median depth of their
-    median_px x median_px neighbourhood. NaN pixels stay NaN (and count as far away)."""
-    if median_px == 0:
-        return points_cam
-    return points_cam * depth_scale(points_cam, median_px)[..., None].astype(points_cam.dtype)
 
 
 def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> PreparedCloud:
