@@ -10,7 +10,7 @@ import pytest
 
 from ros_harness import python_node, script
 
-from ur5_block_sorter import block_classes, block_shapes, frames, world
+from ur5_block_sorter import block_classes, block_shapes, frames, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.sim.ros_convert import cloud_from_bytes
 
@@ -257,3 +257,42 @@ def test_a_new_listener_of_image_and_cloud_gets_a_frame_at_once(rospy_node, star
             time.sleep(0.5)
     finally:
         clock.close()
+
+
+def test_node_publishes_the_camera_info_and_the_tf_frames_of_spec(rospy_node, start_node):
+    rospy = rospy_node
+    import tf2_ros
+    from sensor_msgs.msg import CameraInfo, PointCloud2
+    from ur5_block_sorter.ros.messages import CAMERA_FRAME_ID, WORLD_FRAME_ID
+    node = _start_sim(start_node, "_seed:=2", "_blocks:=1")
+    node.wait_for_topic(TOPICS[3])
+    info_sub = Latest(rospy, "/ur5/zed_node/left/camera_info", CameraInfo, keep=2)
+    cloud_sub = Latest(rospy, TOPICS[3], PointCloud2, keep=1)
+    buffer = tf2_ros.Buffer()
+    listener = tf2_ros.TransformListener(buffer)
+    try:
+        info = info_sub.wait(timeout_s=60)
+        cloud = cloud_sub.wait(timeout_s=30)
+        assert info.header.frame_id == cloud.header.frame_id == CAMERA_FRAME_ID
+        assert (info.width, info.height) == (1280, 720)
+        focal = frames.camera_focal_px(1280)
+        assert info.K[0] == pytest.approx(focal) and info.K[4] == pytest.approx(focal)
+        assert (info.K[2], info.K[5], info.K[8]) == pytest.approx((639.5, 359.5, 1.0), abs=0.6)
+        # the camera's pose as any ROS tool reads it: SPEC.md's p_world = R p_cam + t
+        t = buffer.lookup_transform(WORLD_FRAME_ID, CAMERA_FRAME_ID, rospy.Time(0), rospy.Duration(30)).transform
+        r = frames.rotation_from_quaternion(t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w)
+        spec_r = np.array([[0, -0.49948, 0.86632], [-1, 0, 0], [0, -0.86632, -0.49948]])
+        np.testing.assert_allclose(r, spec_r, atol=1e-4)
+        assert (t.translation.x, t.translation.y, t.translation.z) == pytest.approx((-0.4, 0.59, 1.4))
+        # the robot's links: base_link where SPEC puts it; the chain of joints to tool0 where
+        # the C++ core's kinematics put the TCP at home (where the arm starts)
+        base = buffer.lookup_transform(WORLD_FRAME_ID, "base_link", rospy.Time(0), rospy.Duration(30)).transform
+        assert (base.translation.x, base.translation.y, base.translation.z) == pytest.approx((0.5, 0.35, 1.75))
+        tool = buffer.lookup_transform(WORLD_FRAME_ID, "tool0", rospy.Time(0), rospy.Duration(30)).transform
+        tcp_base, _ = ur5_motion.tool_pose(np.asarray(world.HOME_Q_RAD))
+        tcp_world = frames.WORLD_T_BASE[:3, :3] @ tcp_base + frames.WORLD_T_BASE[:3, 3]
+        np.testing.assert_allclose([tool.translation.x, tool.translation.y, tool.translation.z], tcp_world, atol=0.002)
+    finally:
+        listener.unregister()
+        info_sub.close()
+        cloud_sub.close()

@@ -57,10 +57,15 @@ class SimArm:
                                 useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
                                 physicsClientId=client)
         by_name = {}
+        # (parent link index (-1: the base), child link index, child link name) of every joint
+        self._tree: list[tuple[int, int, str]] = []
         for j in range(pb.getNumJoints(self.body, physicsClientId=client)):
             info = pb.getJointInfo(self.body, j, physicsClientId=client)
             by_name[info[1].decode()] = j
             by_name["link:" + info[12].decode()] = j
+            self._tree.append((int(info[16]), j, info[12].decode()))
+        self.base_link_name = pb.getBodyInfo(self.body, physicsClientId=client)[0].decode()
+        self._link_names = {-1: self.base_link_name, **{j: name for _, j, name in self._tree}}
         self.arm_joints = [by_name[n] for n in ur5_motion.ARM_JOINT_NAMES]
         self.finger_joints = [by_name[n] for n in gripper.FINGER_JOINT_NAMES]
         self.joints = self.arm_joints + self.finger_joints
@@ -251,6 +256,17 @@ class SimArm:
     def moving(self) -> bool:
         """True while a set-point still travels towards its target."""
         return bool(np.any(np.abs(self._goal() - self.setpoint) > 1e-9))
+
+    def link_transforms(self) -> list[tuple[str, str, np.ndarray]]:
+        """(parent link, child link, 4 x 4 parent_T_child) of every joint of the robot model,
+        as it stands now (URDF link frames; the base link's frame is frames.WORLD_T_BASE)."""
+        poses = {-1: frames.WORLD_T_BASE}
+        out = []
+        for parent, child, name in self._tree:
+            poses[child] = self.link_pose(child)
+            parent_t = poses[parent] if parent in poses else self.link_pose(parent)
+            out.append((self._link_names[parent], name, np.linalg.inv(parent_t) @ poses[child]))
+        return out
 
     def link_pose(self, link: int) -> np.ndarray:
         """4x4 world pose of a URDF link frame."""

@@ -1,0 +1,52 @@
+"""numpy <-> ROS messages the simulation publishes beside its image and cloud: the camera's
+sensor_msgs/CameraInfo and tf2 transforms (geometry_msgs/TransformStamped).
+
+Frame names: WORLD_FRAME_ID (the table frame of SPEC.md), CAMERA_FRAME_ID (the ZED left camera's
+optical frame: x right, y down, z forward; the image's and the cloud's frame_id)."""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import TransformStamped
+from sensor_msgs.msg import CameraInfo
+
+from ur5_block_sorter import frames
+
+WORLD_FRAME_ID = "world"
+CAMERA_FRAME_ID = "zed_left_camera_optical_frame"
+
+
+def transform_stamped(parent: str, child: str, parent_t_child: np.ndarray, stamp) -> TransformStamped:
+    """The tf2 transform parent <- child (4 x 4 homogeneous, metres) stamped `stamp`."""
+    t = np.asarray(parent_t_child, dtype=float)
+    msg = TransformStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = parent
+    msg.child_frame_id = child
+    msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = (
+        float(v) for v in t[:3, 3])
+    r = msg.transform.rotation
+    r.x, r.y, r.z, r.w = frames.quaternion_from_rotation(t[:3, :3])
+    return msg
+
+
+def world_t_camera() -> np.ndarray:
+    """4 x 4 world <- camera optical frame (SPEC.md's R, t)."""
+    t = np.eye(4)
+    t[:3, :3] = frames.WORLD_R_CAMERA
+    t[:3, 3] = frames.WORLD_P_CAMERA
+    return t
+
+
+def camera_info(width: int, height: int, fx: float, fy: float, cx: float, cy: float, stamp,
+                frame_id: str = CAMERA_FRAME_ID) -> CameraInfo:
+    """CameraInfo of a rectified pinhole image without distortion (K, P; R the identity)."""
+    msg = CameraInfo()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.width, msg.height = int(width), int(height)
+    msg.distortion_model = "plumb_bob"
+    msg.D = [0.0] * 5
+    msg.K = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
+    msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
