@@ -1,0 +1,46 @@
+"""launch/sorter.launch with roslaunch, on a private master: the nodes come up with the
+simulation's clock, answer `rosservice call` as a user makes it, and all go when it stops."""
+from __future__ import annotations
+
+import pytest
+import rosgraph
+import yaml
+
+from ros_harness import RosMaster, rosservice_call
+from ur5_block_sorter.system.processes import ManagedProcess, service_is_up
+
+SERVICES = ("/sim/reset", "/movement_handler", "/movement_handler_to", "/vision")
+
+
+@pytest.fixture
+def private_master(tmp_path):
+    # not the session's master: the launch sets /use_sim_time, which other tests' nodes must not see
+    master = RosMaster(ros_home=tmp_path / "ros_home").start()
+    yield master
+    master.stop()
+
+
+def test_roslaunch_brings_up_the_system_and_takes_it_down(private_master, tmp_path):
+    argv = ["roslaunch", "--wait", "ur5_block_sorter", "sorter.launch", "client:=false", "seed:=5", "blocks:=3"]
+    launch = ManagedProcess(argv, private_master.env, tmp_path / "roslaunch.log", name="roslaunch").start()
+    try:
+        for service in SERVICES:
+            launch.wait_until(f"service {service}", lambda s=service: service_is_up(private_master.uri, s), 180)
+        master = rosgraph.Master("/test_launch", master_uri=private_master.uri)
+        assert master.getParam("/use_sim_time") is True
+        assert master.getParam("/sim_node/seed") == 5 and master.getParam("/sim_node/blocks") == 3
+        out = rosservice_call("/vision", "", private_master.env, timeout_s=120)
+        assert out.returncode == 0, out.stderr
+        answer = yaml.safe_load(out.stdout)
+        assert answer["finished"] is False
+        assert len(answer["objects"]) == 3                  # all three blocks seen on the table
+        assert 1 <= len(answer["blocks_id"]) <= 3
+    finally:
+        launch.stop()
+    nodes = set()
+    try:
+        state = rosgraph.Master("/test_launch", master_uri=private_master.uri).getSystemState()
+        nodes = {n for group in state for _, members in group for n in members}
+    except OSError:
+        pass
+    assert not nodes & {"/sim_node", "/vision_node", "/movement_node"}, nodes
