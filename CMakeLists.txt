@@ -51,3 +51,11 @@ pybind11_add_module(ur5_motion src/cpp/bindings.cpp)
 target_link_libraries(ur5_motion PRIVATE ur5_motion_core)
 set_target_properties(ur5_motion PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+
+# --- Install space: the Python package (catkin_python_setup above), its C++ module, the
+# nodes, the models and the launch file (ur5_block_sorter.paths finds them there). ---
+install(TARGETS ur5_motion LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+catkin_install_python(PROGRAMS
+  scripts/sim_node scripts/vision_node scripts/movement_node scripts/client_node scripts/rosout_node
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY models launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

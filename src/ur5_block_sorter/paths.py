@@ -1,17 +1,37 @@
-"""Where the project's files live: the repository root (one definition), models/ and the
-simulation's model files in it, scripts/."""
+"""Where the project's files live (one definition): the package's root, holding models/ (the
+simulation's models, the detector's weights), launch/ and scripts/ (the nodes).
+
+Two layouts: the source tree (a clone: src/ur5_block_sorter/paths.py, models/ and scripts/ at
+its root), and a catkin install space (PREFIX/lib/python3/dist-packages/ur5_block_sorter/paths.py,
+models/ and launch/ in PREFIX/share/ur5_block_sorter, the nodes in PREFIX/lib/ur5_block_sorter).
+$UR5BS_ROOT, when it names a folder with models/, is the root whatever the layout."""
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
+PACKAGE = "ur5_block_sorter"
+_HERE = Path(__file__).resolve()
+
+
+def _install_prefix() -> Path | None:
+    """PREFIX when this file lies in PREFIX/lib/python3*/(dist|site)-packages/ur5_block_sorter."""
+    parts = _HERE.parents
+    if len(parts) > 4 and parts[1].name in ("dist-packages", "site-packages") and parts[3].name == "lib":
+        prefix = parts[4]
+        if (prefix / "share" / PACKAGE / "models").is_dir():
+            return prefix
+    return None
+
 
 def repo_root() -> Path:
-    """The repository root: $UR5BS_ROOT when set, else three levels above this file (src/ur5_block_sorter/paths.py)."""
+    """The package's root: $UR5BS_ROOT when set, the clone this file is in, or an install space's
+    share/ur5_block_sorter."""
     env = os.environ.get("UR5BS_ROOT")
     if env and (Path(env) / "models").is_dir():
         return Path(env)
-    return Path(__file__).resolve().parents[2]
+    prefix = _install_prefix()
+    return prefix / "share" / PACKAGE if prefix is not None else _HERE.parents[2]
 
 
 def models_dir() -> Path:
@@ -19,7 +39,9 @@ def models_dir() -> Path:
 
 
 def scripts_dir() -> Path:
-    return repo_root() / "scripts"
+    """The node executables: scripts/ of a clone, PREFIX/lib/ur5_block_sorter when installed."""
+    prefix = None if os.environ.get("UR5BS_ROOT") else _install_prefix()
+    return prefix / "lib" / PACKAGE if prefix is not None else repo_root() / "scripts"
 
 
 def block_urdf_path(class_name: str, models: Path | None = None) -> Path:
