@@ -288,7 +288,7 @@ class Planner {
     // (pickAndPlace carries the centre's offset from the TCP). Only after every centred grasp,
     // so that what those plan is planned exactly as before.
     const double reach = cls_.lengthM() / 2 - kPadWidthM / 2 - kOffCentreMarginM;
-    if (reach > kMinOffCentreM) {
+    if (reach > kMinOffCentreM && r_block >= kOffCentreMinAxisM) {
       const Eigen::Vector2d u(std::cos(req_.block_yaw), std::sin(req_.block_yaw));
       const double outward = grasp.head<2>().dot(u) >= 0.0 ? 1.0 : -1.0;
       for (double share : {1.0, 0.5}) {
@@ -309,6 +309,9 @@ class Planner {
   // where it can move the grasp at least kMinOffCentreM along the block.
   static constexpr double kOffCentreMarginM = 0.004;
   static constexpr double kMinOffCentreM = 0.01;
+  // ... and only for a block outside the disc under the base axis that SPEC.md gives as out of
+  // reach (about 0.1 m): one lying under the base is refused as before, not grasped by its end.
+  static constexpr double kOffCentreMinAxisM = 0.1;
 
   // What steps 5-18 go through, fixed for every attempt: the start at the travel height (and
   // its orientation), above the block, the grasp, above the release and the release (base
