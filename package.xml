@@ -27,6 +27,9 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>roslaunch</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rosservice</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
