@@ -1,13 +1,16 @@
-"""numpy <-> ROS messages the simulation publishes beside its image and cloud: the camera's
-sensor_msgs/CameraInfo and tf2 transforms (geometry_msgs/TransformStamped).
+"""numpy <-> ROS messages: the camera's sensor_msgs/CameraInfo and tf2 transforms
+(geometry_msgs/TransformStamped) the simulation publishes beside its image and cloud, and the
+planner's path as a ur5_block_sorter/Path.
 
 Frame names: WORLD_FRAME_ID (the table frame of SPEC.md), CAMERA_FRAME_ID (the ZED left camera's
 optical frame: x right, y down, z forward; the image's and the cloud's frame_id)."""
 from __future__ import annotations
 
 import numpy as np
+import rospy
 from geometry_msgs.msg import TransformStamped
 from sensor_msgs.msg import CameraInfo
+from trajectory_msgs.msg import JointTrajectoryPoint
 
 from ur5_block_sorter import frames
 
@@ -50,3 +53,16 @@ def camera_info(width: int, height: int, fx: float, fy: float, cx: float, cy: fl
     msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     msg.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
     return msg
+
+
+def path_message(path):
+    """ur5_motion.JointPath (joint_names, positions N x 8, times N s) -> ur5_block_sorter/Path."""
+    from ur5_block_sorter.msg import Path
+
+    points = []
+    for row, t in zip(path.positions, path.times):
+        point = JointTrajectoryPoint()
+        point.positions = [float(v) for v in row]
+        point.time_from_start = rospy.Duration.from_sec(float(t))
+        points.append(point)
+    return Path(joint_names=list(path.joint_names), points=points)

@@ -1,0 +1,160 @@
+"""The movement node's server (scripts/movement_node is its wiring): /movement_handler,
+/movement_handler_from and /movement_handler_to over the C++ planner, the latest joint state
+kept for the plans that start where the arm stands, and the listen backlog widened for bursts.
+The decisions that need no ROS (how fresh a joint state must be, which backlog is allowed) are
+plain functions here, tested without a master."""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Callable
+
+import rospy
+from sensor_msgs.msg import JointState
+
+from ur5_block_sorter import ur5_motion
+from ur5_block_sorter.motion import joint_state, planning, request
+from ur5_block_sorter.msg import Path
+from ur5_block_sorter.ros.messages import path_message
+from ur5_block_sorter.srv import (MovementHandler, MovementHandlerFrom, MovementHandlerFromResponse,
+                                  MovementHandlerResponse, MovementHandlerTo, MovementHandlerToResponse)
+
+START_VALUES = 8   # a start configuration: 6 arm joints (rad), 2 fingers (m)
+
+
+class JointStateCache:
+    """The latest joint state (any object) and the time it arrived by `clock` (wall seconds by
+    default); waits for a fresh one."""
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic) -> None:
+        self._clock = clock
+        self._cond = threading.Condition()
+        self._msg = None
+        self._stamp = 0.0
+
+    def callback(self, msg) -> None:
+        with self._cond:
+            self._msg, self._stamp = msg, self._clock()
+            self._cond.notify_all()
+
+    def fresh(self, max_age_s: float, timeout_s: float):
+        """The latest message if it arrived within max_age_s, waiting up to timeout_s for one
+        (the clock's seconds); None when none comes."""
+        deadline = self._clock() + timeout_s
+        with self._cond:
+            while self._msg is None or self._clock() - self._stamp > max_age_s:
+                left = deadline - self._clock()
+                if left <= 0:
+                    return None
+                self._cond.wait(min(left, 0.05))
+            return self._msg
+
+
+class MovementServer:
+    """The three movement services of this node (rospy must be initialised); private parameters
+    as scripts/movement_node's docstring lists them."""
+
+    def __init__(self) -> None:
+        self.model = ur5_motion.Ur5Model.by_name(rospy.get_param("~model", "course"))
+        self.params = ur5_motion.PlannerParams()
+        self.timeout_s = float(rospy.get_param("~joint_state_timeout_s", 2.0))
+        self.max_age_s = float(rospy.get_param("~joint_state_max_age_s", 0.5))
+        topic = rospy.get_param("~joint_states_topic", "/ur5/joint_states")
+        self.states = JointStateCache()
+        self.sub = rospy.Subscriber(topic, JointState, self.states.callback, queue_size=1)
+        # relative name: /movement_handler in the root namespace (as SPEC.md fixes it)
+        self.srv = rospy.Service("movement_handler", MovementHandler, self.handle)
+        self.srv_from = rospy.Service("movement_handler_from", MovementHandlerFrom, self.handle_from)
+        self.srv_to = rospy.Service("movement_handler_to", MovementHandlerTo, self.handle_to)
+        # every path served, for whoever records or draws them (a rosbag, a viewer)
+        self.paths_pub = rospy.Publisher("movement/paths", Path, queue_size=10)
+        rospy.loginfo("movement node: serving %s, %s and %s (model %s, joint states on %s)",
+                      self.srv.resolved_name, self.srv_from.resolved_name, self.srv_to.resolved_name,
+                      self.model.name, topic)
+
+    def shutdown(self, reason: str) -> None:
+        for srv in (self.srv, self.srv_from, self.srv_to):
+            srv.shutdown(reason)
+
+    def handle(self, req) -> MovementHandlerResponse:
+        q_arm, fingers = self._current()
+        return MovementHandlerResponse(path=self._plan(req, q_arm, fingers))
+
+    def _current(self):
+        """(6 arm joints, 2 fingers) of the latest fresh joint state; ServiceException if none."""
+        msg = self.states.fresh(self.max_age_s, self.timeout_s)
+        if msg is None:
+            raise rospy.ServiceException(
+                f"no joint states: nothing fresh on {self.sub.name} within {self.timeout_s:.1f} s")
+        try:
+            q_arm, fingers = joint_state.arm_and_fingers(msg.name, msg.position)
+        except ValueError as exc:
+            rospy.logwarn("movement_handler: bad joint states: %s", exc)
+            raise rospy.ServiceException(f"bad joint states: {exc}") from None
+        return q_arm, fingers
+
+    @staticmethod
+    def _start(start_positions) -> tuple[list, list]:
+        start = list(start_positions)
+        if len(start) != START_VALUES:
+            raise rospy.ServiceException(
+                f"bad request: start_positions holds {len(start)} values; expected {START_VALUES} "
+                "(6 arm joints in rad, then 2 fingers in m)")
+        return start[:6], start[6:]
+
+    def handle_from(self, req) -> MovementHandlerFromResponse:
+        return MovementHandlerFromResponse(path=self._plan(req, *self._start(req.start_positions)))
+
+    def handle_to(self, req) -> MovementHandlerToResponse:
+        pp, po = req.place.position, req.place.orientation
+        try:
+            place = request.place_from_world((pp.x, pp.y, pp.z), (po.x, po.y, po.z, po.w), req.block_id)
+        except ValueError as exc:
+            rospy.logwarn("movement_handler_to: bad request: %s", exc)
+            raise rospy.ServiceException(f"bad request: {exc}") from None
+        q_arm, fingers = self._start(req.start_positions) if len(req.start_positions) else self._current()
+        return MovementHandlerToResponse(path=self._plan(req, q_arm, fingers, place))
+
+    def _plan(self, req, q_arm, fingers, place_world=None) -> Path:
+        """The Path for req (pose, block_id) from q_arm / fingers, to its slot or to place_world
+        (x, y, z, yaw; world); ServiceException saying why not."""
+        p, o = req.pose.position, req.pose.orientation
+        try:
+            t0 = time.perf_counter()
+            path = planning.plan_for_world_pose(q_arm, fingers, (p.x, p.y, p.z),
+                                                (o.x, o.y, o.z, o.w), req.block_id,
+                                                self.model, self.params, place_world=place_world)
+        except ValueError as exc:
+            rospy.logwarn("movement_handler: bad request: %s", exc)
+            raise rospy.ServiceException(f"bad request: {exc}") from None
+        except ur5_motion.PlanningError as exc:
+            rospy.logwarn("movement_handler: %s", exc)
+            raise rospy.ServiceException(str(exc)) from None
+        rospy.loginfo("movement_handler: %s at (%.3f, %.3f, %.3f): %d points, %.2f s, planned in "
+                      "%.1f ms", req.block_id, p.x, p.y, p.z, len(path.times), path.times[-1],
+                      1000 * (time.perf_counter() - t0))
+        msg = path_message(path)
+        self.paths_pub.publish(msg)
+        return msg
+
+
+#: The kernel caps a listen backlog at net.core.somaxconn (4096 here) anyway.
+MAX_LISTEN_BACKLOG = 65535
+
+
+def backlog_problem(backlog) -> str | None:
+    """Why ~listen_backlog cannot be used (None: it can): an int in 1 .. MAX_LISTEN_BACKLOG."""
+    if not isinstance(backlog, int) or isinstance(backlog, bool) or not 1 <= backlog <= MAX_LISTEN_BACKLOG:
+        return f"~listen_backlog = {backlog!r:.40} is out of range; allowed 1 .. {MAX_LISTEN_BACKLOG}"
+    return None
+
+
+def widen_listen_backlog(backlog: int) -> bool:
+    """Raise the listen backlog of this process's rospy server socket (services and topics
+    share it); False when rospy has none yet."""
+    from rospy.impl import tcpros_base
+    server = tcpros_base._tcpros_server and tcpros_base._tcpros_server.tcp_ros_server
+    if server is None or server.server_sock is None:
+        return False
+    server.server_sock.listen(backlog)
+    return True
