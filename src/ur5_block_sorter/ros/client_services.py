@@ -1,0 +1,149 @@
+"""The client's calls of the vision and movement services: persistent connections, and the
+conversions between their messages and the cascade's types (client.DetectedBlock, VisionAnswer,
+places.Place)."""
+from __future__ import annotations
+
+import time
+
+import rospy
+
+from ur5_block_sorter import frames
+from ur5_block_sorter.client import DetectedBlock, ExecutionFailed, PlanFailed, VisionAnswer, VisionFailed
+from ur5_block_sorter.client.places import Obstacle, Place
+from ur5_block_sorter.ros.robot import path_arrays
+from ur5_block_sorter.srv import GetBlocks, MovementHandler, MovementHandlerFrom, MovementHandlerTo
+
+class PersistentService:
+    """A service client that keeps its connection between calls: a new connection per call
+    costs a master look-up and a TCP handshake, milliseconds of wall time that the freely
+    running simulation turns into tens of milliseconds of its own. After a failure the
+    connection is dropped and made again on the next call (the server may have restarted)."""
+
+    def __init__(self, name: str, srv_type) -> None:
+        self._name, self._type = name, srv_type
+        self._proxy: rospy.ServiceProxy | None = None
+
+    def __call__(self, **request):
+        if self._proxy is None:
+            self._proxy = rospy.ServiceProxy(self._name, self._type, persistent=True)
+        try:
+            return self._proxy(**request)
+        except Exception:
+            self._proxy.close()
+            self._proxy = None
+            raise
+
+
+
+
+
+
+def call_vision(proxy) -> VisionAnswer:
+    started = rospy.get_rostime()
+    try:
+        res = proxy()
+    except (rospy.ServiceException, rospy.ROSException) as err:
+        raise VisionFailed(str(err)) from err
+    rospy.loginfo("client: /vision answered in %.2f s", (rospy.get_rostime() - started).to_sec())
+    blocks = []
+    # the fields after the report's may be absent (another vision server) or shorter
+    possible = list(getattr(res, "possible_classes", []))
+    for k, (pose, name) in enumerate(zip(res.poses, res.blocks_id)):
+        q = pose.orientation
+        names = tuple(possible[k].names) if k < len(possible) else ()
+        blocks.append(DetectedBlock(name, (pose.position.x, pose.position.y, pose.position.z),
+                                    frames.quaternion_to_yaw(q.x, q.y, q.z, q.w), names))
+    objects = tuple(Obstacle((p.x, p.y), float(r))
+                    for p, r in zip(getattr(res, "objects", []), getattr(res, "object_radii_m", [])))
+    return VisionAnswer(tuple(blocks), bool(res.finished), objects)
+
+
+def call_movement(proxy, block: DetectedBlock):
+    from geometry_msgs.msg import Pose
+
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = block.position_m
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+     pose.orientation.w) = frames.yaw_to_quaternion(block.yaw_rad)
+    started, wall = rospy.get_rostime(), time.monotonic()
+    try:
+        path = proxy(pose=pose, block_id=block.class_name).path
+    except (rospy.ServiceException, rospy.ROSException) as err:
+        raise PlanFailed(str(err)) from err
+    rospy.loginfo("client: /movement_handler answered in %.2f s (%.0f ms wall)",
+                  (rospy.get_rostime() - started).to_sec(), 1e3 * (time.monotonic() - wall))
+    return path
+
+
+def call_movement_to(proxy, block: DetectedBlock, place: Place):
+    """The plan that sets `block` down at `place` instead of its slot: /movement_handler_to,
+    from the latest joint state."""
+    from geometry_msgs.msg import Pose
+
+    pose, target = Pose(), Pose()
+    pose.position.x, pose.position.y, pose.position.z = block.position_m
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+     pose.orientation.w) = frames.yaw_to_quaternion(block.yaw_rad)
+    target.position.x, target.position.y, target.position.z = place.position_m
+    (target.orientation.x, target.orientation.y, target.orientation.z,
+     target.orientation.w) = frames.yaw_to_quaternion(place.yaw_rad)
+    try:
+        return proxy(pose=pose, block_id=block.class_name, place=target, start_positions=[]).path
+    except (rospy.ServiceException, rospy.ROSException) as err:
+        raise PlanFailed(str(err)) from err
+
+
+def call_movement_from(proxy, block: DetectedBlock, after_path):
+    """The plan of `block` from where `after_path` (a Path being executed) ends:
+    /movement_handler_from. Any failure is a PlanFailed (the cascade then plans again)."""
+    from geometry_msgs.msg import Pose
+
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = block.position_m
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+     pose.orientation.w) = frames.yaw_to_quaternion(block.yaw_rad)
+    wall = time.monotonic()
+    try:
+        start = path_arrays(after_path)[0][-1]
+        path = proxy(pose=pose, block_id=block.class_name,
+                     start_positions=[float(v) for v in start]).path
+    except (ExecutionFailed, rospy.ServiceException, rospy.ROSException) as err:
+        raise PlanFailed(str(err)) from err
+    rospy.loginfo("client: %s planned ahead by /movement_handler_from in %.0f ms wall",
+                  block.class_name, 1e3 * (time.monotonic() - wall))
+    return path
+
+
+class CascadeServices:
+    """The services the cascade calls, connected: /vision and /movement_handler (waited for),
+    /movement_handler_from (plan the next block while the arm moves) and /movement_handler_to
+    (set a block down elsewhere than its slot) where the movement server offers them (None
+    otherwise). Each attribute is the function the Cascade takes."""
+
+    def __init__(self) -> None:
+        vision = PersistentService("/vision", GetBlocks)
+        movement = PersistentService("/movement_handler", MovementHandler)
+        for name in ("/vision", "/movement_handler"):
+            rospy.loginfo("client: waiting for %s", name)
+            rospy.wait_for_service(name)
+        self.vision = lambda: call_vision(vision)
+        self.plan = lambda block: call_movement(movement, block)
+        self.plan_after = self.plan_place = None
+        if _offered("/movement_handler_from"):
+            movement_from = PersistentService("/movement_handler_from", MovementHandlerFrom)
+            self.plan_after = lambda block, path: call_movement_from(movement_from, block, path)
+        else:
+            rospy.loginfo("client: no /movement_handler_from: each block is planned when the arm stops")
+        if _offered("/movement_handler_to"):
+            movement_to = PersistentService("/movement_handler_to", MovementHandlerTo)
+            self.plan_place = lambda block, place: call_movement_to(movement_to, block, place)
+        else:
+            rospy.logwarn("client: no /movement_handler_to: a block vision is not sure of stays on the table")
+
+
+def _offered(name: str, timeout_s: float = 1.0) -> bool:
+    try:
+        rospy.wait_for_service(name, timeout=timeout_s)
+        return True
+    except rospy.ROSException:
+        return False

@@ -1,0 +1,268 @@
+"""The client's robot on the ROS graph: joint states in, position commands out, each path
+streamed at its own timing (simulation time) with the arrival, grasp and release checks, and
+the client's own moves (out of the camera's view, the rise after a failure). The decisions are
+the plain functions of ur5_block_sorter.client (joint_moves, rise, camera_view)."""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from ur5_block_sorter import gripper
+from ur5_block_sorter.client import Execution, ExecutionFailed, camera_view
+from ur5_block_sorter.client.joint_moves import (arrived, ends_finger_close, holds_block, joint_move,
+                                                 opens_fingers, starts_finger_move, view_clear_from)
+from ur5_block_sorter.client.rise import rise_path
+from ur5_block_sorter.motion.joint_state import JOINT_NAMES
+
+COMMAND_TOPIC = "/ur5/joint_group_pos_controller/command"
+LATE_TOLERANCE = rospy.Duration(0.02)   # s of sim time a set-point may be late before the
+                                        # rest of the schedule slides
+ARRIVAL_POLL_WALL_S = 0.05   # wall s: how often waits wake up when no joint state comes
+
+
+class RosRobot:
+    """The arm seen through its topics: joint states in, position commands out."""
+
+    def __init__(self, park_q: np.ndarray, arrival_timeout_s: float) -> None:
+        self._park_q = park_q
+        self._arrival_timeout_s = arrival_timeout_s
+        self._cond = threading.Condition()
+        self._view_clear_row: int | None = None   # see execute(on_view_clear)
+        self._on_view_clear = None
+        self._q: np.ndarray | None = None
+        self._v = np.zeros(8)
+        self._pub = rospy.Publisher(COMMAND_TOPIC, Float64MultiArray, queue_size=50)
+        rospy.Subscriber("/ur5/joint_states", JointState, self._on_joint_states, queue_size=1)
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        index = {name: i for i, name in enumerate(msg.name)}
+        if not all(name in index for name in JOINT_NAMES):
+            return
+        q = np.array([msg.position[index[name]] for name in JOINT_NAMES])
+        v = (np.array([msg.velocity[index[name]] for name in JOINT_NAMES])
+             if len(msg.velocity) == len(msg.name) else np.zeros(8))
+        with self._cond:
+            self._q, self._v = q, v
+            self._cond.notify_all()
+
+    def current_q(self, timeout_s: float = 10.0) -> np.ndarray:
+        return self._state(timeout_s)[0]
+
+    def _state(self, timeout_s: float = 10.0) -> tuple[np.ndarray, np.ndarray]:
+        """(positions (8,), velocities (8,)) of the latest joint state; ExecutionFailed when
+        none came within timeout_s (simulation time)."""
+        deadline = rospy.get_rostime() + rospy.Duration(timeout_s)
+        with self._cond:
+            while not rospy.is_shutdown():
+                if self._q is not None:
+                    return self._q.copy(), self._v.copy()
+                if rospy.get_rostime() > deadline:
+                    break
+                self._cond.wait(ARRIVAL_POLL_WALL_S)
+        raise ExecutionFailed(f"no /ur5/joint_states with joints {list(JOINT_NAMES)} within {timeout_s} s")
+
+    def wait_for_follower(self, timeout_s: float = 30.0) -> None:
+        """Block until the robot subscribes to the command topic: messages published before
+        the connection is made are lost."""
+        deadline = time.monotonic() + timeout_s
+        while self._pub.get_num_connections() == 0:
+            if rospy.is_shutdown() or time.monotonic() > deadline:
+                raise ExecutionFailed(f"nobody subscribes to {COMMAND_TOPIC} after {timeout_s} s")
+            time.sleep(0.01)
+
+    def clear_view(self) -> None:
+        """Leave the camera's view of the table clear: stay where the arm stands when it hides
+        nothing (camera_view), else move to the park configuration (the fingers stay as they
+        are). A path ends above the strip, which is clear most of the time."""
+        start = self.current_q()
+        if camera_view.arm_clear_of_view(start[:6]):
+            rospy.loginfo("client: the arm stands clear of the camera's view: no park move")
+            return
+        goal = self._park_q.copy()
+        goal[6:] = np.clip(start[6:], 0.0, gripper.FINGER_MAX_M)
+        if arrived(start, goal):
+            return
+        start[6:] = goal[6:]
+        positions, times = joint_move(start, goal, speed_fraction=0.8)
+        took, _ = self._stream(positions, times)
+        rospy.loginfo("client: park move out of the camera's view: %.2f s", took)
+
+    def execute(self, path, on_view_clear=None) -> Execution:
+        """Follow the path; on_view_clear (optional) is called once the path has released its
+        block and the arm stays clear of the camera's view to its end (the row from which that
+        holds is found in a thread beside the stream: some 2 ms of wall time a pose)."""
+        positions, times = path_arrays(path)
+        self._view_clear_row = None
+        if on_view_clear is not None:
+            def find() -> None:
+                row = view_clear_from(positions, camera_view.arm_clear_of_view)
+                self._view_clear_row = -1 if row is None else row
+                rospy.logdebug("client: the arm stays clear of the camera's view from point %s of %d",
+                               row, len(positions))
+            threading.Thread(target=find, daemon=True).start()
+        self._on_view_clear = on_view_clear
+        try:
+            took, held = self._stream(positions, times)
+        except ExecutionFailed:
+            self._let_go()
+            self._rise()
+            raise
+        finally:
+            self._on_view_clear = None
+        return Execution(took, held)
+
+    def _let_go(self) -> None:
+        """After a failed path: open the fingers where the arm stands, by OPEN_MARGIN_M beyond
+        where they are. Fingers that did not arrive have mostly stopped on a block wider than
+        the class vision gave (a misclassified one): closed, they would carry it off, and the
+        next picks would knock other blocks with it; opened, it stays where it stands."""
+        if rospy.is_shutdown():
+            return
+        try:
+            q = self.current_q(timeout_s=1.0)
+        except ExecutionFailed:
+            return
+        goal = q.copy()
+        goal[6:] = np.minimum(q[6:] + gripper.OPEN_MARGIN_M, gripper.FINGER_MAX_M)
+        self._pub.publish(Float64MultiArray(data=[float(v) for v in goal]))
+        rospy.loginfo("client: after the failure the fingers open where the arm stands (%.1f / %.1f mm)",
+                      *(1e3 * goal[6:]))
+        self._arrives(goal, timeout_s=1.0)
+
+    def _rise(self) -> None:
+        """After a failed path (fingers opened): the tool rises straight up to the travel
+        height before any other move, so that the next joint-space move (out of the camera's
+        view) does not sweep the pads through the blocks beside them (client.rise)."""
+        if rospy.is_shutdown():
+            return
+        try:
+            path = rise_path(self.current_q(timeout_s=1.0))
+        except (ExecutionFailed, ValueError) as err:
+            rospy.logwarn("client: no rise after the failure: %s", err)
+            return
+        if path is None:
+            rospy.loginfo("client: after the failure the tool stands high enough: no rise")
+            return
+        try:
+            took, _ = self._stream(*path)
+        except ExecutionFailed as err:
+            rospy.logwarn("client: the rise after the failure did not arrive: %s", err)
+            return
+        rospy.loginfo("client: after the failure the tool rose straight up: %.2f s", took)
+
+    def _stream(self, positions: np.ndarray, times: np.ndarray) -> tuple[float, bool | None]:
+        """Publish each row at its time (simulation clock), then wait for arrival; return the
+        simulated seconds it took (logged with how late the stream slid and how long the
+        arrival took: the client's share of a block's time) and whether the fingers held a
+        block when the path's last release began (None: the path opens no closed fingers).
+
+        When this process falls behind the clock (a busy CPU), the rest of the schedule slides
+        later instead of catching up in a burst: a burst would make the arm skip the waits the
+        path holds, such as the pause while the fingers close on a block."""
+        t0 = rospy.get_rostime()
+        slide = rospy.Duration(0)
+        held: bool | None = None
+        for i, (row, t) in enumerate(zip(positions, times)):
+            if ends_finger_close(positions, i):
+                # The fingers must have closed as the block's class says before the arm lifts:
+                # stopped wider, the block is another class (or held across a corner), and
+                # carried off it would be released in the wrong slot or knock others.
+                self._wait_grasp(positions[i - 1])
+            if i > 0 and starts_finger_move(positions, i):
+                # Open or close only where the path puts it: the arm must stand at the point
+                # before (a release while the arm is still coming down drops the block off
+                # its slot). A wait past the row's time slides the rest of the schedule (below).
+                self._wait_arrival(positions[i - 1])
+                if opens_fingers(positions, i):   # a release: is there a block between the pads?
+                    fingers = self.current_q()[6:]
+                    held = holds_block(fingers, positions[i - 1, 6:])
+                    rospy.loginfo("client: release: fingers at %.1f / %.1f mm, sent to %.1f / %.1f mm: %s",
+                                  *(1e3 * fingers), *(1e3 * positions[i - 1, 6:]),
+                                  "a block is held" if held else "nothing is held")
+            due = t0 + rospy.Duration(float(t)) + slide
+            now = rospy.get_rostime()
+            if due > now:
+                rospy.sleep(due - now)
+            elif now - due > LATE_TOLERANCE:
+                slide += now - due
+            if rospy.is_shutdown():
+                raise ExecutionFailed("shutting down")
+            self._pub.publish(Float64MultiArray(data=[float(v) for v in row]))
+            self._maybe_view_clear(i)
+        self._maybe_view_clear(len(positions))
+        streamed = rospy.get_rostime()
+        self._wait_arrival(positions[-1])
+        end = rospy.get_rostime()
+        rospy.loginfo("client: path of %.2f s streamed in %.2f s (slid %.2f s late), arrived "
+                      "%.2f s after its last point", float(times[-1]), (streamed - t0).to_sec(),
+                      slide.to_sec(), (end - streamed).to_sec())
+        return (end - t0).to_sec(), held
+
+    def _maybe_view_clear(self, i: int) -> None:
+        """Call on_view_clear once row i (just published) is at or past the first row from
+        which the arm stays clear of the view (known once the finder thread is done)."""
+        row, callback = self._view_clear_row, self._on_view_clear
+        if callback is None or row is None or row < 0 or i < row:
+            return
+        self._on_view_clear = None
+        rospy.loginfo("client: the arm stays clear of the camera's view from point %d on (now at %d): "
+                      "asking vision ahead", row, i)
+        callback()
+
+    def _wait_grasp(self, closed: np.ndarray) -> None:
+        """Wait until the fingers stand closed at `closed` (8,: the path's row of the close),
+        within the arrival test's tolerance; ExecutionFailed, naming where they stopped, after
+        ~arrival_timeout_s."""
+        if self._arrives(closed, self._arrival_timeout_s):
+            return
+        fingers = self.current_q()[6:]
+        raise ExecutionFailed(
+            f"the fingers stopped at {1e3 * fingers[0]:.1f} / {1e3 * fingers[1]:.1f} mm closing to "
+            f"{1e3 * closed[6]:.1f} / {1e3 * closed[7]:.1f} mm: the block is wider than its class "
+            "(or held across a corner); left where it stands")
+
+    def _wait_arrival(self, target: np.ndarray) -> None:
+        """Wait until the arm stands at `target`; ExecutionFailed after ~arrival_timeout_s of
+        simulation time."""
+        if not self._arrives(target, self._arrival_timeout_s):
+            raise ExecutionFailed(f"arm did not arrive at {np.round(target, 3).tolist()} within "
+                                  f"{self._arrival_timeout_s} s; at {np.round(self.current_q(), 3).tolist()}")
+
+    def _arrives(self, target: np.ndarray, timeout_s: float) -> bool:
+        """True once the arm stands at `target` (position and speed small), woken by each joint
+        state; False after timeout_s of simulation time (or at shutdown)."""
+        deadline = rospy.get_rostime() + rospy.Duration(timeout_s)
+        with self._cond:
+            while not rospy.is_shutdown():
+                if self._q is not None and arrived(self._q, target, velocity=self._v):
+                    return True
+                if rospy.get_rostime() > deadline:
+                    return False
+                self._cond.wait(ARRIVAL_POLL_WALL_S)
+        return False
+
+
+def path_arrays(path) -> tuple[np.ndarray, np.ndarray]:
+    """A Path message -> (N x 8 positions in JOINT_NAMES order, N times (s)); ExecutionFailed
+    for a path that cannot be followed (no points, joints missing, bad numbers or times)."""
+    names = list(path.joint_names)
+    if not path.points:
+        raise ExecutionFailed("the path has no points")
+    try:
+        order = [names.index(name) for name in JOINT_NAMES]
+    except ValueError:
+        raise ExecutionFailed(f"path joints {names} do not cover {list(JOINT_NAMES)}") from None
+    if any(len(p.positions) != len(names) for p in path.points):
+        raise ExecutionFailed(f"a path point does not have {len(names)} positions")
+    positions = np.array([[p.positions[i] for i in order] for p in path.points])
+    times = np.array([p.time_from_start.to_sec() for p in path.points])
+    if not (np.isfinite(positions).all() and np.isfinite(times).all()):
+        raise ExecutionFailed("the path has non-finite positions or times")
+    if times[0] < 0 or np.any(np.diff(times) <= 0):
+        raise ExecutionFailed("the path's times must start at >= 0 and increase")
+    return positions, times
