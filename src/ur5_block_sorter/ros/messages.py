@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 import rospy
-from geometry_msgs.msg import TransformStamped
+from geometry_msgs.msg import Point, Pose, TransformStamped
 from sensor_msgs.msg import CameraInfo
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from ur5_block_sorter import frames
+from ur5_block_sorter.msg import BlockClasses, Path
+from ur5_block_sorter.srv import GetBlocksResponse
 
 WORLD_FRAME_ID = "world"
 CAMERA_FRAME_ID = "zed_left_camera_optical_frame"
@@ -57,8 +59,6 @@ def camera_info(width: int, height: int, fx: float, fy: float, cx: float, cy: fl
 
 def path_message(path):
     """ur5_motion.JointPath (joint_names, positions N x 8, times N s) -> ur5_block_sorter/Path."""
-    from ur5_block_sorter.msg import Path
-
     points = []
     for row, t in zip(path.positions, path.times):
         point = JointTrajectoryPoint()
@@ -66,3 +66,24 @@ def path_message(path):
         point.time_from_start = rospy.Duration.from_sec(float(t))
         points.append(point)
     return Path(joint_names=list(path.joint_names), points=points)
+
+
+def blocks_response(result):
+    """The GetBlocks answer of a vision result (pipeline.VisionResult): the report's fields
+    (poses in the world frame, yaw as a quaternion about z; class names; their number;
+    finished), then each block's possible classes and every object seen."""
+    response = GetBlocksResponse()
+    for block in result.blocks:
+        pose = Pose()
+        pose.position.x, pose.position.y, pose.position.z = block.position_m
+        q = frames.yaw_to_quaternion(block.yaw_rad)
+        pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = q
+        response.poses.append(pose)
+        response.blocks_id.append(block.class_name)
+        response.possible_classes.append(BlockClasses(names=list(block.possible_classes or (block.class_name,))))
+    response.n_blocks = len(result.blocks)
+    response.finished = result.finished
+    for obj in result.objects():
+        response.objects.append(Point(*obj.centre_m))
+        response.object_radii_m.append(obj.radius_m)
+    return response

@@ -1,0 +1,265 @@
+"""The vision node's server (scripts/vision_node is its wiring): /vision over the vision
+pipeline, the camera frames it waits for (subscribed only while a request waits, by default),
+and the debug image drawn after each answer. Which image goes with which cloud is a plain
+function here (frame_pair), tested without a master; the answer's message is built by
+ros.messages.blocks_response."""
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import Image, PointCloud2
+
+from ur5_block_sorter import frames
+from ur5_block_sorter.ros.messages import blocks_response
+from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse
+from ur5_block_sorter.vision import cloud as cloud_mod
+from ur5_block_sorter.vision import debug_draw, fusion, messages
+from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
+
+IMAGE_TOPIC = "/ur5/zed_node/left/image_rect_color"
+CLOUD_TOPIC = "/ur5/zed_node/point_cloud/cloud_registered"
+RECV_BUFFER_BYTES = 2 ** 20
+
+
+def frames_after(images: Sequence, cloud, stamp) -> tuple[list, object | None]:
+    """The images and the cloud (messages with header.stamp) stamped after `stamp`."""
+    fresh_cloud = cloud if cloud is not None and cloud.header.stamp > stamp else None
+    return [m for m in images if m.header.stamp > stamp], fresh_cloud
+
+
+def frame_pair(images: Sequence, cloud):
+    """(image, cloud) to serve from fresh images and a fresh cloud: the image of the cloud's
+    stamp when there is one, else the latest image; None while either is missing."""
+    if cloud is None or not images:
+        return None
+    same = [m for m in images if m.header.stamp == cloud.header.stamp]
+    return (same or images)[-1], cloud
+
+
+class FrameBuffer:
+    """The latest image and cloud messages, and a condition to wait for newer ones.
+
+    Lazy (the default), it subscribes to the camera only while a request waits for its frame
+    (`attach` / `detach`): a camera that renders or sends only while someone listens (the
+    simulation, a ZED driver) then spends nothing between requests and nothing while the
+    pipeline runs. Otherwise it stays subscribed from the start."""
+
+    def __init__(self, image_topic: str, cloud_topic: str, timeout_s: float, lazy: bool = True) -> None:
+        self.image_topic, self.cloud_topic = image_topic, cloud_topic
+        self.timeout_s = timeout_s  # the callers' wait for a frame, for the messages
+        self.lazy = lazy
+        self._cond = threading.Condition()
+        self.images: list[Image] = []
+        self.cloud: PointCloud2 | None = None
+        self._subscribers: list[rospy.Subscriber] = []
+        self._detaching: threading.Thread | None = None
+        if not lazy:
+            self.attach()
+
+    def attach(self) -> None:
+        """Subscribe to the image and the cloud (no-op when subscribed)."""
+        if self._detaching is not None:  # the last request's unsubscribing must be over
+            self._detaching.join()
+            self._detaching = None
+        if not self._subscribers:
+            # rospy reads a socket buff_size bytes at a time, allocating that much per read: a
+            # 64 MB buffer took a 15 MB cloud 55 ms from publisher to callback, 1 MB about 30.
+            self._subscribers = [
+                rospy.Subscriber(self.image_topic, Image, self.on_image, queue_size=2, buff_size=RECV_BUFFER_BYTES),
+                rospy.Subscriber(self.cloud_topic, PointCloud2, self.on_cloud, queue_size=2,
+                                 buff_size=RECV_BUFFER_BYTES)]
+
+    def detach(self) -> None:
+        """Unsubscribe, when lazy (a frame in flight is then dropped by rospy). The unregistering
+        (a call to the master and the closing of two connections, 20-30 ms) runs in a thread of
+        its own, so that the request goes on at once; the next attach waits for it."""
+        if self.lazy and self._subscribers:
+            subscribers, self._subscribers = self._subscribers, []
+            self._detaching = threading.Thread(target=lambda: [sub.unregister() for sub in subscribers],
+                                               name="camera_detach", daemon=True)
+            self._detaching.start()
+
+    def on_image(self, msg: Image) -> None:
+        with self._cond:
+            self.images = (self.images + [msg])[-4:]
+            self._cond.notify_all()
+
+    def on_cloud(self, msg: PointCloud2) -> None:
+        with self._cond:
+            self.cloud = msg
+            self._cond.notify_all()
+
+    def _fresh(self, stamp: rospy.Time) -> tuple[list[Image], PointCloud2 | None]:
+        """The images and the cloud stamped after `stamp` (call with the condition held)."""
+        return frames_after(self.images, self.cloud, stamp)
+
+    def _wait_for(self, ready, deadline: float):
+        """The first value of ready() that is not None (called with the condition held), or
+        None at `deadline` (time.monotonic())."""
+        with self._cond:
+            while (value := ready()) is None:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                self._cond.wait(min(left, 0.1))
+            return value
+
+    def wait_image_after(self, stamp: rospy.Time, deadline: float) -> Image | None:
+        """The first image stamped after `stamp`, or None when none came by `deadline` (the
+        caller's wait_after then says what is missing)."""
+        return self._wait_for(lambda: next(iter(self._fresh(stamp)[0]), None), deadline)
+
+    def wait_after(self, stamp: rospy.Time, deadline: float) -> tuple[Image, PointCloud2]:
+        """An (image, cloud) pair both stamped after `stamp` (the image of the cloud's stamp
+        when there is one); rospy.ServiceException naming what did not come by `deadline`."""
+        found = self._wait_for(lambda: frame_pair(*self._fresh(stamp)), deadline)
+        if found is not None:
+            return found
+        with self._cond:
+            images, cloud = self._fresh(stamp)
+        missing = [what for what, ok in ((f"camera image on {self.image_topic}", images),
+                                         (f"point cloud on {self.cloud_topic}", cloud)) if not ok]
+        raise rospy.ServiceException(f"no {' and no '.join(missing)} stamped after the request "
+                                     f"(t = {stamp.to_sec():.3f} s) within {self.timeout_s:.1f} s")
+
+
+class VisionServer:
+    """/vision over the vision pipeline (rospy must be initialised); private parameters as
+    scripts/vision_node's docstring lists them. A bad parameter raises ValueError."""
+
+    def __init__(self) -> None:
+        self.timeout_s = float(rospy.get_param("~timeout_s", 5.0))
+        image_topic = rospy.get_param("~image_topic", IMAGE_TOPIC)
+        cloud_topic = rospy.get_param("~cloud_topic", CLOUD_TOPIC)
+        method = rospy.get_param("~method", "fit") or "fit"
+        config = PipelineConfig(
+            method=method,
+            cloud=cloud_mod.CloudConfig(median_px=int(rospy.get_param("~median_px", -1))),
+            fusion=fusion.FusionConfig(confidence_threshold=float(rospy.get_param("~confidence_threshold", 0.65))))
+        self.debug_dir = str(rospy.get_param("~debug_dir", "") or "")
+        if self.debug_dir:
+            Path(self.debug_dir).mkdir(parents=True, exist_ok=True)
+        self.publish_debug = bool(rospy.get_param("~publish_debug", True))
+        weights = rospy.get_param("~weights", "") or None
+        # The detector's second stage (the box classifier); ~use_classifier false: the network alone.
+        classifier = None
+        if bool(rospy.get_param("~use_classifier", True)):
+            from ur5_block_sorter.detector.classifier import DEFAULT_CLASSIFIER_WEIGHTS
+            classifier = rospy.get_param("~classifier_weights", "") or DEFAULT_CLASSIFIER_WEIGHTS
+        self.detector_error = ""
+        detector = None
+        try:
+            from ur5_block_sorter.detector import Detector
+            detector = Detector(weights_path=weights, classifier_path=classifier,
+                                num_threads=int(rospy.get_param("~detector_threads", 1)))
+            detector.predict(np.zeros((720, 1280, 3), np.uint8))  # warm-up: the first run is slow
+        except Exception as exc:  # the node keeps serving and says why each call fails
+            self.detector_error = f"detector not available ({type(exc).__name__}: {exc})"
+            rospy.logerr("vision_node: %s", self.detector_error)
+        self.pipeline = VisionPipeline(detector, config) if detector is not None else None
+        self.method = method
+        self.buffer = FrameBuffer(rospy.resolve_name(image_topic), rospy.resolve_name(cloud_topic),
+                                  self.timeout_s, lazy=bool(rospy.get_param("~lazy_camera", True)))
+        self.request_count = 0
+        self.lock = threading.Lock()
+        self.debug_pub = rospy.Publisher("/vision/debug_image", Image, queue_size=1, latch=True)
+        self.debug_jobs: "queue.Queue[tuple]" = queue.Queue(maxsize=1)
+        threading.Thread(target=self._debug_loop, name="vision_debug", daemon=True).start()
+        self.service = rospy.Service("/vision", GetBlocks, self.handle)
+        rospy.on_shutdown(self.shutdown)
+        rospy.loginfo("vision_node: /vision ready (method %s, image %s, cloud %s)", method, image_topic,
+                      cloud_topic)
+
+    def shutdown(self) -> None:
+        if self.pipeline is not None:
+            self.pipeline.close()
+
+    def handle(self, _req) -> GetBlocksResponse:
+        with self.lock:  # one request at a time: the pipeline and the detector are not re-entrant
+            return self._handle()
+
+    def _handle(self) -> GetBlocksResponse:
+        t_wall = time.perf_counter()
+        requested = rospy.get_rostime()
+        if self.pipeline is None:
+            raise rospy.ServiceException(self.detector_error)
+        deadline = time.monotonic() + self.timeout_s
+        self.buffer.attach()
+        try:
+            # The image comes some 50 ms before the cloud (a fifth of its size): the detector
+            # starts on it while the cloud is still on its way.
+            early = self.buffer.wait_image_after(requested, deadline)
+            job = self.pipeline.start_detection(messages.image_to_rgb(early)) if early is not None else None
+            image_msg, cloud_msg = self.buffer.wait_after(requested, deadline)
+        except ValueError as exc:
+            raise self._bad_camera_data(exc) from None
+        finally:
+            self.buffer.detach()
+        t_frames = time.perf_counter()
+        if image_msg is not early:   # the cloud belongs to a later image
+            job = None
+        try:
+            rgb = job.image_rgb if job is not None else messages.image_to_rgb(image_msg)
+            points = messages.cloud_to_xyz(cloud_msg)
+            cloud_mod.check_cloud(points, rgb.shape[1], rgb.shape[0])
+        except ValueError as exc:
+            raise self._bad_camera_data(exc) from None
+        height, width = rgb.shape[:2]
+        f = frames.camera_focal_px(width)
+        cx, cy = width / 2 - 0.5, height / 2 - 0.5
+        try:
+            result = self.pipeline.process(rgb, points, f, f, cx, cy, detection=job)
+        except ValueError as exc:
+            rospy.logwarn("vision_node: %s", exc)
+            raise rospy.ServiceException(str(exc)) from None
+        response = blocks_response(result)
+        self.request_count += 1
+        rospy.loginfo("vision_node: %d block(s) (%s), finished=%s, %.0f ms (frames_wait_ms %.0f, %s)",
+                      len(result.blocks), result.rule, result.finished, 1e3 * (time.perf_counter() - t_wall),
+                      1e3 * (t_frames - t_wall), ", ".join(f"{k} {v:.0f}" for k, v in result.timings_ms.items()))
+        if self.publish_debug or self.debug_dir:
+            try:  # drawn by the debug thread, after the answer; only the latest request is kept
+                self.debug_jobs.get_nowait()
+            except queue.Empty:
+                pass
+            try:
+                self.debug_jobs.put_nowait((rgb, result, f, cx, cy, image_msg.header, self.request_count))
+            except queue.Full:
+                pass
+        return response
+
+    @staticmethod
+    def _bad_camera_data(exc: ValueError) -> rospy.ServiceException:
+        rospy.logwarn("vision_node: bad camera data: %s", exc)
+        return rospy.ServiceException(f"bad camera data: {exc}")
+
+    def _debug_loop(self) -> None:
+        while not rospy.is_shutdown():
+            try:
+                job = self.debug_jobs.get(timeout=0.5)
+            except queue.Empty:
+                continue
+            self._debug(*job)
+
+    def _debug(self, rgb: np.ndarray, result, f: float, cx: float, cy: float, header, count: int) -> None:
+        try:
+            img = debug_draw.annotate(rgb, result, f, f, cx, cy)
+            if self.publish_debug:
+                msg = Image()
+                msg.header = header
+                msg.height, msg.width = img.shape[:2]
+                msg.encoding, msg.step = "rgb8", img.shape[1] * 3
+                msg.data = img.tobytes()
+                self.debug_pub.publish(msg)
+            if self.debug_dir:
+                stem = Path(self.debug_dir) / f"vision_{count:04d}"
+                debug_draw.save_png(img, f"{stem}_image.png")
+                debug_draw.save_slice_plot(result, f"{stem}_slice.png")
+        except Exception as exc:  # a debug picture must never fail a call
+            rospy.logwarn("vision_node: debug output failed: %s", exc)
