@@ -1,0 +1,352 @@
+"""The simulation node's server (scripts/sim_node is its wiring): the PyBullet world on the ROS
+graph of SPEC.md, its topics, /sim services and main loop. Its decisions about time (rest, camera
+frames, pacing) are sim.pacing's, tested with fake clocks; its messages ros.messages'."""
+from __future__ import annotations
+
+import queue
+import threading
+import time
+import warnings
+
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import Point, Pose, Quaternion
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointField
+from std_msgs.msg import Float64MultiArray
+
+from tf2_msgs.msg import TFMessage
+
+from ur5_block_sorter import frames
+from ur5_block_sorter.motion.joint_state import JOINT_NAMES
+from ur5_block_sorter.ros.messages import (CAMERA_FRAME_ID, WORLD_FRAME_ID, camera_info, transform_stamped,
+                                           world_t_camera)
+from ur5_block_sorter.ros_array_msgs import array_cloud, array_image
+from ur5_block_sorter.sim import CommandError, SimConfig, SimWorld
+from ur5_block_sorter.sim.pacing import CameraSchedule, Pacer, RestTracker
+from ur5_block_sorter.sim.ros_convert import CLOUD_FIELDS, CLOUD_POINT_STEP
+from ur5_block_sorter.srv import (SimGroundTruth, SimGroundTruthResponse, SimPushBlock,
+                                  SimPushBlockResponse, SimReset, SimResetResponse)
+
+REPORT_EVERY_S = 30.0          # s of sim time between the node's timing reports in its log
+STILL_SPEED = 0.02             # rad/s (and m/s for the fingers): below this a joint stands still
+
+
+def parse_classes(value) -> list[str] | None:
+    """~classes as a list, a comma/space separated string, or empty/None (random)."""
+    if value is None or value == "" or value == []:
+        return None
+    if isinstance(value, str):
+        items = [s for s in value.replace(",", " ").replace("[", " ").replace("]", " ").split() if s]
+    else:
+        items = [str(s) for s in value]
+    return items or None
+
+
+class NewListeners(rospy.SubscribeListener):
+    """Counts the subscribers that connect to a publisher (rospy calls peer_subscribe from its
+    connection threads)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._lock = threading.Lock()
+        self._count = 0
+
+    @property
+    def count(self) -> int:
+        return self._count
+
+    def peer_subscribe(self, topic_name, topic_publish, peer_publish) -> None:
+        with self._lock:
+            self._count += 1
+
+
+class SimNode:
+    """The simulation on the graph (rospy must be initialised); private parameters as
+    scripts/sim_node's docstring lists them. A bad parameter raises ValueError."""
+
+    def __init__(self) -> None:
+        self.seed = int(rospy.get_param("~seed", 0))
+        self.blocks = int(rospy.get_param("~blocks", 8))
+        self.classes = parse_classes(rospy.get_param("~classes", None))
+        self.realtime = bool(rospy.get_param("~realtime", False))
+        camera_rate = float(rospy.get_param("~camera_rate", 1.0))
+        if not camera_rate > 0:
+            raise ValueError(f"~camera_rate must be > 0 Hz, got {camera_rate}")
+        camera_period = 1.0 / camera_rate
+        camera_max_wall_hz = float(rospy.get_param("~camera_max_wall_hz", 2.0))
+        if not camera_max_wall_hz > 0:
+            raise ValueError(f"~camera_max_wall_hz must be > 0 Hz, got {camera_max_wall_hz}")
+        # A frame costs the loop ~70 ms of wall time (render, cloud, serialization): at a
+        # real-time factor of 30 a 1 Hz camera would take most of it, and a listener that waits
+        # for one frame (the vision node) would receive three or four while its first is on
+        # the way. Frames at the camera rate come at most this often in wall time.
+        self.camera = CameraSchedule(period_s=camera_period, min_wall_s=1.0 / camera_max_wall_hz)
+        self.rest = RestTracker()
+        publish_rate = float(rospy.get_param("~publish_rate", 100.0))
+        tf_rate = float(rospy.get_param("~tf_rate", 30.0))
+        self.rest_realtime = bool(rospy.get_param("~rest_realtime", True))
+        # At rest the next frame is rendered ahead, once (not sent): the robot rests when it
+        # waits for vision, and a request then gets a frame of the unchanged scene with fresh
+        # noise in ~15 ms instead of a 50-100 ms render (the render cache re-renders whatever
+        # moved since).
+        self.prepare_at_rest = bool(rospy.get_param("~prepare_frame_at_rest", True))
+        self._prepared_this_rest = False
+        cfg = SimConfig(image_width=int(rospy.get_param("~image_width", 1280)),
+                        image_height=int(rospy.get_param("~image_height", 720)),
+                        depth_noise_sigma_m=float(rospy.get_param("~noise", 0.002)),
+                        renderer=str(rospy.get_param("~renderer", "auto")),
+                        block_meshes=str(rospy.get_param("~block_meshes", "")) or None,
+                        block_mesh_cache=str(rospy.get_param("~block_mesh_cache", "")) or None)
+        self.world = SimWorld(cfg)
+        self.world.reset(self.seed, self.blocks, self.classes)
+        if not 0 < publish_rate <= cfg.physics_hz:
+            raise ValueError(f"~publish_rate must be in (0, {cfg.physics_hz}] Hz, got {publish_rate}")
+        self.publish_period = 1.0 / publish_rate
+        if not 0 < tf_rate <= cfg.physics_hz:
+            raise ValueError(f"~tf_rate must be in (0, {cfg.physics_hz}] Hz, got {tf_rate}")
+        self.tf_period = 1.0 / tf_rate
+        if self.world.renderer.reason:
+            rospy.logwarn("sim_node: EGL renderer unavailable (%s); using the slower tiny renderer",
+                          self.world.renderer.reason)
+        rospy.loginfo("sim_node: %d blocks (seed %d), renderer %s, %dx%d, noise %.4f m, camera %.2f Hz, "
+                      "%s", self.world.n_blocks, self.seed, self.world.renderer_name, cfg.image_width,
+                      cfg.image_height, cfg.depth_noise_sigma_m, 1.0 / self.camera.period_s,
+                      "real time" if self.realtime else
+                      "as fast as possible, real time at rest" if self.rest_realtime else "as fast as possible")
+        self._jobs: "queue.Queue[tuple]" = queue.Queue()
+        # New listeners of the image and of the cloud, counted as they connect (a count of
+        # connections misses a listener that comes back before its last connection is closed)
+        self._image_listeners, self._cloud_listeners = NewListeners(), NewListeners()
+        self._clock_msg = Clock()
+        self._js_msg = JointState(name=list(JOINT_NAMES), effort=[0.0] * len(JOINT_NAMES))
+        # Small, frequent messages are written synchronously (queue_size=None): no hand-off
+        # to a writer thread per message, which costs more than the write itself here.
+        with warnings.catch_warnings():   # rospy warns about queue_size=None, which is meant
+            warnings.simplefilter("ignore", SyntaxWarning)
+            self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
+            self.joint_pub = rospy.Publisher("/ur5/joint_states", JointState, queue_size=None)
+        self.image_pub = rospy.Publisher("/ur5/zed_node/left/image_rect_color", Image, queue_size=1,
+                                         subscriber_listener=self._image_listeners)
+        self.cloud_pub = rospy.Publisher("/ur5/zed_node/point_cloud/cloud_registered", PointCloud2,
+                                         subscriber_listener=self._cloud_listeners,
+                                         queue_size=1)
+        self.info_pub = rospy.Publisher("/ur5/zed_node/left/camera_info", CameraInfo, queue_size=1)
+        self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=10)
+        self.tf_static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        self._publish_static_frames()
+        rospy.Subscriber("/ur5/joint_group_pos_controller/command", Float64MultiArray, self._on_command,
+                         queue_size=10)
+        rospy.Service("/sim/ground_truth", SimGroundTruth, self._srv_ground_truth)
+        rospy.Service("/sim/push_block", SimPushBlock, self._srv_push_block)
+        rospy.Service("/sim/reset", SimReset, self._srv_reset)
+
+    # --- callbacks (other threads): validate, then queue for the main loop -------------------
+    def _in_loop(self, fn, timeout_s: float = 30.0):
+        done = threading.Event()
+        box: dict = {}
+
+        def job() -> None:
+            try:
+                box["value"] = fn()
+            except Exception as exc:  # reported to the caller, never kills the loop
+                box["error"] = exc
+            done.set()
+        self._jobs.put(job)
+        if not done.wait(timeout_s):
+            raise RuntimeError("simulation loop did not answer in time")
+        if "error" in box:
+            raise box["error"]
+        return box.get("value")
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        values = list(msg.data)
+        if len(values) != 8:
+            rospy.logwarn("sim_node: refused command: expected 8 values (6 arm joints + 2 fingers), got %d",
+                          len(values))
+            return
+        try:
+            target = self.world.arm.validate(values[:6], values[6:])   # pure numpy, thread-safe
+        except CommandError as exc:
+            rospy.logwarn("sim_node: refused command: %s", exc)
+            return
+        self._jobs.put(lambda: self._command(target))
+
+    def _command(self, target: np.ndarray) -> None:
+        """Main loop: the arm follows a new set-point; the full publishing rate is back."""
+        self.world.set_arm_command(target[:6], target[6:])
+        self.rest.command(self.world.time_s)
+
+    def _srv_reset(self, req) -> SimResetResponse:
+        seed = None if req.seed < 0 else int(req.seed)
+        classes = list(req.classes) or None
+
+        def do():
+            states = self.world.reset(seed, int(req.n_blocks), classes)
+            self.camera.reset(self.world.time_s)
+            if self.prepare_at_rest:
+                # The new scene lies still (the world's reset lets it settle): its view is
+                # rendered before the answer, as a streaming camera would already have it.
+                self.world.prepare_render()
+            return states
+        try:
+            states = self._in_loop(do)
+        except ValueError as exc:
+            rospy.logwarn("sim_node: /sim/reset refused: %s", exc)
+            return SimResetResponse(ok=False, message=str(exc))
+        msg = f"{len(states)} blocks: {', '.join(s.class_name for s in states)}"
+        rospy.loginfo("sim_node: reset (seed %s): %s", seed, msg)
+        return SimResetResponse(ok=True, message=msg)
+
+    def _srv_ground_truth(self, _req) -> SimGroundTruthResponse:
+        states, grasped, stamp = self._in_loop(
+            lambda: (self.world.ground_truth(), self.world.grasped_block(), self.world.time_s))
+        poses = [Pose(Point(*map(float, s.position_m)), Quaternion(*map(float, s.orientation_xyzw)))
+                 for s in states]
+        return SimGroundTruthResponse(class_names=[s.class_name for s in states], poses=poses,
+                                      tilt_rad=[float(s.tilt_rad) for s in states],
+                                      grasped_index=-1 if grasped is None else grasped, stamp=stamp)
+
+    def _srv_push_block(self, req) -> SimPushBlockResponse:
+        mode = req.mode or "velocity"
+        try:
+            if mode == "velocity":
+                v = (req.velocity.x, req.velocity.y, req.velocity.z)
+                self._in_loop(lambda: self.world.push_block(int(req.index), v))
+            elif mode == "place":
+                if self._in_loop(lambda: self.world.place_block(int(req.index), req.x, req.y, req.yaw)):
+                    mode = "place, taken out of the gripper"
+            else:
+                shown = repr(mode) if len(mode) <= 40 else f"{mode[:40]!r}... ({len(mode)} characters)"
+                raise ValueError(f"mode must be 'velocity' or 'place', got {shown}")
+        except ValueError as exc:
+            rospy.logwarn("sim_node: /sim/push_block refused: %s", exc)
+            return SimPushBlockResponse(ok=False, message=str(exc))
+        return SimPushBlockResponse(ok=True, message=f"block {req.index} {mode}")
+
+    # --- the main loop ------------------------------------------------------------------------
+    def _publish_static_frames(self) -> None:
+        """/tf_static (latched): world -> the camera's optical frame (SPEC.md's R, t) and
+        world -> the robot's base_link (frames.WORLD_T_BASE)."""
+        stamp = rospy.Time.from_sec(self.world.time_s)
+        self.tf_static_pub.publish(TFMessage(transforms=[
+            transform_stamped(WORLD_FRAME_ID, CAMERA_FRAME_ID, world_t_camera(), stamp),
+            transform_stamped(WORLD_FRAME_ID, self.world.arm.base_link_name, frames.WORLD_T_BASE, stamp)]))
+
+    def _publish_links(self, stamp: rospy.Time) -> None:
+        """/tf: every joint's parent link -> child link, when someone listens (a query of
+        every link's pose each time: not paid for nothing)."""
+        if self.tf_pub.get_num_connections() == 0:
+            return
+        self.tf_pub.publish(TFMessage(transforms=[
+            transform_stamped(parent, child, t, stamp) for parent, child, t in self.world.arm.link_transforms()]))
+
+    def _publish_state(self, stamp: rospy.Time) -> None:
+        self._clock_msg.clock = stamp
+        self.clock_pub.publish(self._clock_msg)
+        q, v = self.world.arm.positions_velocities()
+        js = self._js_msg
+        js.header.stamp = stamp
+        js.position = q.tolist()
+        js.velocity = v.tolist()
+        self.joint_pub.publish(js)
+
+    def _camera_due(self) -> bool:
+        """A frame is due (sim.pacing.CameraSchedule: at the camera rate, once per rest, and at
+        once for a new listener of both the image and the cloud)."""
+        counts = (self._image_listeners.count, self._cloud_listeners.count)
+        return self.camera.due(counts, self._at_rest(), self.world.time_s, time.perf_counter())
+
+    def _update_still(self) -> None:
+        """Once per physics step: does the arm (set-point at its target, joint and finger speeds
+        below STILL_SPEED) stand still?"""
+        still = not self.world.arm_moving() and \
+            float(np.abs(self.world.arm.positions_velocities()[1]).max()) < STILL_SPEED
+        if not still:
+            self.camera.moved()
+            self._prepared_this_rest = False   # once per rest
+        self.rest.update(still, self.world.time_s)
+
+    def _at_rest(self) -> bool:
+        return self.rest.at_rest(self.world.time_s)
+
+    def _publish_frame(self) -> None:
+        if self.image_pub.get_num_connections() + self.cloud_pub.get_num_connections() == 0:
+            self.camera.skipped(self.world.time_s)
+            return
+        frame = self.world.capture(segmentation=False)
+        self.camera.sent(frame.stamp_s, time.perf_counter())
+        stamp = rospy.Time.from_sec(frame.stamp_s)
+        h, w, _ = frame.rgb.shape
+        # The Array* messages write the arrays straight into the serialized message (standard
+        # types on the wire; ros_array_msgs), some 40 ms less of this loop per 1280 x 720 frame.
+        img = array_image(frame.rgb, height=h, width=w, encoding="rgb8", is_bigendian=0, step=3 * w)
+        img.header.stamp = stamp
+        img.header.frame_id = CAMERA_FRAME_ID
+        self.image_pub.publish(img)
+        cloud = array_cloud(frame.cloud_xyzrgb, height=h, width=w, is_bigendian=False,
+                            point_step=CLOUD_POINT_STEP, row_step=CLOUD_POINT_STEP * w, is_dense=False,
+                            fields=[PointField(name=n, offset=o, datatype=PointField.FLOAT32, count=1)
+                                    for n, o in CLOUD_FIELDS])
+        cloud.header.stamp = stamp
+        cloud.header.frame_id = CAMERA_FRAME_ID
+        self.cloud_pub.publish(cloud)
+        pin = self.world.pinhole
+        self.info_pub.publish(camera_info(pin.width, pin.height, pin.fx, pin.fy, pin.cx, pin.cy, stamp))
+
+    def spin(self) -> None:
+        wall0, sim0 = time.monotonic(), self.world.time_s
+        steps = 0
+        next_state_s = next_tf_s = self.world.time_s
+        cost = {"physics": 0.0, "state": 0.0, "camera": 0.0, "frames": 0}
+        report_sim, report_wall = sim0, wall0
+        clock = time.perf_counter
+        pacer = Pacer(self.realtime, self.rest_realtime, sim0, wall0)
+        while not rospy.is_shutdown():
+            while True:
+                try:
+                    job = self._jobs.get_nowait()
+                except queue.Empty:
+                    break
+                job()
+            t0 = clock()
+            self.world.step(1)
+            t1 = clock()
+            cost["physics"] += t1 - t0
+            steps += 1
+            self._update_still()
+            if self.world.time_s >= next_state_s - 1e-9:
+                next_state_s += self.publish_period
+                # A broken physics state is never served: the world is rebuilt and reset to
+                # its last scene (Bullet does not recover from a non-finite state).
+                broken = self.world.recover()
+                if broken is not None:
+                    rospy.logerr("sim_node: %s; the world was rebuilt and reset to its last scene", broken)
+                self._publish_state(rospy.Time.from_sec(self.world.time_s))
+            if self.world.time_s >= next_tf_s - 1e-9:
+                next_tf_s += self.tf_period
+                self._publish_links(rospy.Time.from_sec(self.world.time_s))
+            t2 = clock()
+            cost["state"] += t2 - t1
+            if self._camera_due():
+                self._publish_frame()
+                cost["frames"] += 1
+            elif self.prepare_at_rest and not self._prepared_this_rest and self._at_rest():
+                self._prepared_this_rest = True
+                self.world.prepare_render()
+            cost["camera"] += clock() - t2
+            pause = pacer.sleep_s(self._at_rest(), self.world.time_s, time.monotonic())
+            if pause:
+                time.sleep(pause)
+            if self.world.time_s - report_sim >= REPORT_EVERY_S:
+                wall = time.monotonic()
+                span = self.world.time_s - report_sim
+                rospy.loginfo("sim_node: real-time factor %.2f; per simulated second: physics %.0f ms, "
+                              "joint states + clock %.0f ms, camera %.0f ms (%d frames)",
+                              span / max(wall - report_wall, 1e-9), 1e3 * cost["physics"] / span,
+                              1e3 * cost["state"] / span, 1e3 * cost["camera"] / span, cost["frames"])
+                cost = dict.fromkeys(cost, 0.0)
+                cost["frames"] = 0
+                report_sim, report_wall = self.world.time_s, wall
+        self.world.close()
