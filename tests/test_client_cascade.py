@@ -7,7 +7,7 @@ import pytest
 from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, Execution, ExecutionFailed,
                                      PlanFailed, VisionAnswer, VisionFailed)
 from ur5_block_sorter.client.cascade import summary_lines
-from ur5_block_sorter.client.joint_moves import (arrived, ends_finger_close, holds_block, joint_move,
+from ur5_block_sorter.client.joint_moves import (arrived, holds_block, joint_move, lifts_after_close,
                                                  opens_fingers, starts_finger_move)
 
 
@@ -143,20 +143,23 @@ def test_a_release_is_a_finger_move_outwards():
     assert opens_fingers(path, 3)
 
 
-def test_the_row_after_a_close_is_where_the_grasp_is_checked():
-    path = np.zeros((6, 8))
-    path[:, 6:] = [[0.03, 0.03], [0.03, 0.03], [0.0125, 0.0125], [0.0125, 0.0125], [0.0125, 0.0125],
-                   [0.03, 0.03]]
-    path[4, 0] = 0.1                              # the lift
-    assert [i for i in range(len(path)) if ends_finger_close(path, i)] == [3]
-    assert not ends_finger_close(path, 1)         # no row before the first two to compare
-    assert not ends_finger_close(path, 0)
+def test_the_grasp_is_checked_where_the_arm_lifts_after_the_close():
+    path = np.zeros((8, 8))
+    path[:, 6:] = np.array([0.03, 0.03, 0.0125, 0.0125, 0.0125, 0.0125, 0.0125, 0.03])[:, None]
+    path[:2, 0] = [0.5, 0.4]                      # down to the block, then the close at row 2
+    path[4:, 0] = [0.1, 0.2, 0.3, 0.3]            # rows 2-3 hold (the settle), row 4 lifts
+    assert [i for i in range(len(path)) if lifts_after_close(path, i)] == [4]
 
 
-def test_a_close_over_several_rows_ends_where_the_fingers_stop():
-    path = np.zeros((5, 8))
-    path[:, 6:] = np.array([0.03, 0.025, 0.02, 0.02, 0.02])[:, None]
-    assert [i for i in range(len(path)) if ends_finger_close(path, i)] == [3]
+def test_no_check_where_the_arm_moves_after_an_opening_or_moved_since_the_close():
+    opening = np.zeros((4, 8))
+    opening[:, 6:] = np.array([0.0125, 0.03, 0.03, 0.03])[:, None]
+    opening[3, 0] = 0.1
+    assert not any(lifts_after_close(opening, i) for i in range(4))
+    moved = np.zeros((6, 8))
+    moved[:, 6:] = np.array([0.03, 0.0125, 0.0125, 0.0125, 0.0125, 0.0125])[:, None]
+    moved[:, 0] = [0.0, 0.0, 0.0, 0.1, 0.2, 0.3]
+    assert [i for i in range(6) if lifts_after_close(moved, i)] == [3]   # only the first move after it
 
 
 def test_execution_failure_is_reported_and_not_counted_as_placed():

@@ -62,15 +62,22 @@ def starts_finger_move(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bo
     return changes and was_still
 
 
-def ends_finger_close(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bool:
-    """True when row i (>= 2) of a path (N x 8) is the first after a close: row i-1's fingers
-    moved inwards from row i-2's (by more than tol_m on average) and row i's equal row i-1's.
-    Before row i goes out, the fingers must have closed on the block as its class says."""
+def lifts_after_close(positions: np.ndarray, i: int, tol_m: float = 1e-4, tol_rad: float = 1e-6) -> bool:
+    """True when row i of a path (N x 8) is the first whose arm moves after a close of the
+    fingers (the lift from a grasp, once the path's settle time after the close is over): the
+    fingers still from row i-1 to i, the arm still from the close to row i-1. Before row i goes
+    out, the fingers must have closed on the block as its class says."""
     if i < 2:
         return False
-    closed = bool(np.mean(positions[i - 1, 6:] - positions[i - 2, 6:]) < -tol_m)
-    still = not np.any(np.abs(positions[i, 6:] - positions[i - 1, 6:]) > tol_m)
-    return closed and still
+    moves = lambda a, b, tol: bool(np.any(np.abs(a - b) > tol))  # noqa: E731
+    if not moves(positions[i, :6], positions[i - 1, :6], tol_rad) or moves(positions[i, 6:], positions[i - 1, 6:], tol_m):
+        return False
+    j = i - 1
+    while j >= 1 and not moves(positions[j, 6:], positions[j - 1, 6:], tol_m):
+        if moves(positions[j, :6], positions[j - 1, :6], tol_rad):
+            return False          # the arm moved after the last finger move: not the lift from it
+        j -= 1
+    return j >= 1 and bool(np.mean(positions[j, 6:] - positions[j - 1, 6:]) < -tol_m)
 
 
 def opens_fingers(positions: np.ndarray, i: int, tol_m: float = 1e-3) -> bool:

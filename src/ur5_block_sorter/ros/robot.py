@@ -14,7 +14,7 @@ from std_msgs.msg import Float64MultiArray
 
 from ur5_block_sorter import gripper
 from ur5_block_sorter.client import Execution, ExecutionFailed, camera_view
-from ur5_block_sorter.client.joint_moves import (arrived, ends_finger_close, holds_block, joint_move,
+from ur5_block_sorter.client.joint_moves import (arrived, holds_block, joint_move, lifts_after_close,
                                                  opens_fingers, starts_finger_move, view_clear_from)
 from ur5_block_sorter.client.rise import rise_path
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
@@ -168,10 +168,11 @@ class RosRobot:
         slide = rospy.Duration(0)
         held: bool | None = None
         for i, (row, t) in enumerate(zip(positions, times)):
-            if ends_finger_close(positions, i):
+            if lifts_after_close(positions, i):
                 # The fingers must have closed as the block's class says before the arm lifts:
                 # stopped wider, the block is another class (or held across a corner), and
-                # carried off it would be released in the wrong slot or knock others.
+                # carried off it would be released in the wrong slot or knock others. Checked
+                # after the path's settle time, when the fingers have stopped: no wait added.
                 self._wait_grasp(positions[i - 1])
             if i > 0 and starts_finger_move(positions, i):
                 # Open or close only where the path puts it: the arm must stand at the point
