@@ -55,6 +55,15 @@ def rospy_node(ros_master: RosMaster):
 
 
 @pytest.fixture
+def private_master(tmp_path: Path) -> Iterator[RosMaster]:
+    """A roscore of the test's own, for what sets /use_sim_time or other global parameters that
+    the session's nodes must not see (a launch, start_system)."""
+    master = RosMaster(ros_home=tmp_path / "ros_home").start()
+    yield master
+    master.stop()
+
+
+@pytest.fixture
 def start_node(ros_master: RosMaster, tmp_path: Path) -> Iterator[Callable[..., NodeProcess]]:
     """Factory: start_node(argv, name=..., extra_env=...) -> a started NodeProcess.
     Every node it started is stopped at the end of the test, and nothing else."""

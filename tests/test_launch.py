@@ -2,22 +2,13 @@
 simulation's clock, answer `rosservice call` as a user makes it, and all go when it stops."""
 from __future__ import annotations
 
-import pytest
 import rosgraph
 import yaml
 
-from ros_harness import RosMaster, rosservice_call
+from ros_harness import rosservice_call
 from ur5_block_sorter.system.processes import ManagedProcess, service_is_up
 
 SERVICES = ("/sim/reset", "/movement_handler", "/movement_handler_to", "/vision")
-
-
-@pytest.fixture
-def private_master(tmp_path):
-    # not the session's master: the launch sets /use_sim_time, which other tests' nodes must not see
-    master = RosMaster(ros_home=tmp_path / "ros_home").start()
-    yield master
-    master.stop()
 
 
 def test_roslaunch_brings_up_the_system_and_takes_it_down(private_master, tmp_path):

@@ -7,17 +7,9 @@ import json
 import subprocess
 import sys
 
-import pytest
 
-from ros_harness import RosMaster, python_node, script
+from ros_harness import python_node, script
 from ur5_block_sorter.system.processes import ManagedProcess, service_is_up
-
-
-@pytest.fixture
-def private_master(tmp_path):
-    master = RosMaster(ros_home=tmp_path / "ros_home").start()
-    yield master
-    master.stop()
 
 
 def test_an_episode_on_an_external_robot_is_sorted_and_recorded(private_master, tmp_path):
