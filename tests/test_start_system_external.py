@@ -44,3 +44,13 @@ def test_a_silent_robot_stops_the_command_naming_its_topics(private_master, tmp_
     assert "no message on /ur5/joint_states, /ur5/zed_node/left/image_rect_color, " \
            "/ur5/zed_node/point_cloud/cloud_registered within 2 s" in run.stdout
     assert "wall time" in run.stdout                     # no /clock: a real robot's time
+
+
+def test_a_robot_timeout_out_of_range_is_refused_before_anything_starts(tmp_path):
+    for value in ("0", "-1", "nan", "1e9"):
+        run = subprocess.run([sys.executable, str(script("start_system")), "--robot", "external",
+                              "--robot-timeout", value, "--run-dir", str(tmp_path / "run")],
+                             capture_output=True, text=True, timeout=60)
+        assert run.returncode == 2
+        assert "--robot-timeout = " in run.stderr and "allowed 0 < seconds <= 600" in run.stderr
+        assert not (tmp_path / "run").exists()

@@ -40,8 +40,10 @@ def models_dir() -> Path:
 
 def scripts_dir() -> Path:
     """The node executables: scripts/ of a clone, PREFIX/lib/ur5_block_sorter when installed."""
-    prefix = None if os.environ.get("UR5BS_ROOT") else _install_prefix()
-    return prefix / "lib" / PACKAGE if prefix is not None else repo_root() / "scripts"
+    root, prefix = repo_root(), _install_prefix()
+    if prefix is not None and root == prefix / "share" / PACKAGE:
+        return prefix / "lib" / PACKAGE
+    return root / "scripts"
 
 
 def block_urdf_path(class_name: str, models: Path | None = None) -> Path:
