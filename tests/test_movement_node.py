@@ -102,8 +102,9 @@ def test_bad_request_from_the_shell_prints_the_reason(ros_master, movement):
 
 
 def test_no_joint_states_fails_within_the_timeout(rospy_node, start_node, movement):
-    """A second movement node, in namespace /silent, that listens where nobody publishes."""
-    node = start_node(python_node(script("movement_node"), "_joint_states_topic:=/nobody/joint_states",
+    """A second movement node, in namespace /silent, that listens where nobody publishes (its
+    relative ur5/joint_states remapped to /nobody/joint_states)."""
+    node = start_node(python_node(script("movement_node"), "ur5/joint_states:=/nobody/joint_states",
                                   "__ns:=/silent"), name="movement_silent")
     node.wait_for_service("/silent/movement_handler")
     import time
@@ -122,7 +123,9 @@ def test_serves_under_use_sim_time_without_a_clock(ros_master, rospy_node, start
     master = rosgraph.Master("/pytest_sim_time", master_uri=ros_master.uri)
     master.setParam("/use_sim_time", True)
     try:
-        node = start_node(python_node(script("movement_node"), "__ns:=/simtime"), name="movement_simtime")
+        # in /simtime, its joint states remapped to the root's publisher
+        node = start_node(python_node(script("movement_node"), "__ns:=/simtime",
+                                      "ur5/joint_states:=/ur5/joint_states"), name="movement_simtime")
         node.wait_for_service("/simtime/movement_handler")
         res = request(rospy_node, 0.3, 0.6, 0.889, (0, 0, 0, 1), "X1-Y2-Z2", "/simtime/movement_handler")
         assert len(res.path.points) > 50

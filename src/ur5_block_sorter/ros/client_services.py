@@ -10,6 +10,7 @@ import rospy
 from ur5_block_sorter import frames
 from ur5_block_sorter.client import DetectedBlock, ExecutionFailed, PlanFailed, VisionAnswer, VisionFailed
 from ur5_block_sorter.client.places import Obstacle, Place
+from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.robot import path_arrays
 from ur5_block_sorter.srv import GetBlocks, MovementHandler, MovementHandlerFrom, MovementHandlerTo
 
@@ -20,12 +21,13 @@ class PersistentService:
     connection is dropped and made again on the next call (the server may have restarted)."""
 
     def __init__(self, name: str, srv_type) -> None:
-        self._name, self._type = name, srv_type
+        self.name = rospy.resolve_name(name)   # in this node's namespace, remapped
+        self._type = srv_type
         self._proxy: rospy.ServiceProxy | None = None
 
     def __call__(self, **request):
         if self._proxy is None:
-            self._proxy = rospy.ServiceProxy(self._name, self._type, persistent=True)
+            self._proxy = rospy.ServiceProxy(self.name, self._type, persistent=True)
         try:
             return self._proxy(**request)
         except Exception:
@@ -34,25 +36,22 @@ class PersistentService:
             raise
 
 
-
-
-
-
 def call_vision(proxy) -> VisionAnswer:
     started = rospy.get_rostime()
     try:
         res = proxy()
     except (rospy.ServiceException, rospy.ROSException) as err:
         raise VisionFailed(str(err)) from err
-    rospy.loginfo("client: /vision answered in %.2f s", (rospy.get_rostime() - started).to_sec())
+    rospy.loginfo("client: %s answered in %.2f s", _name(proxy, names.VISION),
+                  (rospy.get_rostime() - started).to_sec())
     blocks = []
     # the fields after the report's may be absent (another vision server) or shorter
     possible = list(getattr(res, "possible_classes", []))
     for k, (pose, name) in enumerate(zip(res.poses, res.blocks_id)):
         q = pose.orientation
-        names = tuple(possible[k].names) if k < len(possible) else ()
+        classes = tuple(possible[k].names) if k < len(possible) else ()
         blocks.append(DetectedBlock(name, (pose.position.x, pose.position.y, pose.position.z),
-                                    frames.quaternion_to_yaw(q.x, q.y, q.z, q.w), names))
+                                    frames.quaternion_to_yaw(q.x, q.y, q.z, q.w), classes))
     objects = tuple(Obstacle((p.x, p.y), float(r))
                     for p, r in zip(getattr(res, "objects", []), getattr(res, "object_radii_m", [])))
     return VisionAnswer(tuple(blocks), bool(res.finished), objects)
@@ -70,13 +69,13 @@ def call_movement(proxy, block: DetectedBlock):
         path = proxy(pose=pose, block_id=block.class_name).path
     except (rospy.ServiceException, rospy.ROSException) as err:
         raise PlanFailed(str(err)) from err
-    rospy.loginfo("client: /movement_handler answered in %.2f s (%.0f ms wall)",
+    rospy.loginfo("client: %s answered in %.2f s (%.0f ms wall)", _name(proxy, names.MOVEMENT_HANDLER),
                   (rospy.get_rostime() - started).to_sec(), 1e3 * (time.monotonic() - wall))
     return path
 
 
 def call_movement_to(proxy, block: DetectedBlock, place: Place):
-    """The plan that sets `block` down at `place` instead of its slot: /movement_handler_to,
+    """The plan that sets `block` down at `place` instead of its slot: movement_handler_to,
     from the latest joint state."""
     from geometry_msgs.msg import Pose
 
@@ -95,7 +94,7 @@ def call_movement_to(proxy, block: DetectedBlock, place: Place):
 
 def call_movement_from(proxy, block: DetectedBlock, after_path):
     """The plan of `block` from where `after_path` (a Path being executed) ends:
-    /movement_handler_from. Any failure is a PlanFailed (the cascade then plans again)."""
+    movement_handler_from. Any failure is a PlanFailed (the cascade then plans again)."""
     from geometry_msgs.msg import Pose
 
     pose = Pose()
@@ -109,36 +108,42 @@ def call_movement_from(proxy, block: DetectedBlock, after_path):
                      start_positions=[float(v) for v in start]).path
     except (ExecutionFailed, rospy.ServiceException, rospy.ROSException) as err:
         raise PlanFailed(str(err)) from err
-    rospy.loginfo("client: %s planned ahead by /movement_handler_from in %.0f ms wall",
-                  block.class_name, 1e3 * (time.monotonic() - wall))
+    rospy.loginfo("client: %s planned ahead by %s in %.0f ms wall", block.class_name,
+                  _name(proxy, names.MOVEMENT_HANDLER_FROM), 1e3 * (time.monotonic() - wall))
     return path
 
 
 class CascadeServices:
-    """The services the cascade calls, connected: /vision and /movement_handler (waited for),
-    /movement_handler_from (plan the next block while the arm moves) and /movement_handler_to
-    (set a block down elsewhere than its slot) where the movement server offers them (None
-    otherwise). Each attribute is the function the Cascade takes."""
+    """The services the cascade calls, connected (names: ros.names, relative): vision and
+    movement_handler (waited for), movement_handler_from (plan the next block while the arm
+    moves) and movement_handler_to (set a block down elsewhere than its slot) where the movement
+    server offers them (None otherwise). Each attribute is the function the Cascade takes."""
 
     def __init__(self) -> None:
-        vision = PersistentService("/vision", GetBlocks)
-        movement = PersistentService("/movement_handler", MovementHandler)
-        for name in ("/vision", "/movement_handler"):
-            rospy.loginfo("client: waiting for %s", name)
-            rospy.wait_for_service(name)
+        vision = PersistentService(names.VISION, GetBlocks)
+        movement = PersistentService(names.MOVEMENT_HANDLER, MovementHandler)
+        for service in (vision, movement):
+            rospy.loginfo("client: waiting for %s", service.name)
+            rospy.wait_for_service(service.name)
         self.vision = lambda: call_vision(vision)
         self.plan = lambda block: call_movement(movement, block)
         self.plan_after = self.plan_place = None
-        if _offered("/movement_handler_from"):
-            movement_from = PersistentService("/movement_handler_from", MovementHandlerFrom)
+        movement_from = PersistentService(names.MOVEMENT_HANDLER_FROM, MovementHandlerFrom)
+        if _offered(movement_from.name):
             self.plan_after = lambda block, path: call_movement_from(movement_from, block, path)
         else:
-            rospy.loginfo("client: no /movement_handler_from: each block is planned when the arm stops")
-        if _offered("/movement_handler_to"):
-            movement_to = PersistentService("/movement_handler_to", MovementHandlerTo)
+            rospy.loginfo("client: no %s: each block is planned when the arm stops", movement_from.name)
+        movement_to = PersistentService(names.MOVEMENT_HANDLER_TO, MovementHandlerTo)
+        if _offered(movement_to.name):
             self.plan_place = lambda block, place: call_movement_to(movement_to, block, place)
         else:
-            rospy.logwarn("client: no /movement_handler_to: a block vision is not sure of stays on the table")
+            rospy.logwarn("client: no %s: a block vision is not sure of stays on the table",
+                          movement_to.name)
+
+
+def _name(proxy, default: str) -> str:
+    """The resolved service name of a PersistentService (`default` for another callable)."""
+    return getattr(proxy, "name", default)
 
 
 def _offered(name: str, timeout_s: float = 1.0) -> bool:

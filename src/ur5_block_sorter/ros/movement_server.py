@@ -1,8 +1,8 @@
-"""The movement node's server (scripts/movement_node is its wiring): /movement_handler,
-/movement_handler_from and /movement_handler_to over the C++ planner, the latest joint state
-kept for the plans that start where the arm stands, and the listen backlog widened for bursts.
-The decisions that need no ROS (how fresh a joint state must be, which backlog is allowed) are
-plain functions here, tested without a master."""
+"""The movement node's server (scripts/movement_node is its wiring): movement_handler,
+movement_handler_from and movement_handler_to (ros.names) over the C++ planner, the latest
+joint state kept for the plans that start where the arm stands, and the listen backlog
+widened for bursts. The decisions that need no ROS (how fresh a joint state must be, which
+backlog is allowed) are plain functions here, tested without a master."""
 from __future__ import annotations
 
 import threading
@@ -15,6 +15,7 @@ from sensor_msgs.msg import JointState
 from ur5_block_sorter import ur5_motion
 from ur5_block_sorter.motion import joint_state, planning, request
 from ur5_block_sorter.msg import Path
+from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.messages import path_message
 from ur5_block_sorter.srv import (MovementHandler, MovementHandlerFrom, MovementHandlerFromResponse,
                                   MovementHandlerResponse, MovementHandlerTo, MovementHandlerToResponse)
@@ -59,18 +60,18 @@ class MovementServer:
         self.params = ur5_motion.PlannerParams()
         self.timeout_s = float(rospy.get_param("~joint_state_timeout_s", 2.0))
         self.max_age_s = float(rospy.get_param("~joint_state_max_age_s", 0.5))
-        topic = rospy.get_param("~joint_states_topic", "/ur5/joint_states")
         self.states = JointStateCache()
-        self.sub = rospy.Subscriber(topic, JointState, self.states.callback, queue_size=1)
-        # relative name: /movement_handler in the root namespace (as SPEC.md fixes it)
-        self.srv = rospy.Service("movement_handler", MovementHandler, self.handle)
-        self.srv_from = rospy.Service("movement_handler_from", MovementHandlerFrom, self.handle_from)
-        self.srv_to = rospy.Service("movement_handler_to", MovementHandlerTo, self.handle_to)
+        # relative names (ros.names): in the root namespace /ur5/joint_states, /movement_handler ...
+        # as SPEC.md fixes them; elsewhere as the namespace and the remappings say
+        self.sub = rospy.Subscriber(names.JOINT_STATES, JointState, self.states.callback, queue_size=1)
+        self.srv = rospy.Service(names.MOVEMENT_HANDLER, MovementHandler, self.handle)
+        self.srv_from = rospy.Service(names.MOVEMENT_HANDLER_FROM, MovementHandlerFrom, self.handle_from)
+        self.srv_to = rospy.Service(names.MOVEMENT_HANDLER_TO, MovementHandlerTo, self.handle_to)
         # every path served, for whoever records or draws them (a rosbag, a viewer)
-        self.paths_pub = rospy.Publisher("movement/paths", Path, queue_size=10)
+        self.paths_pub = rospy.Publisher(names.MOVEMENT_PATHS, Path, queue_size=10)
         rospy.loginfo("movement node: serving %s, %s and %s (model %s, joint states on %s)",
                       self.srv.resolved_name, self.srv_from.resolved_name, self.srv_to.resolved_name,
-                      self.model.name, topic)
+                      self.model.name, self.sub.resolved_name)
 
     def shutdown(self, reason: str) -> None:
         for srv in (self.srv, self.srv_from, self.srv_to):

@@ -18,8 +18,8 @@ from ur5_block_sorter.client.joint_moves import (arrived, holds_block, joint_mov
                                                  opens_fingers, starts_finger_move, view_clear_from)
 from ur5_block_sorter.client.rise import rise_path
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
+from ur5_block_sorter.ros import names
 
-COMMAND_TOPIC = "/ur5/joint_group_pos_controller/command"
 LATE_TOLERANCE = rospy.Duration(0.02)   # s of sim time a set-point may be late before the
                                         # rest of the schedule slides
 ARRIVAL_POLL_WALL_S = 0.05   # wall s: how often waits wake up when no joint state comes
@@ -36,8 +36,8 @@ class RosRobot:
         self._on_view_clear = None
         self._q: np.ndarray | None = None
         self._v = np.zeros(8)
-        self._pub = rospy.Publisher(COMMAND_TOPIC, Float64MultiArray, queue_size=50)
-        rospy.Subscriber("/ur5/joint_states", JointState, self._on_joint_states, queue_size=1)
+        self._pub = rospy.Publisher(names.JOINT_COMMAND, Float64MultiArray, queue_size=50)
+        self._sub = rospy.Subscriber(names.JOINT_STATES, JointState, self._on_joint_states, queue_size=1)
 
     def _on_joint_states(self, msg: JointState) -> None:
         index = {name: i for i, name in enumerate(msg.name)}
@@ -64,7 +64,8 @@ class RosRobot:
                 if rospy.get_rostime() > deadline:
                     break
                 self._cond.wait(ARRIVAL_POLL_WALL_S)
-        raise ExecutionFailed(f"no /ur5/joint_states with joints {list(JOINT_NAMES)} within {timeout_s} s")
+        raise ExecutionFailed(f"no {self._sub.resolved_name} with joints {list(JOINT_NAMES)} "
+                              f"within {timeout_s} s")
 
     def wait_for_follower(self, timeout_s: float = 30.0) -> None:
         """Block until the robot subscribes to the command topic: messages published before
@@ -72,7 +73,7 @@ class RosRobot:
         deadline = time.monotonic() + timeout_s
         while self._pub.get_num_connections() == 0:
             if rospy.is_shutdown() or time.monotonic() > deadline:
-                raise ExecutionFailed(f"nobody subscribes to {COMMAND_TOPIC} after {timeout_s} s")
+                raise ExecutionFailed(f"nobody subscribes to {self._pub.resolved_name} after {timeout_s} s")
             time.sleep(0.01)
 
     def clear_view(self) -> None:
@@ -251,15 +252,15 @@ class RosRobot:
 def path_arrays(path) -> tuple[np.ndarray, np.ndarray]:
     """A Path message -> (N x 8 positions in JOINT_NAMES order, N times (s)); ExecutionFailed
     for a path that cannot be followed (no points, joints missing, bad numbers or times)."""
-    names = list(path.joint_names)
+    joint_names = list(path.joint_names)
     if not path.points:
         raise ExecutionFailed("the path has no points")
     try:
-        order = [names.index(name) for name in JOINT_NAMES]
+        order = [joint_names.index(name) for name in JOINT_NAMES]
     except ValueError:
-        raise ExecutionFailed(f"path joints {names} do not cover {list(JOINT_NAMES)}") from None
-    if any(len(p.positions) != len(names) for p in path.points):
-        raise ExecutionFailed(f"a path point does not have {len(names)} positions")
+        raise ExecutionFailed(f"path joints {joint_names} do not cover {list(JOINT_NAMES)}") from None
+    if any(len(p.positions) != len(joint_names) for p in path.points):
+        raise ExecutionFailed(f"a path point does not have {len(joint_names)} positions")
     positions = np.array([[p.positions[i] for i in order] for p in path.points])
     times = np.array([p.time_from_start.to_sec() for p in path.points])
     if not (np.isfinite(positions).all() and np.isfinite(times).all()):

@@ -1,6 +1,7 @@
 """The simulation node's server (scripts/sim_node is its wiring): the PyBullet world on the ROS
-graph of SPEC.md, its topics, /sim services and main loop. Its decisions about time (rest, camera
-frames, pacing) are sim.pacing's, tested with fake clocks; its messages ros.messages'."""
+graph of SPEC.md, its topics, sim/ services (names: ros.names) and main loop. Its decisions
+about time (rest, camera frames, pacing) are sim.pacing's, tested with fake clocks; its
+messages ros.messages'."""
 from __future__ import annotations
 
 import queue
@@ -20,6 +21,7 @@ from tf2_msgs.msg import TFMessage
 
 from ur5_block_sorter import frames
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
+from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.messages import (CAMERA_FRAME_ID, WORLD_FRAME_ID, camera_info, transform_stamped,
                                            world_t_camera)
 from ur5_block_sorter.ros_array_msgs import array_cloud, array_image
@@ -125,22 +127,21 @@ class SimNode:
         # to a writer thread per message, which costs more than the write itself here.
         with warnings.catch_warnings():   # rospy warns about queue_size=None, which is meant
             warnings.simplefilter("ignore", SyntaxWarning)
-            self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None)
-            self.joint_pub = rospy.Publisher("/ur5/joint_states", JointState, queue_size=None)
-        self.image_pub = rospy.Publisher("/ur5/zed_node/left/image_rect_color", Image, queue_size=1,
+            self.clock_pub = rospy.Publisher(names.CLOCK, Clock, queue_size=None)
+            self.joint_pub = rospy.Publisher(names.JOINT_STATES, JointState, queue_size=None)
+        self.image_pub = rospy.Publisher(names.CAMERA_IMAGE, Image, queue_size=1,
                                          subscriber_listener=self._image_listeners)
-        self.cloud_pub = rospy.Publisher("/ur5/zed_node/point_cloud/cloud_registered", PointCloud2,
+        self.cloud_pub = rospy.Publisher(names.POINT_CLOUD, PointCloud2,
                                          subscriber_listener=self._cloud_listeners,
                                          queue_size=1)
-        self.info_pub = rospy.Publisher("/ur5/zed_node/left/camera_info", CameraInfo, queue_size=1)
-        self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=10)
-        self.tf_static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        self.info_pub = rospy.Publisher(names.CAMERA_INFO, CameraInfo, queue_size=1)
+        self.tf_pub = rospy.Publisher(names.TF, TFMessage, queue_size=10)
+        self.tf_static_pub = rospy.Publisher(names.TF_STATIC, TFMessage, queue_size=1, latch=True)
         self._publish_static_frames()
-        rospy.Subscriber("/ur5/joint_group_pos_controller/command", Float64MultiArray, self._on_command,
-                         queue_size=10)
-        rospy.Service("/sim/ground_truth", SimGroundTruth, self._srv_ground_truth)
-        rospy.Service("/sim/push_block", SimPushBlock, self._srv_push_block)
-        rospy.Service("/sim/reset", SimReset, self._srv_reset)
+        rospy.Subscriber(names.JOINT_COMMAND, Float64MultiArray, self._on_command, queue_size=10)
+        rospy.Service(names.SIM_GROUND_TRUTH, SimGroundTruth, self._srv_ground_truth)
+        rospy.Service(names.SIM_PUSH_BLOCK, SimPushBlock, self._srv_push_block)
+        rospy.Service(names.SIM_RESET, SimReset, self._srv_reset)
 
     # --- callbacks (other threads): validate, then queue for the main loop -------------------
     def _in_loop(self, fn, timeout_s: float = 30.0):
@@ -193,7 +194,7 @@ class SimNode:
         try:
             states = self._in_loop(do)
         except ValueError as exc:
-            rospy.logwarn("sim_node: /sim/reset refused: %s", exc)
+            rospy.logwarn("sim_node: %s refused: %s", rospy.resolve_name(names.SIM_RESET), exc)
             return SimResetResponse(ok=False, message=str(exc))
         msg = f"{len(states)} blocks: {', '.join(s.class_name for s in states)}"
         rospy.loginfo("sim_node: reset (seed %s): %s", seed, msg)
@@ -221,7 +222,7 @@ class SimNode:
                 shown = repr(mode) if len(mode) <= 40 else f"{mode[:40]!r}... ({len(mode)} characters)"
                 raise ValueError(f"mode must be 'velocity' or 'place', got {shown}")
         except ValueError as exc:
-            rospy.logwarn("sim_node: /sim/push_block refused: %s", exc)
+            rospy.logwarn("sim_node: %s refused: %s", rospy.resolve_name(names.SIM_PUSH_BLOCK), exc)
             return SimPushBlockResponse(ok=False, message=str(exc))
         return SimPushBlockResponse(ok=True, message=f"block {req.index} {mode}")
 

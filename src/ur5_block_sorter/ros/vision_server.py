@@ -1,4 +1,4 @@
-"""The vision node's server (scripts/vision_node is its wiring): /vision over the vision
+"""The vision node's server (scripts/vision_node is its wiring): vision over the vision
 pipeline, the camera frames it waits for (subscribed only while a request waits, by default),
 and the debug image drawn after each answer. Which image goes with which cloud is a plain
 function here (frame_pair), tested without a master; the answer's message is built by
@@ -16,14 +16,13 @@ import rospy
 from sensor_msgs.msg import Image, PointCloud2
 
 from ur5_block_sorter import frames
+from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.messages import blocks_response
 from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse
 from ur5_block_sorter.vision import cloud as cloud_mod
 from ur5_block_sorter.vision import debug_draw, fusion, messages
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 
-IMAGE_TOPIC = "/ur5/zed_node/left/image_rect_color"
-CLOUD_TOPIC = "/ur5/zed_node/point_cloud/cloud_registered"
 RECV_BUFFER_BYTES = 2 ** 20
 
 
@@ -130,13 +129,13 @@ class FrameBuffer:
 
 
 class VisionServer:
-    """/vision over the vision pipeline (rospy must be initialised); private parameters as
-    scripts/vision_node's docstring lists them. A bad parameter raises ValueError."""
+    """The vision service over the vision pipeline (rospy must be initialised); private
+    parameters as scripts/vision_node's docstring lists them. A bad parameter raises ValueError."""
 
     def __init__(self) -> None:
         self.timeout_s = float(rospy.get_param("~timeout_s", 5.0))
-        image_topic = rospy.get_param("~image_topic", IMAGE_TOPIC)
-        cloud_topic = rospy.get_param("~cloud_topic", CLOUD_TOPIC)
+        image_topic = rospy.get_param("~image_topic", names.CAMERA_IMAGE)
+        cloud_topic = rospy.get_param("~cloud_topic", names.POINT_CLOUD)
         method = rospy.get_param("~method", "fit") or "fit"
         config = PipelineConfig(
             method=method,
@@ -168,13 +167,13 @@ class VisionServer:
                                   self.timeout_s, lazy=bool(rospy.get_param("~lazy_camera", True)))
         self.request_count = 0
         self.lock = threading.Lock()
-        self.debug_pub = rospy.Publisher("/vision/debug_image", Image, queue_size=1, latch=True)
+        self.debug_pub = rospy.Publisher(names.VISION_DEBUG_IMAGE, Image, queue_size=1, latch=True)
         self.debug_jobs: "queue.Queue[tuple]" = queue.Queue(maxsize=1)
         threading.Thread(target=self._debug_loop, name="vision_debug", daemon=True).start()
-        self.service = rospy.Service("/vision", GetBlocks, self.handle)
+        self.service = rospy.Service(names.VISION, GetBlocks, self.handle)
         rospy.on_shutdown(self.shutdown)
-        rospy.loginfo("vision_node: /vision ready (method %s, image %s, cloud %s)", method, image_topic,
-                      cloud_topic)
+        rospy.loginfo("vision_node: %s ready (method %s, image %s, cloud %s)", self.service.resolved_name,
+                      method, self.buffer.image_topic, self.buffer.cloud_topic)
 
     def shutdown(self) -> None:
         if self.pipeline is not None:
