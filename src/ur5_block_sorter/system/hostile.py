@@ -19,8 +19,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ur5_block_sorter import block_classes, frames
+from ur5_block_sorter.ros.names import MOVEMENT_HANDLER, SIM_PUSH_BLOCK, SIM_RESET, in_root
 
-SERVICES: tuple[str, ...] = ("/movement_handler", "/sim/reset", "/sim/push_block")
+#: The services these requests go to, by their names in the root namespace (ros.names.in_root):
+#: the default system that start_system and the tests run.
+MOVEMENT = in_root(MOVEMENT_HANDLER)
+RESET = in_root(SIM_RESET)
+PUSH = in_root(SIM_PUSH_BLOCK)
+SERVICES: tuple[str, ...] = (MOVEMENT, RESET, PUSH)
 HUGE: tuple[float, ...] = (100.0, 1e4, 1e6, 1e9, 1e30, 1e200, 1e308, -1e308, -1e6)
 NON_FINITE: tuple[float, ...] = (math.nan, math.inf, -math.inf)
 
@@ -42,8 +48,8 @@ def _valid_pose(rng: np.random.Generator) -> tuple[list[float], tuple, str]:
 
 
 def _movement(position, quaternion, block_id, valid: bool, what: str) -> HostileRequest:
-    return HostileRequest("/movement_handler", {"position": list(position), "orientation": list(quaternion),
-                                                "block_id": block_id}, valid, what)
+    return HostileRequest(MOVEMENT, {"position": list(position), "orientation": list(quaternion),
+                                     "block_id": block_id}, valid, what)
 
 
 def movement_requests(rng: np.random.Generator, n: int) -> list[HostileRequest]:
@@ -93,21 +99,21 @@ def reset_requests(rng: np.random.Generator, n: int) -> list[HostileRequest]:
         kind = int(rng.integers(6))
         seed = int(rng.integers(0, 2**31 - 1))
         if kind in (0, 1):
-            out.append(HostileRequest("/sim/reset", {"seed": seed, "n_blocks": int(rng.integers(0, 12)),
-                                                     "classes": []}, True, "valid"))
+            out.append(HostileRequest(RESET, {"seed": seed, "n_blocks": int(rng.integers(0, 12)),
+                                              "classes": []}, True, "valid"))
         elif kind == 2:
-            out.append(HostileRequest("/sim/reset", {"seed": seed, "n_blocks": int(rng.choice(
+            out.append(HostileRequest(RESET, {"seed": seed, "n_blocks": int(rng.choice(
                 [2**31 - 1, 10**7, 10**6, 1000, 41, -1, -2**31])), "classes": []}, False, "n_blocks out of range"))
         elif kind == 3:
             bad = [["X9"], ["X" * 1_000_000], ["X1-Y2-Z2", ""], ["X1-Y2-Z2"] * 1000, ["\u4e2d"]]
-            out.append(HostileRequest("/sim/reset", {"seed": seed, "n_blocks": 3,
-                                                     "classes": bad[int(rng.integers(len(bad)))]}, False, "bad classes"))
+            out.append(HostileRequest(RESET, {"seed": seed, "n_blocks": 3,
+                                              "classes": bad[int(rng.integers(len(bad)))]}, False, "bad classes"))
         elif kind == 4:
-            out.append(HostileRequest("/sim/reset", {"seed": seed, "n_blocks": 0, "classes": ["X1-Y1-Z2"] * 41},
+            out.append(HostileRequest(RESET, {"seed": seed, "n_blocks": 0, "classes": ["X1-Y1-Z2"] * 41},
                                       False, "too many classes"))
         else:
             names = list(rng.choice(block_classes.CLASS_NAMES, size=int(rng.integers(1, 6))))
-            out.append(HostileRequest("/sim/reset", {"seed": seed, "n_blocks": 0, "classes": names}, True,
+            out.append(HostileRequest(RESET, {"seed": seed, "n_blocks": 0, "classes": names}, True,
                                       "valid classes"))
     return out
 
@@ -120,31 +126,31 @@ def push_requests(rng: np.random.Generator, n: int, n_blocks: int) -> list[Hosti
         index = int(rng.integers(n_blocks)) if n_blocks else 0
         if kind == 0 and n_blocks:
             v = rng.uniform(-0.3, 0.3, size=3).tolist()
-            out.append(HostileRequest("/sim/push_block", {"index": index, "mode": "velocity", "velocity": v},
+            out.append(HostileRequest(PUSH, {"index": index, "mode": "velocity", "velocity": v},
                                       True, "valid push"))
         elif kind == 1 and n_blocks:
-            out.append(HostileRequest("/sim/push_block", {"index": index, "mode": "place", "x": float(
+            out.append(HostileRequest(PUSH, {"index": index, "mode": "place", "x": float(
                 rng.uniform(0.15, 0.85)), "y": float(rng.uniform(0.45, 0.7)), "yaw": 0.3}, True, "valid place"))
         elif kind == 2:
             v = [0.0, 0.0, 0.0]
             v[int(rng.integers(3))] = float(rng.choice(HUGE + NON_FINITE))
-            out.append(HostileRequest("/sim/push_block", {"index": index, "mode": "velocity", "velocity": v},
+            out.append(HostileRequest(PUSH, {"index": index, "mode": "velocity", "velocity": v},
                                       False, "velocity out of range"))
         elif kind == 3:
-            out.append(HostileRequest("/sim/push_block", {"index": int(rng.choice([-1, n_blocks, 10**9, -2**31])),
-                                                          "mode": "velocity", "velocity": [0.1, 0, 0]},
+            out.append(HostileRequest(PUSH, {"index": int(rng.choice([-1, n_blocks, 10**9, -2**31])),
+                                             "mode": "velocity", "velocity": [0.1, 0, 0]},
                                       False, "index out of range"))
         elif kind == 4:
-            out.append(HostileRequest("/sim/push_block", {"index": index, "mode": str(rng.choice(
+            out.append(HostileRequest(PUSH, {"index": index, "mode": str(rng.choice(
                 ["fly", "VELOCITY", "x" * 100_000])), "velocity": [0.1, 0, 0]}, False, "bad mode"))
         elif kind == 5:
             xy = [(float(rng.choice(HUGE + NON_FINITE)), 0.5), (0.5, float(rng.choice(HUGE + NON_FINITE))),
                   (-0.05, 0.4), (1.05, 0.4), (0.3, 0.85)][int(rng.integers(5))]
-            out.append(HostileRequest("/sim/push_block", {"index": index, "mode": "place", "x": xy[0], "y": xy[1],
-                                                          "yaw": 0.0}, False, "place off the table"))
+            out.append(HostileRequest(PUSH, {"index": index, "mode": "place", "x": xy[0], "y": xy[1],
+                                             "yaw": 0.0}, False, "place off the table"))
         else:
-            out.append(HostileRequest("/sim/push_block", {"index": index, "mode": "place", "x": 0.5, "y": 0.5,
-                                                          "yaw": float(rng.choice(NON_FINITE))}, False, "bad yaw"))
+            out.append(HostileRequest(PUSH, {"index": index, "mode": "place", "x": 0.5, "y": 0.5,
+                                             "yaw": float(rng.choice(NON_FINITE))}, False, "bad yaw"))
     return out
 
 

@@ -18,6 +18,7 @@ from typing import Callable, Mapping, Sequence
 import rosgraph
 
 from ur5_block_sorter import paths
+from ur5_block_sorter.ros.names import ROSOUT
 
 _CALLER_ID = "/ur5bs_launcher"
 
@@ -184,10 +185,10 @@ def start_roscore(port: int, env: Mapping[str, str], log_path: Path,
             subscribers = rosgraph.Master(_CALLER_ID, master_uri=uri).getSystemState()[1]
         except OSError:
             return False
-        return any(topic == "/rosout" for topic, _ in subscribers)
+        return any(topic == ROSOUT for topic, _ in subscribers)
 
     try:
-        rosout.wait_until("/rosout", ready, timeout_s)
+        rosout.wait_until(ROSOUT, ready, timeout_s)
     except Exception:
         core.stop()
         raise
