@@ -4,9 +4,20 @@
        roslaunch ur5_block_sorter sorter.launch seed:=3 blocks:=8
        roslaunch ur5_block_sorter sorter.launch client:=false   (services up for rosservice call)
 
-     scripts/start_system does the same without roslaunch, and adds the episode's report. The
-     nodes' names are relative: push the launch into a namespace, or remap, as any ROS launch.
-     Their private parameters are documented at the top of each script in scripts/. -->
+     scripts/start_system does the same without roslaunch, and adds the episode's report.
+     Their private parameters are documented at the top of each script in scripts/.
+
+     Names: the nodes' names and every topic and service name they use are relative
+     (ur5_block_sorter.ros.names); in the root namespace they are docs/interface.md's. Push the
+     whole launch into a namespace as any ROS launch:
+
+       roslaunch ur5_block_sorter sorter.launch __ns:=arm2    (or ROS_NAMESPACE=arm2 roslaunch ...)
+       <group ns="arm2"><include file="$(find ur5_block_sorter)/launch/sorter.launch"/></group>
+
+     and the services are /arm2/vision, /arm2/movement_handler, /arm2/sim/reset, the topics
+     /arm2/ur5/joint_states ...; remap one name with <remap from="ur5/joint_states"
+     to="/other/joint_states"/> around the include (or inside a node). /clock, /tf, /tf_static
+     and the /use_sim_time parameter stay global (ROS conventions): one simulation per master. -->
 <launch>
   <arg name="blocks" default="8" doc="blocks in the scene"/>
   <arg name="seed" default="0" doc="scene seed"/>
@@ -16,7 +27,8 @@
   <arg name="realtime" default="false" doc="run the simulation at real time"/>
   <arg name="client" default="true" doc="start the client (it ends the launch when the table is empty)"/>
 
-  <param name="use_sim_time" value="$(arg use_sim_time)"/>
+  <!-- global: rospy reads /use_sim_time whatever the namespace -->
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
   <node pkg="ur5_block_sorter" type="sim_node" name="sim_node" output="screen">
     <param name="blocks" value="$(arg blocks)"/>
