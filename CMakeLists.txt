@@ -55,7 +55,10 @@ set_target_properties(ur5_motion PROPERTIES
 # --- Install space: the Python package (catkin_python_setup above), its C++ module, the
 # nodes, the models and the launch file (ur5_block_sorter.paths finds them there). ---
 install(TARGETS ur5_motion LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+# The nodes and the user's commands (rosrun ur5_block_sorter start_system ...); the developer's
+# scripts (setup, test, dataset and training) stay in the source tree.
 catkin_install_python(PROGRAMS
   scripts/sim_node scripts/vision_node scripts/movement_node scripts/client_node scripts/rosout_node
+  scripts/start_system scripts/save_camera_view scripts/export_block_meshes
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY models launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

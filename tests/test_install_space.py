@@ -43,7 +43,8 @@ def test_the_install_space_holds_the_package_the_nodes_and_the_models(install_pr
     assert (share / "package.xml").is_file() and (share / "launch" / "sorter.launch").is_file()
     assert (share / "models" / "detector" / "detector.pt").is_file()
     assert (share / "models" / "ur5" / "ur5_gripper.urdf").is_file()
-    for node in ("sim_node", "vision_node", "movement_node", "client_node", "rosout_node"):
+    for node in ("sim_node", "vision_node", "movement_node", "client_node", "rosout_node",
+                 "start_system", "save_camera_view", "export_block_meshes"):
         assert os.access(install_prefix / "lib" / "ur5_block_sorter" / node, os.X_OK), node
     site = next((install_prefix / "lib").glob("python3*/dist-packages"))
     for part in ("ur5_block_sorter/sim/world.py", "ur5_block_sorter/vision/pipeline.py",
@@ -73,5 +74,33 @@ def test_a_node_runs_from_the_install_space_and_finds_its_files_there(install_pr
             assert len(yaml.safe_load(out.stdout)["class_names"]) == 2   # the installed models' blocks
         finally:
             node.stop()
+    finally:
+        master.stop()
+
+
+def test_the_user_commands_run_from_the_install_space(install_prefix, tmp_path):
+    """start_system finds the installed nodes (not scripts/ of a clone) and, with no --run-dir,
+    writes under $ROS_HOME; export_block_meshes writes the 11 classes' STL files."""
+    master = RosMaster(ros_home=tmp_path / "ros_home").start()
+    try:
+        env = installed_env(install_prefix, master)
+        env["ROS_HOME"] = str(tmp_path / "ros_home")
+        bindir = install_prefix / "lib" / "ur5_block_sorter"
+        where = subprocess.run([sys.executable, "-c", "from ur5_block_sorter import paths; "
+                                "print(paths.scripts_dir()); print(paths.runs_dir())"],
+                               env=env, capture_output=True, text=True, timeout=60, cwd=tmp_path)
+        assert where.returncode == 0, where.stderr
+        scripts, runs = where.stdout.split()
+        assert Path(scripts) == bindir
+        assert Path(runs) == tmp_path / "ros_home" / "ur5_block_sorter" / "runs"
+        meshes = tmp_path / "meshes"
+        done = subprocess.run([sys.executable, str(bindir / "export_block_meshes"), str(meshes)], env=env,
+                              capture_output=True, text=True, timeout=120, cwd=tmp_path)
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert len(list(meshes.glob("*/mesh/*.stl"))) == 11
+        # A bad argument is refused by the installed launcher before anything starts.
+        bad = subprocess.run([sys.executable, str(bindir / "start_system"), "--robot-timeout", "0"], env=env,
+                             capture_output=True, text=True, timeout=60, cwd=tmp_path)
+        assert bad.returncode != 0 and "--robot-timeout" in (bad.stdout + bad.stderr)
     finally:
         master.stop()

@@ -46,6 +46,16 @@ def scripts_dir() -> Path:
     return root / "scripts"
 
 
+def runs_dir() -> Path:
+    """Where a run's logs and report go by default: runs/ of a clone; in an install space (not
+    writable as a rule) $ROS_HOME/ur5_block_sorter/runs, ~/.ros/... without ROS_HOME."""
+    root, prefix = repo_root(), _install_prefix()
+    if prefix is not None and root == prefix / "share" / PACKAGE:
+        ros_home = Path(os.environ.get("ROS_HOME") or Path.home() / ".ros")
+        return ros_home / PACKAGE / "runs"
+    return root / "runs"
+
+
 def block_urdf_path(class_name: str, models: Path | None = None) -> Path:
     """URDF of one block class: <models>/<class>.urdf, models/blocks by default."""
     return (models_dir() / "blocks" if models is None else Path(models)) / f"{class_name}.urdf"
