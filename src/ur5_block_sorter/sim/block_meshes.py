@@ -180,12 +180,13 @@ class PreparedMeshes:
 
 
 def default_cache_dir() -> Path:
-    """runs/block_mesh_cache at the repository root ($UR5BS_MESH_CACHE when set)."""
+    """block_mesh_cache in the runs folder (paths.runs_dir: runs/ of a clone, under $ROS_HOME when
+    installed); $UR5BS_MESH_CACHE when set."""
     env = os.environ.get("UR5BS_MESH_CACHE")
     if env:
         return Path(env)
     from ur5_block_sorter import paths
-    return paths.repo_root() / "runs" / "block_mesh_cache"
+    return paths.runs_dir() / "block_mesh_cache"
 
 
 def prepare_model_set(mesh_dir: str | os.PathLike, cache_dir: str | os.PathLike | None = None) -> PreparedMeshes:
