@@ -68,6 +68,38 @@ def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequ
     }
 
 
+def episode_span(times: dict[str, float], episode: dict[str, Any]) -> dict[str, float]:
+    """The episode's times (s): the client's cascade, from its first move to its end (the client
+    result's cascade_sim_s / cascade_wall_s), in place of the whole client run measured by the
+    launcher (times' episode_sim_s / episode_wall_s), whose difference, the client process's own
+    start (imports: 2-3 s of wall time, 10-20 s of simulated time at the simulation's free-running
+    pace), is reported apart as client_startup_sim_s / _wall_s. Without a client result (the
+    client died, or an older one) the whole client run counts."""
+    if "cascade_sim_s" not in episode or "cascade_wall_s" not in episode:
+        return dict(times)
+    return {**times, "episode_sim_s": episode["cascade_sim_s"], "episode_wall_s": episode["cascade_wall_s"],
+            "client_startup_sim_s": times["episode_sim_s"] - episode["cascade_sim_s"],
+            "client_startup_wall_s": times["episode_wall_s"] - episode["cascade_wall_s"]}
+
+
+def client_report(episode: dict[str, Any], times: dict[str, float]) -> tuple[dict[str, Any], int, int]:
+    """The report of an episode on an external robot, from the client's own account alone (no
+    ground truth): (report, blocks placed in their slots, blocks the client left)."""
+    times = episode_span(times, episode)
+    placed = [b for b in episode.get("records", [])
+              if b.get("placed") and b.get("destination", "slot") == "slot"]
+    return {"robot": "external", **times, "client": episode}, len(placed), len(episode.get("blocks_left", []))
+
+
+#: The client's log lines that start_system echoes as the episode's progress.
+PROGRESS_PREFIXES: tuple[str, ...] = ("[round", "episode", "  ")
+
+
+def progress_lines(text: str) -> list[str]:
+    """The lines of the client's log text that tell the episode's progress."""
+    return [line for line in text.splitlines() if line.startswith(PROGRESS_PREFIXES)]
+
+
 def _moves(episode: dict[str, Any], destination: str) -> list[dict[str, Any]]:
     return [{"class": r["block"]["class_name"], "possible_classes": list(r["block"].get("possible_classes", [])),
              "round": r["round_index"], "place_m": list(r["slot_position_m"]), "message": r["message"]}
