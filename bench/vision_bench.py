@@ -198,7 +198,7 @@ def run_oracle_method(method: str, args) -> Scores:
             pipe = VisionPipeline(SegmentationOracle(frame.segmentation, [g.class_name for g in gt]),
                                   PipelineConfig(method=method))
             t0 = time.perf_counter()
-            result = pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+            result = pipe.process(frame.rgb, frame.points_cam, frame.intrinsics)
             scores.pipeline_ms.append(1e3 * (time.perf_counter() - t0))
             scores.cloud_cpu_ms.append(result.timings_ms["cloud_cpu_ms"])
             pipe.close()

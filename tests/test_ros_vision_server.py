@@ -1,5 +1,6 @@
 """The vision node's decisions without a master: which camera frames are fresh, which image goes
-with the cloud, and the GetBlocks answer built from a vision result."""
+with the cloud, the camera's calibration read from its CameraInfo (and which intrinsics go with
+an image), and the GetBlocks answer built from a vision result."""
 from __future__ import annotations
 
 from types import SimpleNamespace
@@ -7,7 +8,8 @@ from types import SimpleNamespace
 import pytest
 
 from ur5_block_sorter import frames
-from ur5_block_sorter.ros.messages import blocks_response
+from ur5_block_sorter.camera_model import Intrinsics, intrinsics_for_image
+from ur5_block_sorter.ros.messages import blocks_response, camera_info, intrinsics_from_camera_info
 from ur5_block_sorter.ros.vision_server import frame_pair, frames_after
 from ur5_block_sorter.vision.pipeline import BlockEstimate, TableObject
 
@@ -29,6 +31,44 @@ def test_the_image_of_the_clouds_stamp_goes_with_it_else_the_latest():
     assert frame_pair(images, msg(2.0))[0].name == "b"
     assert frame_pair(images, msg(2.5))[0].name == "c"
     assert frame_pair([], msg(2.0)) is None and frame_pair(images, None) is None
+
+
+def test_a_camera_info_reads_back_as_the_intrinsics_it_was_written_from():
+    for k in (Intrinsics.zed_left(1280, 720), Intrinsics(640, 480, 612.3, 611.9, 318.2, 241.7)):
+        msg = camera_info(k, 0.0)
+        assert list(msg.K) == k.k() and (msg.P[0], msg.P[2], msg.P[5], msg.P[6]) == (k.fx, k.cx, k.fy, k.cy)
+        assert intrinsics_from_camera_info(msg) == k
+    # the vision node's choice with a message off the wire: of the image's size, it is used
+    msg = camera_info(Intrinsics(1280, 720, 531.0, 531.0, 650.0, 350.0), 0.0)
+    assert intrinsics_for_image(intrinsics_from_camera_info(msg), 1280, 720) == (
+        Intrinsics(1280, 720, 531.0, 531.0, 650.0, 350.0), False)
+
+
+def _info(**fields):
+    msg = camera_info(Intrinsics.zed_left(1280, 720), 0.0)
+    for name, value in fields.items():
+        if name.startswith("roi_"):
+            setattr(msg.roi, name[4:], value)
+        else:
+            setattr(msg, name, value)
+    return msg
+
+
+@pytest.mark.parametrize("fields, match", [
+    (dict(K=[0.0] * 9), "K is all zeros"),
+    (dict(K=[527.0, 0.0, 639.5, 0.0, 527.0, 359.5, 0.0, 0.0, 0.0]), r"K\[2\]\[2\] is 0, expected 1"),
+    (dict(width=0), "image width 0 px is not usable"),
+    (dict(height=20000), "image height 20000 px is not usable"),
+    (dict(binning_x=2), "binning_x is 2, expected 0 or 1"),
+    (dict(roi_width=640, roi_height=360), "roi is x_offset 0, y_offset 0, width 640, height 360, expected the full image"),
+])
+def test_a_camera_info_that_cannot_be_used_is_refused_naming_the_field(fields, match):
+    with pytest.raises(ValueError, match=match):
+        intrinsics_from_camera_info(_info(**fields))
+
+
+def test_a_roi_of_the_whole_image_is_no_roi():
+    assert intrinsics_from_camera_info(_info(roi_width=1280, roi_height=720)) == Intrinsics.zed_left(1280, 720)
 
 
 class Result:

@@ -8,7 +8,7 @@ import pytest
 
 from ur5_block_sorter import block_classes, frames, world
 from ur5_block_sorter.sim import CommandError, SimConfig, SimWorld, spawner
-from ur5_block_sorter.sim import camera as cam
+from ur5_block_sorter.camera_model import Intrinsics
 
 
 @pytest.fixture(scope="module")
@@ -118,8 +118,10 @@ def test_malformed_commands_are_refused_and_the_arm_stays(sim, q, fingers, reaso
 def test_pinhole_matches_the_rendered_blocks(sim):
     states = sim.reset(seed=2, n_blocks=8)
     frame = sim.capture()
-    pin = cam.Pinhole.zed_left(1280, 720)
-    assert (frame.fx, frame.cx, frame.cy) == (pytest.approx(frames.camera_focal_px(1280)), 639.5, 359.5)
+    pin = frame.intrinsics
+    assert pin == Intrinsics.zed_left(1280, 720) and sim.intrinsics == pin
+    assert (pin.fx, pin.fy, pin.cx, pin.cy) == (pytest.approx(frames.camera_focal_px(1280)),
+                                                pytest.approx(frames.camera_focal_px(1280)), 639.5, 359.5)
     import cv2
     for i, s in enumerate(states):
         cls = block_classes.block_class(s.class_name)
@@ -128,7 +130,7 @@ def test_pinhole_matches_the_rendered_blocks(sim):
                           for c in (-hz, hz + block_classes.STUD_HEIGHT_M)])
         r = np.array([[math.cos(s.yaw_rad), -math.sin(s.yaw_rad), 0],
                       [math.sin(s.yaw_rad), math.cos(s.yaw_rad), 0], [0, 0, 1]])
-        uv = cam.project(pin, frames.world_to_camera(local @ r.T + s.position_m)).astype(np.float32)
+        uv = pin.project(frames.world_to_camera(local @ r.T + s.position_m)).astype(np.float32)
         hull = cv2.convexHull(uv)
         vs, us = np.nonzero(frame.segmentation == i)
         assert len(us) > 30, f"block {i} hardly visible"

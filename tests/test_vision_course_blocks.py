@@ -19,7 +19,7 @@ def _run(blocks, noise_m, seed, overrides=None):
     frame = render(blocks, noise_sigma_m=noise_m, rng=np.random.default_rng(seed))
     pipe = VisionPipeline(OracleDetector(blocks, 1280, 720, overrides=overrides))
     try:
-        return pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+        return pipe.process(frame.rgb, frame.points_cam, frame.intrinsics)
     finally:
         pipe.close()
 
@@ -63,8 +63,8 @@ def test_an_unsure_box_the_cloud_confirms_alone_is_returned_beside_the_sure_ones
                          PipelineConfig(cloud_confirm_min_confidence=None))
     frame = render(blocks, noise_sigma_m=0.002, rng=np.random.default_rng(3))
     try:   # the report's threshold alone holds the unsure block back for a later round
-        assert [b.class_name for b in off.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx,
-                                                  frame.cy).blocks] == ["X1-Y4-Z2"]
+        assert [b.class_name for b in off.process(frame.rgb, frame.points_cam,
+                                                  frame.intrinsics).blocks] == ["X1-Y4-Z2"]
     finally:
         off.close()
 

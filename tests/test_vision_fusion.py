@@ -2,12 +2,14 @@
 on synthetic clouds with a perfect (or deliberately wrong) detector."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from ur5_block_sorter import block_classes
+from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.vision import fusion
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 from ur5_block_sorter.vision.synthetic import (OracleDetector, SynthBlock, SynthDetection,
@@ -68,14 +70,14 @@ def test_special_cases_choose_the_block_nearest_the_camera():
 def test_box_corners_through_the_cloud_enclose_the_block_centre():
     block = SynthBlock("X1-Y3-Z2", 0.7, 0.3, 0.8)
     frame = render([block])
-    box = box_of_block(block, frame.fx, frame.fy, frame.cx, frame.cy)
-    quad = fusion.box_quad_world(box, frame.points_cam, 0.879, frame.fx, frame.fy, frame.cx, frame.cy)
+    box = box_of_block(block, frame.intrinsics)
+    quad = fusion.box_quad_world(box, frame.points_cam, 0.879, frame.intrinsics)
     assert fusion.point_in_quad(np.array([block.x_m, block.y_m]), quad)
     # A NaN corner falls back on the pinhole ray of the box's corner (not of the pixel's centre)
     # and gives the same corner within the pixel's footprint (up to 8 mm along world x far away).
     cloud_nan = frame.points_cam.copy()
     cloud_nan[int(round(box[1])), int(round(box[0]))] = np.nan
-    quad2 = fusion.box_quad_world(box, cloud_nan, 0.879, frame.fx, frame.fy, frame.cx, frame.cy)
+    quad2 = fusion.box_quad_world(box, cloud_nan, 0.879, frame.intrinsics)
     assert np.allclose(quad, quad2, atol=0.008)
 
 
@@ -91,7 +93,7 @@ def scene_frame():
 def _run(frame, detector, method="fit", **config):
     pipe = VisionPipeline(detector, PipelineConfig(method=method, **config))
     try:
-        return pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+        return pipe.process(frame.rgb, frame.points_cam, frame.intrinsics)
     finally:
         pipe.close()
 
@@ -117,8 +119,8 @@ def test_pipeline_returns_every_well_seen_block_with_z_from_its_class(scene_fram
 
 def _loose_box(frame, name: str, conf: float = 0.7) -> SynthDetection:
     """A box around blocks 0 and 3 together: both their centres lie inside two boxes."""
-    b0 = box_of_block(SCENE[0], frame.fx, frame.fy, frame.cx, frame.cy)
-    b3 = box_of_block(SCENE[3], frame.fx, frame.fy, frame.cx, frame.cy)
+    b0 = box_of_block(SCENE[0], frame.intrinsics)
+    b3 = box_of_block(SCENE[3], frame.intrinsics)
     return SynthDetection(name, conf, (min(b0[0], b3[0]), min(b0[1], b3[1]), max(b0[2], b3[2]), max(b0[3], b3[3])))
 
 
@@ -203,7 +205,21 @@ def test_image_and_cloud_of_different_sizes_are_refused(scene_frame):
     pipe = VisionPipeline(OracleDetector([], W, H))
     try:
         with pytest.raises(ValueError, match="same size"):
-            pipe.process(scene_frame.rgb[:360], scene_frame.points_cam, 527.0, 527.0, 640.0, 360.0)
+            pipe.process(scene_frame.rgb[:360], scene_frame.points_cam, scene_frame.intrinsics)
+    finally:
+        pipe.close()
+
+
+def test_intrinsics_of_another_image_or_unusable_are_refused(scene_frame):
+    pipe = VisionPipeline(OracleDetector([], W, H))
+    f = scene_frame
+    try:
+        with pytest.raises(ValueError, match="intrinsics are of a 640 x 360 image, the image is 1280 x 720"):
+            pipe.process(f.rgb, f.points_cam, Intrinsics.zed_left(640, 360))
+        with pytest.raises(ValueError, match="intrinsics: focal length fx 0.0 px"):
+            pipe.process(f.rgb, f.points_cam, dataclasses.replace(f.intrinsics, fx=0.0))
+        with pytest.raises(ValueError, match="must be a camera_model.Intrinsics, got tuple"):
+            pipe.process(f.rgb, f.points_cam, (527.0, 527.0, 640.0, 360.0))
     finally:
         pipe.close()
 
@@ -213,12 +229,12 @@ def test_a_detection_started_early_gives_the_same_answer_and_must_be_of_the_same
     pipe = VisionPipeline(det)
     f = scene_frame
     try:
-        plain = pipe.process(f.rgb, f.points_cam, f.fx, f.fy, f.cx, f.cy)
-        early = pipe.process(f.rgb, f.points_cam, f.fx, f.fy, f.cx, f.cy, detection=pipe.start_detection(f.rgb))
+        plain = pipe.process(f.rgb, f.points_cam, f.intrinsics)
+        early = pipe.process(f.rgb, f.points_cam, f.intrinsics, detection=pipe.start_detection(f.rgb))
         assert [(b.class_name, b.position_m, b.yaw_rad) for b in early.blocks] == \
             [(b.class_name, b.position_m, b.yaw_rad) for b in plain.blocks] and plain.blocks
         with pytest.raises(ValueError, match="another image"):
-            pipe.process(f.rgb, f.points_cam, f.fx, f.fy, f.cx, f.cy, detection=pipe.start_detection(f.rgb.copy()))
+            pipe.process(f.rgb, f.points_cam, f.intrinsics, detection=pipe.start_detection(f.rgb.copy()))
     finally:
         pipe.close()
 
@@ -241,8 +257,7 @@ def test_class_of_another_height_is_not_returned(scene_frame):
 
 def test_box_reaching_above_the_horizon_holds_no_block_and_fails_nothing(scene_frame):
     sky = SynthDetection("X1-Y1-Z2", 0.9, (600.0, 0.0, 700.0, 40.0))
-    assert fusion.box_quad_world(sky.box_xyxy, scene_frame.points_cam, 0.879, scene_frame.fx,
-                                 scene_frame.fy, scene_frame.cx, scene_frame.cy) is None
+    assert fusion.box_quad_world(sky.box_xyxy, scene_frame.points_cam, 0.879, scene_frame.intrinsics) is None
     result = _run(scene_frame, OracleDetector(SCENE, W, H, extra=[sky]))
     assert len(result.blocks) == 4
 

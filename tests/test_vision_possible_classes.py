@@ -26,9 +26,8 @@ def one_block(name: str, xy, yaw: float, noise: float, seen_as: str | None = Non
     block = synthetic.SynthBlock(name, xy[0], xy[1], yaw)
     frame = synthetic.render([block], noise_sigma_m=noise, rng=np.random.default_rng(7))
     det = synthetic.OracleDetector([block], 1280, 720, overrides={0: (seen_as or name, 0.95)})
-    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
-    rays, cloud_noise = pc.rays_of_prepared(result.prepared, frame.points_cam, frame.fx, frame.fy,
-                                            frame.cx, frame.cy)
+    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.intrinsics)
+    rays, cloud_noise = pc.rays_of_prepared(result.prepared, frame.points_cam, frame.intrinsics)
     (cluster,) = result.clusters
     fit_yaw = result.blocks[0].yaw_rad if result.blocks else yaw
     return result, pc.possible_classes(cluster.points, seen_as or name, fit_yaw, rays, cloud_noise)
@@ -86,7 +85,7 @@ def test_a_wrong_name_from_the_detector_does_not_hide_the_true_class():
 def test_the_free_space_test_counts_rays_that_run_through_a_solid():
     # a ray-cast table without blocks: a block hypothesised on it has every ray through it
     frame = synthetic.render([], noise_sigma_m=0.0)
-    rays = pc.CameraRays(frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    rays = pc.CameraRays.of_image(frame.points_cam, frame.intrinsics)
     drawn = pc.sample_rays(rays, np.array([0.4, 0.4]), 0.1)
     pose = pc.Pose((0.4, 0.4), 0.0, 0, 0.4, 0.4)
     through = pc.rays_through_solid(pc.block_classes.block_class("X1-Y2-Z2"), pose,
@@ -105,7 +104,7 @@ def test_a_block_no_rule_returns_whose_points_fit_several_classes_is_returned_no
     block = synthetic.SynthBlock("X1-Y3-Z2-FILLET", xy[0], xy[1], sight_rad(xy) + math.pi)
     frame = synthetic.render([block], noise_sigma_m=0.002, rng=np.random.default_rng(7))
     det = synthetic.OracleDetector([block], 1280, 720, confidence=0.3)
-    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.intrinsics)
     assert result.rule == "special_unsure"
     (returned,) = result.blocks
     # named by the first class that fits (the FILLET's own shows too little of its length to fit)
@@ -118,7 +117,7 @@ def test_a_block_the_detector_misses_is_named_by_its_cloud_when_nothing_else_is_
     block = synthetic.SynthBlock("X1-Y2-Z2", LOOK_XY[0], LOOK_XY[1], sight_rad(LOOK_XY) + math.pi / 4)
     frame = synthetic.render([block], noise_sigma_m=0.002, rng=np.random.default_rng(7))
     no_boxes = synthetic.OracleDetector([], 1280, 720)
-    result = VisionPipeline(no_boxes).process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    result = VisionPipeline(no_boxes).process(frame.rgb, frame.points_cam, frame.intrinsics)
     assert result.rule == "special_no_box"
     (returned,) = result.blocks
     assert returned.class_name == "X1-Y2-Z2" and returned.possible_classes[0] == "X1-Y2-Z2"
@@ -135,7 +134,7 @@ def test_a_square_that_may_be_a_longer_block_gets_the_yaw_along_that_blocks_leng
     block = synthetic.SynthBlock("X1-Y4-Z2", xy[0], xy[1], yaw)
     frame = synthetic.render([block], noise_sigma_m=0.002, rng=np.random.default_rng(7))
     det = synthetic.OracleDetector([block], 1280, 720, overrides={0: ("X1-Y1-Z2", 0.95)})
-    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+    result = VisionPipeline(det).process(frame.rgb, frame.points_cam, frame.intrinsics)
     (returned,) = result.blocks
     assert returned.class_name == "X1-Y1-Z2" and "X1-Y4-Z2" in returned.possible_classes
     assert abs(math.degrees(math.remainder(returned.yaw_rad - yaw, math.pi))) < 3.0

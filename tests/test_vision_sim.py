@@ -41,7 +41,7 @@ def _score(frames, method):
         det = SegmentationOracle(frame.segmentation, [t.class_name for t in truth])
         pipe = VisionPipeline(det, PipelineConfig(method=method))
         try:
-            result = pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+            result = pipe.process(frame.rgb, frame.points_cam, frame.intrinsics)
         finally:
             pipe.close()
         total += len(truth)
@@ -80,7 +80,7 @@ def test_rendered_empty_table_is_finished(sim_frames):
     assert truth == []
     pipe = VisionPipeline(SegmentationOracle(frame.segmentation, []))
     try:
-        result = pipe.process(frame.rgb, frame.points_cam, frame.fx, frame.fy, frame.cx, frame.cy)
+        result = pipe.process(frame.rgb, frame.points_cam, frame.intrinsics)
     finally:
         pipe.close()
     assert result.finished and result.blocks == []

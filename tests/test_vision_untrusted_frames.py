@@ -13,7 +13,7 @@ def _process(frame, rgb=None, points=None):
     pipe = VisionPipeline(OracleDetector([], 1280, 720))
     try:
         return pipe.process(frame.rgb if rgb is None else rgb, frame.points_cam if points is None else points,
-                            frame.fx, frame.fy, frame.cx, frame.cy)
+                            frame.intrinsics)
     finally:
         pipe.close()
 

@@ -55,7 +55,7 @@ def render_scene(world, seed: int, n_blocks: int | None = None, slot_probability
             world.place_block(int(i), x, y, SLOT_YAW_RAD + float(rng.normal(0, 0.05)), z_m=z + 1e-4)
         gt = world.ground_truth()
     frame = world.capture(rng=rng)
-    labels = scene_labels(frame.segmentation, gt, frame.fx, frame.fy, frame.cx, frame.cy)
+    labels = scene_labels(frame.segmentation, gt, frame.intrinsics)
     crop, tf = crop_table(frame.rgb)
     cb = tf.to_input(labels.boxes)
     h, w = crop.shape[:2]

@@ -17,6 +17,7 @@ import numpy as np
 
 from ur5_block_sorter import frames
 from ur5_block_sorter.block_classes import CLASS_NAMES, STUD_HEIGHT_M, block_class
+from ur5_block_sorter.camera_model import Intrinsics
 
 MIN_VISIBLE_FRACTION: float = 0.4
 MIN_VISIBLE_PIXELS: int = 30
@@ -35,7 +36,7 @@ class SceneLabels:
 
 
 def expected_pixels(class_name: str, position_m: np.ndarray, orientation_xyzw: np.ndarray,
-                    fx: float, fy: float, cx: float, cy: float) -> float:
+                    intrinsics: Intrinsics) -> float:
     """Pixels the block would cover if nothing hid it: area of the convex hull of its projected
     cuboid (world pose -> nominal camera -> pinhole)."""
     c = block_class(class_name)
@@ -46,11 +47,11 @@ def expected_pixels(class_name: str, position_m: np.ndarray, orientation_xyzw: n
     pc = frames.world_to_camera(pw)
     if np.any(pc[:, 2] <= 1e-3):
         return 0.0
-    uv = np.stack((fx * pc[:, 0] / pc[:, 2] + cx, fy * pc[:, 1] / pc[:, 2] + cy), 1).astype(np.float32)
+    uv = intrinsics.project(pc).astype(np.float32)
     return float(cv2.contourArea(cv2.convexHull(uv)))
 
 
-def scene_labels(segmentation: np.ndarray, ground_truth: list, fx: float, fy: float, cx: float, cy: float,
+def scene_labels(segmentation: np.ndarray, ground_truth: list, intrinsics: Intrinsics,
                  min_visible: float = MIN_VISIBLE_FRACTION, min_pixels: int = MIN_VISIBLE_PIXELS) -> SceneLabels:
     """Labels of one capture. segmentation (H, W) int32 indexes ground_truth (objects with
     class_name, position_m, orientation_xyzw), -1 = no block."""
@@ -62,7 +63,7 @@ def scene_labels(segmentation: np.ndarray, ground_truth: list, fx: float, fy: fl
     vs, us = np.nonzero(valid)
     ids = seg[vs, us]
     for i, b in enumerate(ground_truth):
-        expected[i] = expected_pixels(b.class_name, b.position_m, b.orientation_xyzw, fx, fy, cx, cy)
+        expected[i] = expected_pixels(b.class_name, b.position_m, b.orientation_xyzw, intrinsics)
         if counts[i] < min_pixels or counts[i] < min_visible * expected[i]:
             continue
         sel = ids == i

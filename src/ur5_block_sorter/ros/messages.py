@@ -1,6 +1,6 @@
-"""numpy <-> ROS messages: the camera's sensor_msgs/CameraInfo and tf2 transforms
-(geometry_msgs/TransformStamped) the simulation publishes beside its image and cloud, and the
-planner's path as a ur5_block_sorter/Path.
+"""numpy <-> ROS messages: the camera's sensor_msgs/CameraInfo (to and from
+camera_model.Intrinsics) and tf2 transforms (geometry_msgs/TransformStamped) the simulation
+publishes beside its image and cloud, and the planner's path as a ur5_block_sorter/Path.
 
 Frame names: WORLD_FRAME_ID (the table frame of SPEC.md), CAMERA_FRAME_ID (the ZED left camera's
 optical frame: x right, y down, z forward; the image's and the cloud's frame_id)."""
@@ -13,6 +13,7 @@ from sensor_msgs.msg import CameraInfo
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from ur5_block_sorter import frames
+from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.msg import BlockClasses, Path
 from ur5_block_sorter.srv import GetBlocksResponse
 
@@ -42,19 +43,38 @@ def world_t_camera() -> np.ndarray:
     return t
 
 
-def camera_info(width: int, height: int, fx: float, fy: float, cx: float, cy: float, stamp,
-                frame_id: str = CAMERA_FRAME_ID) -> CameraInfo:
+def camera_info(intrinsics: Intrinsics, stamp, frame_id: str = CAMERA_FRAME_ID) -> CameraInfo:
     """CameraInfo of a rectified pinhole image without distortion (K, P; R the identity)."""
+    k = intrinsics
     msg = CameraInfo()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    msg.width, msg.height = int(width), int(height)
+    msg.width, msg.height = int(k.width), int(k.height)
     msg.distortion_model = "plumb_bob"
     msg.D = [0.0] * 5
-    msg.K = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
+    msg.K = k.k()
     msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
-    msg.P = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    msg.P = [k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
     return msg
+
+
+def intrinsics_from_camera_info(msg: CameraInfo) -> Intrinsics:
+    """The Intrinsics of a CameraInfo: its width, height and K (camera_model.Intrinsics.from_k).
+    ValueError naming the field, its value and what is expected for one that cannot be used:
+    K not [fx 0 cx; 0 fy cy; 0 0 1] (all zeros: an uncalibrated camera) or with numbers
+    out of range, or binning or a region of interest (the image would not be the one K
+    describes; neither is supported)."""
+    for name in ("binning_x", "binning_y"):
+        value = int(getattr(msg, name))
+        if value not in (0, 1):
+            raise ValueError(f"{name} is {value}, expected 0 or 1 (binning is not supported)")
+    roi = msg.roi
+    full = (roi.x_offset, roi.y_offset, roi.width, roi.height) in ((0, 0, 0, 0), (0, 0, msg.width, msg.height))
+    if not full:
+        raise ValueError(f"roi is x_offset {roi.x_offset}, y_offset {roi.y_offset}, width {roi.width}, "
+                         f"height {roi.height}, expected the full image (all 0; a region of interest "
+                         f"is not supported)")
+    return Intrinsics.from_k(int(msg.width), int(msg.height), msg.K)
 
 
 def path_message(path):

@@ -293,8 +293,7 @@ class SimNode:
         cloud.header.stamp = stamp
         cloud.header.frame_id = CAMERA_FRAME_ID
         self.cloud_pub.publish(cloud)
-        pin = self.world.pinhole
-        self.info_pub.publish(camera_info(pin.width, pin.height, pin.fx, pin.fy, pin.cx, pin.cy, stamp))
+        self.info_pub.publish(camera_info(self.world.intrinsics, stamp))
 
     def spin(self) -> None:
         wall0, sim0 = time.monotonic(), self.world.time_s

@@ -15,7 +15,7 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import Image, PointCloud2
 
-from ur5_block_sorter import frames
+from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.messages import blocks_response
 from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse
@@ -210,10 +210,9 @@ class VisionServer:
         except ValueError as exc:
             raise self._bad_camera_data(exc) from None
         height, width = rgb.shape[:2]
-        f = frames.camera_focal_px(width)
-        cx, cy = width / 2 - 0.5, height / 2 - 0.5
+        intrinsics = Intrinsics.zed_left(width, height)
         try:
-            result = self.pipeline.process(rgb, points, f, f, cx, cy, detection=job)
+            result = self.pipeline.process(rgb, points, intrinsics, detection=job)
         except ValueError as exc:
             rospy.logwarn("vision_node: %s", exc)
             raise rospy.ServiceException(str(exc)) from None
@@ -228,7 +227,7 @@ class VisionServer:
             except queue.Empty:
                 pass
             try:
-                self.debug_jobs.put_nowait((rgb, result, f, cx, cy, image_msg.header, self.request_count))
+                self.debug_jobs.put_nowait((rgb, result, intrinsics, image_msg.header, self.request_count))
             except queue.Full:
                 pass
         return response
@@ -246,9 +245,9 @@ class VisionServer:
                 continue
             self._debug(*job)
 
-    def _debug(self, rgb: np.ndarray, result, f: float, cx: float, cy: float, header, count: int) -> None:
+    def _debug(self, rgb: np.ndarray, result, intrinsics: Intrinsics, header, count: int) -> None:
         try:
-            img = debug_draw.annotate(rgb, result, f, f, cx, cy)
+            img = debug_draw.annotate(rgb, result, intrinsics)
             if self.publish_debug:
                 msg = Image()
                 msg.header = header

@@ -4,7 +4,8 @@ Optical frame (frames.py): x right, y down, z forward; p_world = R p_cam + t. Py
 OpenGL camera looks along its -z with y up, so its frame is the optical frame turned by pi
 about x. With a symmetric frustum the rendered image is the pinhole
 u = fx x / z + cx, v = fy y / z + cy with cx = W/2 - 1/2, cy = H/2 - 1/2 when (u, v) are the
-integer indices of pixel centres (row 0 at the top); fx = fy = frames.camera_focal_px(W).
+integer indices of pixel centres (row 0 at the top); fx = fy = frames.camera_focal_px(W):
+camera_model.Intrinsics.zed_left(W, H), the type of the intrinsics here.
 
 Renderers measured here (2 cores, 1280x720, the table scene with 8 blocks and the arm, machine
 otherwise loaded): the EGL plugin on Mesa llvmpipe 50-80 ms per getCameraImage (about 20 %
@@ -17,31 +18,13 @@ from __future__ import annotations
 
 import math
 import pkgutil
-from dataclasses import dataclass
 
 import numpy as np
 import pybullet as pb
 
-from ur5_block_sorter import frames
+from ur5_block_sorter.camera_model import Intrinsics
 
 _GL_FROM_OPTICAL = np.diag([1.0, -1.0, -1.0])
-
-
-@dataclass(frozen=True)
-class Pinhole:
-    """Intrinsics (pixels) and the image size."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-
-    @classmethod
-    def zed_left(cls, width: int, height: int) -> "Pinhole":
-        f = frames.camera_focal_px(width)
-        return cls(width, height, f, f, width / 2 - 0.5, height / 2 - 0.5)
 
 
 def view_matrix(world_R_cam: np.ndarray, world_p_cam: np.ndarray) -> list[float]:
@@ -54,7 +37,7 @@ def view_matrix(world_R_cam: np.ndarray, world_p_cam: np.ndarray) -> list[float]
     return m.T.reshape(-1).tolist()
 
 
-def projection_matrix(pin: Pinhole, near: float, far: float) -> list[float]:
+def projection_matrix(pin: Intrinsics, near: float, far: float) -> list[float]:
     """OpenGL projection (16, column-major) of the pinhole; the principal point offset from
     the image centre (cx - (W/2 - 1/2)) is honoured."""
     w, h = pin.width, pin.height
@@ -70,13 +53,6 @@ def projection_matrix(pin: Pinhole, near: float, far: float) -> list[float]:
     return p.T.reshape(-1).tolist()
 
 
-def project(pin: Pinhole, p_cam: np.ndarray) -> np.ndarray:
-    """Pixel coordinates (..., 2) = (u, v) of points (..., 3) in the optical frame."""
-    p = np.asarray(p_cam, float)
-    return np.stack([pin.fx * p[..., 0] / p[..., 2] + pin.cx,
-                     pin.fy * p[..., 1] / p[..., 2] + pin.cy], axis=-1)
-
-
 def depth_buffer_to_z(depth: np.ndarray, near: float, far: float) -> np.ndarray:
     """Camera z (metres) from the OpenGL depth buffer values in [0, 1]."""
     d = np.asarray(depth, np.float32)
@@ -86,7 +62,7 @@ def depth_buffer_to_z(depth: np.ndarray, near: float, far: float) -> np.ndarray:
 class PixelRays:
     """Cached (x/z, y/z) of every pixel centre for un-projecting depth images."""
 
-    def __init__(self, pin: Pinhole) -> None:
+    def __init__(self, pin: Intrinsics) -> None:
         u = (np.arange(pin.width, dtype=np.float32) - pin.cx) / pin.fx
         v = (np.arange(pin.height, dtype=np.float32) - pin.cy) / pin.fy
         self.xz = np.broadcast_to(u[None, :], (pin.height, pin.width))

@@ -5,6 +5,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ur5_block_sorter.camera_model import Intrinsics
+
 
 @dataclass
 class SimConfig:
@@ -87,9 +89,10 @@ class CameraFrame:
     rgb: uint8 (H, W, 3). points_cam: float32 (H, W, 3) in the camera optical frame (x right,
     y down, z forward, metres), NaN where nothing is seen; points_cam[v, u] belongs to pixel
     (u, v). segmentation: int32 (H, W), index into SimWorld.ground_truth() of the block seen at
-    each pixel, -1 elsewhere (None from capture(segmentation=False)). Pinhole:
-    u = fx x / z + cx, v = fy y / z + cy with pixel (u, v) an integer index at the pixel's
-    centre. stamp_s: simulation time (s).
+    each pixel, -1 elsewhere (None from capture(segmentation=False)). intrinsics: the pinhole
+    (camera_model.Intrinsics.zed_left of the image size), u = fx x / z + cx,
+    v = fy y / z + cy with pixel (u, v) an integer index at the pixel's centre. stamp_s:
+    simulation time (s).
     cloud_xyzrgb: float32 (H, W, 4), the same points with the colour packed as PointCloud2's
     rgb float (0x00RRGGBB); points_cam is a view of its first three channels (not contiguous).
     """
@@ -97,9 +100,6 @@ class CameraFrame:
     rgb: np.ndarray
     points_cam: np.ndarray
     segmentation: np.ndarray | None
-    fx: float
-    fy: float
-    cx: float
-    cy: float
+    intrinsics: Intrinsics
     stamp_s: float
     cloud_xyzrgb: np.ndarray | None = None

@@ -17,6 +17,7 @@ import numpy as np
 import pybullet as pb
 
 from ur5_block_sorter import block_classes, frames, gripper, world
+from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.sim import camera as cam
 from ur5_block_sorter import paths
 from ur5_block_sorter.sim import block_meshes, spawner
@@ -54,9 +55,9 @@ class SimWorld:
         self._connect()
         self._closed = False
         self._last_reset: tuple = (0, 0, None)
-        self.pinhole = cam.Pinhole.zed_left(self.cfg.image_width, self.cfg.image_height)
-        self._rays = cam.PixelRays(self.pinhole)
-        self._proj = cam.projection_matrix(self.pinhole, self.cfg.near_m, self.cfg.far_m)
+        self.intrinsics = Intrinsics.zed_left(self.cfg.image_width, self.cfg.image_height)
+        self._rays = cam.PixelRays(self.intrinsics)
+        self._proj = cam.projection_matrix(self.intrinsics, self.cfg.near_m, self.cfg.far_m)
         self._blocks: list[tuple[int, str, tuple]] = []      # (body id, class, colour)
         self._block_bodies: dict[int, float] = {}   # body id -> width across the pads (m)
         self._seg_lut = np.full(1, -1, np.int32)
@@ -394,7 +395,7 @@ class SimWorld:
         cloud[..., 3] = bgr0.view(np.float32)[..., 0]
         points = cloud[..., :3]
         return CameraFrame(rgb=rgb, points_cam=points, segmentation=None if seg is None else seg.copy(),
-                           fx=self.pinhole.fx, fy=self.pinhole.fy, cx=self.pinhole.cx, cy=self.pinhole.cy,
+                           intrinsics=self.intrinsics,
                            stamp_s=self.time_s, cloud_xyzrgb=cloud)
 
     def prepare_render(self) -> bool:
@@ -417,7 +418,7 @@ class SimWorld:
         still shows the scene (_render_key), else a new one."""
         key = self._render_key(r, t, light, segmentation)
         if not self._same_render(key):
-            w, h = self.pinhole.width, self.pinhole.height
+            w, h = self.intrinsics.width, self.intrinsics.height
             flags = 0 if segmentation else pb.ER_NO_SEGMENTATION_MASK
             out = pb.getCameraImage(w, h, cam.view_matrix(r, t), self._proj, shadow=int(self.cfg.shadows),
                                     flags=flags, renderer=self.renderer.flag, physicsClientId=self.client,
@@ -458,7 +459,7 @@ class SimWorld:
         """(H, W) float32 standard normal noise: a window at a random offset into a long table of
         normals drawn once (a fresh 1280x720 draw costs 10-25 ms here, the window ~1 ms); the
         value of a pixel is independent between frames whose offsets differ."""
-        h, w = self.pinhole.height, self.pinhole.width
+        h, w = self.intrinsics.height, self.intrinsics.width
         n = h * w
         if self._noise_table is None:
             self._noise_table = np.random.default_rng(12345).standard_normal(4 * n, dtype=np.float32)

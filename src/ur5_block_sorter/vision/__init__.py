@@ -2,7 +2,7 @@
 
     from ur5_block_sorter.vision.pipeline import VisionPipeline, PipelineConfig
     pipe = VisionPipeline(detector, PipelineConfig(method="fit"))   # or method="report"
-    result = pipe.process(rgb, points_cam, fx, fy, cx, cy)
+    result = pipe.process(rgb, points_cam, intrinsics)   # camera_model.Intrinsics of the image
     result.blocks     # [BlockEstimate(class_name, position_m (world, body centre), yaw_rad, ...)]
     result.finished   # True when the slice holds no block
 

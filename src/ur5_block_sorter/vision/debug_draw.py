@@ -16,12 +16,12 @@ import cv2
 import numpy as np
 
 from ur5_block_sorter import block_classes, frames, world
+from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.vision.pipeline import VisionResult
 
 
-def _project(points_world: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
-    p = frames.world_to_camera(np.asarray(points_world, dtype=float).reshape(-1, 3))
-    return np.c_[fx * p[:, 0] / p[:, 2] + cx, fy * p[:, 1] / p[:, 2] + cy]
+def _project(points_world: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    return intrinsics.project(frames.world_to_camera(np.asarray(points_world, dtype=float).reshape(-1, 3)))
 
 
 def _footprint(centre_xy: np.ndarray, yaw: float, length: float, width: float) -> np.ndarray:
@@ -31,9 +31,9 @@ def _footprint(centre_xy: np.ndarray, yaw: float, length: float, width: float) -
     return local @ np.array([[cs, -sn], [sn, cs]]).T + centre_xy
 
 
-def annotate(image_rgb: np.ndarray, result: VisionResult, fx: float, fy: float, cx: float,
-             cy: float) -> np.ndarray:
-    """A copy of the image (uint8 H x W x 3 RGB) with boxes, classes, centres and yaws drawn."""
+def annotate(image_rgb: np.ndarray, result: VisionResult, intrinsics: Intrinsics) -> np.ndarray:
+    """A copy of the image (uint8 H x W x 3 RGB) with boxes, classes, centres and yaws drawn
+    (world points projected with `intrinsics`, the image's camera)."""
     img = np.ascontiguousarray(image_rgb.copy())
     for det in result.detections:
         u0, v0, u1, v1 = (int(round(b)) for b in det.box_xyxy)
@@ -41,19 +41,19 @@ def annotate(image_rgb: np.ndarray, result: VisionResult, fx: float, fy: float, 
         cv2.putText(img, f"{det.class_name} {det.confidence:.2f}", (u0, max(10, v0 - 3)),
                     cv2.FONT_HERSHEY_SIMPLEX, 0.35, (255, 200, 0), 1, cv2.LINE_AA)
     for info in result.clusters:
-        uv = _project(np.r_[info.reference_xy, world.TABLE_TOP_Z_M], fx, fy, cx, cy)[0]
+        uv = _project(np.r_[info.reference_xy, world.TABLE_TOP_Z_M], intrinsics)[0]
         cv2.circle(img, (int(uv[0]), int(uv[1])), 3, (160, 160, 160), -1)
     for block in result.blocks:
         cls = block_classes.block_class(block.class_name)
         corners = _footprint(np.array(block.position_m[:2]), block.yaw_rad, cls.length_m, cls.width_m)
         z_top = block.position_m[2] + cls.height_m / 2
-        uv = _project(np.c_[corners, np.full(4, z_top)], fx, fy, cx, cy).astype(np.int32)
+        uv = _project(np.c_[corners, np.full(4, z_top)], intrinsics).astype(np.int32)
         cv2.polylines(img, [uv.reshape(-1, 1, 2)], True, (0, 255, 0), 1, cv2.LINE_AA)
         ends = np.array([[math.cos(block.yaw_rad), math.sin(block.yaw_rad)]]) * cls.length_m / 2
         axis = np.r_[np.array(block.position_m[:2]) - ends, np.array(block.position_m[:2]) + ends]
-        uva = _project(np.c_[axis, np.full(2, z_top)], fx, fy, cx, cy).astype(np.int32)
+        uva = _project(np.c_[axis, np.full(2, z_top)], intrinsics).astype(np.int32)
         cv2.line(img, tuple(uva[0]), tuple(uva[1]), (0, 255, 0), 1, cv2.LINE_AA)
-        c = _project(np.array([*block.position_m[:2], z_top]), fx, fy, cx, cy)[0].astype(int)
+        c = _project(np.array([*block.position_m[:2], z_top]), intrinsics)[0].astype(int)
         cv2.circle(img, (int(c[0]), int(c[1])), 3, (0, 255, 0), -1)
         cv2.putText(img, f"{block.class_name} {math.degrees(block.yaw_rad):.0f}deg",
                     (int(c[0]) + 4, int(c[1]) + 12), cv2.FONT_HERSHEY_SIMPLEX, 0.35, (0, 255, 0), 1,

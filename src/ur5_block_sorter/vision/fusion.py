@@ -33,6 +33,7 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from ur5_block_sorter import frames
+from ur5_block_sorter.camera_model import Intrinsics
 
 
 class DetectionLike(Protocol):
@@ -62,8 +63,9 @@ class Link:
 
 
 def box_quad_world(box_xyxy: Sequence[float], points_cam: np.ndarray, z_plane_m: float,
-                   fx: float, fy: float, cx: float, cy: float) -> np.ndarray | None:
-    """(4, 2) world xy of the box's corners (u0v0, u1v0, u1v1, u0v1) on the plane z = z_plane_m;
+                   intrinsics: Intrinsics) -> np.ndarray | None:
+    """(4, 2) world xy of the box's corners (u0v0, u1v0, u1v1, u0v1) on the plane z = z_plane_m
+    (a corner without a cloud point: its ray through `intrinsics`, the image's camera);
     None when a corner's ray never comes down to that plane (a box reaching above the horizon
     holds no block of the table: no zed centre can link to it)."""
     height, width = points_cam.shape[:2]
@@ -76,7 +78,7 @@ def box_quad_world(box_xyxy: Sequence[float], points_cam: np.ndarray, z_plane_m:
         vi = int(np.clip(round(v), 0, height - 1))
         p = np.asarray(points_cam[vi, ui], dtype=float)
         if not (np.all(np.isfinite(p)) and p[2] > 0):
-            p = np.array([(u - cx) / fx, (v - cy) / fy, 1.0])
+            p = np.array([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy, 1.0])
         direction = frames.WORLD_R_CAMERA @ p
         if direction[2] >= -1e-9:
             return None

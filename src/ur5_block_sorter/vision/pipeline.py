@@ -25,6 +25,7 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from ur5_block_sorter import block_classes, world
+from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.vision import cloud as cloud_mod
 from ur5_block_sorter.vision import clustering, footprint_fit, fusion, possible_classes, top_shape, vertices
 
@@ -213,6 +214,17 @@ def _check_image(image_rgb: np.ndarray) -> None:
         raise ValueError(f"the image must be H x W x 3 RGB, got shape {getattr(image_rgb, 'shape', None)}")
 
 
+def _check_intrinsics(intrinsics: Intrinsics, width: int, height: int) -> None:
+    if not isinstance(intrinsics, Intrinsics):
+        raise ValueError(f"the intrinsics must be a camera_model.Intrinsics, got {type(intrinsics).__name__}")
+    if (intrinsics.width, intrinsics.height) != (width, height):
+        raise ValueError(f"the intrinsics are of a {intrinsics.width} x {intrinsics.height} image, "
+                         f"the image is {width} x {height}")
+    problem = intrinsics.problem()
+    if problem is not None:
+        raise ValueError(f"intrinsics: {problem}")
+
+
 class VisionPipeline:
     """Holds the detector and the configuration; `process` serves one request."""
 
@@ -231,14 +243,15 @@ class VisionPipeline:
         _check_image(image_rgb)
         return DetectionJob(image_rgb, self._executor.submit(self.detector.predict, image_rgb))
 
-    def process(self, image_rgb: np.ndarray, points_cam: np.ndarray, fx: float, fy: float,
-                cx: float, cy: float, detection: DetectionJob | None = None) -> VisionResult:
+    def process(self, image_rgb: np.ndarray, points_cam: np.ndarray, intrinsics: Intrinsics,
+                detection: DetectionJob | None = None) -> VisionResult:
         """Serve one request. image_rgb: uint8 (H, W, 3); points_cam: (H, W, 3) camera optical
-        frame, metres, NaN where nothing; fx, fy, cx, cy: the image's intrinsics (pixels);
-        detection: the detector already started on this very image (`start_detection`), or
-        None to start it here."""
+        frame, metres, NaN where nothing; intrinsics: the image's camera (camera_model; of the
+        image's size, usable, else ValueError); detection: the detector already started on this
+        very image (`start_detection`), or None to start it here."""
         _check_image(image_rgb)
         cloud_mod.check_cloud(points_cam, image_rgb.shape[1], image_rgb.shape[0])
+        _check_intrinsics(intrinsics, image_rgb.shape[1], image_rgb.shape[0])
         if detection is not None and detection.image_rgb is not image_rgb:
             raise ValueError("the detection job was started on another image")
         t0 = time.perf_counter()
@@ -286,7 +299,7 @@ class VisionPipeline:
         t3 = time.perf_counter()
         timings["detector_wait_ms"] = 1e3 * (t3 - t2)
         z_plane = (cfg.cloud.slice_z_lo_m + cfg.cloud.slice_z_hi_m) / 2
-        quads = [fusion.box_quad_world(d.box_xyxy, points_cam, z_plane, fx, fy, cx, cy)
+        quads = [fusion.box_quad_world(d.box_xyxy, points_cam, z_plane, intrinsics)
                  for d in detections]
         links = fusion.link_blocks([info.reference_xy for info in infos], quads)
         candidates = []
@@ -311,7 +324,7 @@ class VisionPipeline:
         t4 = time.perf_counter()
         timings["fusion_ms"] = 1e3 * (t4 - t3)
         if cfg.possible is not None and blocks:
-            rays, noise = possible_classes.rays_of_prepared(prepared, points_cam, fx, fy, cx, cy)
+            rays, noise = possible_classes.rays_of_prepared(prepared, points_cam, intrinsics)
             blocks = [_with_possible(b, cand.alternatives, possible_classes.possible_poses(
                           infos[cand.cluster_index].points, b.class_name, b.yaw_rad, rays, noise, cfg.possible))
                       for b, cand in zip(blocks, chosen)]

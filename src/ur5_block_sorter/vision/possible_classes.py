@@ -35,6 +35,7 @@ import numpy as np
 
 from ur5_block_sorter import block_classes, block_shapes, frames, world
 from ur5_block_sorter.block_classes import STUD_HEIGHT_M, STUD_RADIUS_M, BlockClass
+from ur5_block_sorter.camera_model import Intrinsics
 
 
 #: The solid's top is taken this much lower than the class's (metres): the stud height and the
@@ -76,9 +77,16 @@ class CameraRays:
     cy: float
     depth_scale: np.ndarray | None = None
 
+    @classmethod
+    def of_image(cls, points_cam: np.ndarray, intrinsics: Intrinsics, corner_uv: tuple[int, int] = (0, 0),
+                 depth_scale: np.ndarray | None = None) -> "CameraRays":
+        """The rays of `points_cam`, the part of an image of `intrinsics` whose top left pixel
+        is corner_uv (u0, v0) of the image: the principal point moved to that corner."""
+        u0, v0 = corner_uv
+        return cls(points_cam, intrinsics.fx, intrinsics.fy, intrinsics.cx - u0, intrinsics.cy - v0, depth_scale)
 
-def rays_of_prepared(prepared, points_cam: np.ndarray, fx: float, fy: float, cx: float, cy: float
-                     ) -> tuple[CameraRays, float]:
+
+def rays_of_prepared(prepared, points_cam: np.ndarray, intrinsics: Intrinsics) -> tuple[CameraRays, float]:
     """The de-noised table region of a prepared cloud (cloud.PreparedCloud) as CameraRays (the
     principal point moved to the region's corner), and its height noise (m): the tests read
     depths against the cloud the blocks' points came from, at its lower noise (a 5 x 5 median
@@ -88,7 +96,7 @@ def rays_of_prepared(prepared, points_cam: np.ndarray, fx: float, fy: float, cx:
     region, scale = points_cam[v0:v1, u0:u1], prepared.region_scale
     # the noise of the de-noised table, on every third pixel (as table_height_noise samples it)
     noise = cloud_mod.table_height_noise(region[::3, ::3] * scale[::3, ::3, None], stride=1)
-    return CameraRays(region, fx, fy, cx - u0, cy - v0, scale), noise
+    return CameraRays.of_image(region, intrinsics, (u0, v0), scale), noise
 
 
 @dataclass(frozen=True)

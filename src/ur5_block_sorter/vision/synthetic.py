@@ -16,6 +16,7 @@ import numpy as np
 
 from ur5_block_sorter import block_classes, frames, world
 from ur5_block_sorter.block_shapes import body_halfspaces, stud_centres_m
+from ur5_block_sorter.camera_model import Intrinsics
 
 
 @dataclass(frozen=True)
@@ -51,15 +52,13 @@ class SynthBlock:
 @dataclass
 class SynthFrame:
     """What `render` returns: the organised cloud (camera frame, metres, NaN where nothing),
-    a colour image, the per-pixel block index (-1 = none) and the intrinsics (pixels)."""
+    a colour image, the per-pixel block index (-1 = none) and the intrinsics (`intrinsics`:
+    pixel centres at index + 1/2)."""
 
     points_cam: np.ndarray   # float32 (H, W, 3)
     rgb: np.ndarray          # uint8 (H, W, 3)
     segmentation: np.ndarray  # int32 (H, W)
-    fx: float
-    fy: float
-    cx: float
-    cy: float
+    intrinsics: Intrinsics
 
 
 def body_planes(cls: block_classes.BlockClass) -> tuple[np.ndarray, np.ndarray]:
@@ -95,17 +94,19 @@ def _stud_hits(o_local: np.ndarray, d_local: np.ndarray, cls: block_classes.Bloc
     return best
 
 
-def intrinsics(width: int, height: int) -> tuple[float, float, float, float]:
-    """(fx, fy, cx, cy) in pixels of the camera rendered width x height (square pixels)."""
+def intrinsics(width: int, height: int) -> Intrinsics:
+    """The intrinsics of the camera rendered width x height here (square pixels): SPEC's focal
+    length, the principal point at the image centre with pixel centres at index + 1/2
+    (cx = W/2; the simulation's Intrinsics.zed_left has them at the index, cx = W/2 - 1/2)."""
     f = frames.camera_focal_px(width)
-    return f, f, width / 2.0, height / 2.0
+    return Intrinsics(width, height, f, f, width / 2.0, height / 2.0)
 
 
 def pixel_rays_cam(width: int, height: int) -> np.ndarray:
     """(H, W, 3) ray directions in the camera optical frame with z = 1 (pixel centres)."""
-    fx, fy, cx, cy = intrinsics(width, height)
-    u = (np.arange(width) + 0.5 - cx) / fx
-    v = (np.arange(height) + 0.5 - cy) / fy
+    intr = intrinsics(width, height)
+    u = (np.arange(width) + 0.5 - intr.cx) / intr.fx
+    v = (np.arange(height) + 0.5 - intr.cy) / intr.fy
     uu, vv = np.meshgrid(u, v)
     return np.stack([uu, vv, np.ones_like(uu)], axis=-1)
 
@@ -115,7 +116,7 @@ def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
            stray_points: int = 0) -> SynthFrame:
     """Ray-cast the table and `blocks`; `stray_points` random pixels get a random depth (outliers)."""
     rng = rng or np.random.default_rng(0)
-    fx, fy, cx, cy = intrinsics(width, height)
+    intr = intrinsics(width, height)
     rays_cam = pixel_rays_cam(width, height).reshape(-1, 3)
     dirs = rays_cam @ frames.WORLD_R_CAMERA.T          # world direction per unit of camera depth
     origin = frames.WORLD_P_CAMERA
@@ -135,7 +136,7 @@ def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
 
     for index, block in enumerate(blocks):
         # Only the rays of the pixels the block's box projects to can hit it.
-        uv = project_world(block.corners_world(), fx, fy, cx, cy)
+        uv = project_world(block.corners_world(), intr)
         u0, v0 = np.floor(uv.min(axis=0)).astype(int) - 2
         u1, v1 = np.ceil(uv.max(axis=0)).astype(int) + 2
         u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, width), min(v1, height)
@@ -180,18 +181,17 @@ def render(blocks: list[SynthBlock], width: int = 1280, height: int = 720,
                         (30, 170, 170), (230, 120, 20), (90, 90, 30)], dtype=np.uint8)
     has_block = seg >= 0
     rgb[has_block] = palette[seg[has_block] % len(palette)]
-    return SynthFrame(points, rgb.reshape(height, width, 3), seg.reshape(height, width), fx, fy, cx, cy)
+    return SynthFrame(points, rgb.reshape(height, width, 3), seg.reshape(height, width), intr)
 
 
-def project_world(points_world: np.ndarray, fx: float, fy: float, cx: float, cy: float) -> np.ndarray:
+def project_world(points_world: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
     """(N, 2) pixel coordinates (u, v) of world points (N, 3) in the pinhole camera."""
-    p = frames.world_to_camera(np.asarray(points_world, dtype=float))
-    return np.c_[fx * p[:, 0] / p[:, 2] + cx, fy * p[:, 1] / p[:, 2] + cy]
+    return intrinsics.project(frames.world_to_camera(np.asarray(points_world, dtype=float)).reshape(-1, 3))
 
 
-def box_of_block(block: SynthBlock, fx: float, fy: float, cx: float, cy: float) -> tuple[float, float, float, float]:
+def box_of_block(block: SynthBlock, intrinsics: Intrinsics) -> tuple[float, float, float, float]:
     """Tight image box (u0, v0, u1, v1) in pixels of a block's body: what a perfect detector gives."""
-    uv = project_world(block.corners_world(), fx, fy, cx, cy)
+    uv = project_world(block.corners_world(), intrinsics)
     return (float(uv[:, 0].min()), float(uv[:, 1].min()), float(uv[:, 0].max()), float(uv[:, 1].max()))
 
 
@@ -212,11 +212,11 @@ class OracleDetector:
     def __init__(self, blocks: list[SynthBlock], width: int, height: int, confidence: float = 0.95,
                  overrides: dict[int, tuple[str, float]] | None = None,
                  extra: list[SynthDetection] | None = None) -> None:
-        fx, fy, cx, cy = intrinsics(width, height)
+        intr = intrinsics(width, height)
         dets = []
         for i, block in enumerate(blocks):
             name, conf = (overrides or {}).get(i, (block.class_name, confidence))
-            dets.append(SynthDetection(name, conf, box_of_block(block, fx, fy, cx, cy)))
+            dets.append(SynthDetection(name, conf, box_of_block(block, intr)))
         dets.extend(extra or [])
         self.detections = sorted(dets, key=lambda d: -d.confidence)
 
