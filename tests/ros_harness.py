@@ -12,6 +12,8 @@ import os
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -91,6 +93,54 @@ class NodeProcess(ManagedProcess):
         self.wait_until(f"topic {topic}", lambda: topic_is_published(self.master_uri, topic),
                         timeout_s)
         return self
+
+
+class RosoutWatch:
+    """The /rosout messages (rosgraph_msgs/Log) of one node, collected from when it is made
+    (rospy must be initialised): what a node logged, read through ROS rather than from its
+    log file (which buffers its stdout)."""
+
+    def __init__(self, rospy, node_name: str, master_uri: str) -> None:
+        from rosgraph_msgs.msg import Log
+        self.node_name, self.master_uri = node_name, master_uri
+        self._cond = threading.Condition()
+        self.messages: list = []
+        self._sub = rospy.Subscriber("/rosout", Log, self._on_log, queue_size=100)
+
+    def _on_log(self, msg) -> None:
+        if msg.name == self.node_name:
+            with self._cond:
+                self.messages.append(msg)
+                self._cond.notify_all()
+
+    def wait_connected(self, timeout_s: float = 10.0) -> "RosoutWatch":
+        """Until the node's /rosout publisher is connected to this watch."""
+        import rosgraph
+        deadline = time.monotonic() + timeout_s
+        while True:
+            publishers, _, _ = rosgraph.Master("/ur5bs_harness", master_uri=self.master_uri).getSystemState()
+            nodes = next((n for topic, n in publishers if topic == "/rosout"), [])
+            # rospy's own record of each connection's publisher (TCPROSTransport.callerid_pub)
+            connected = {getattr(c, "callerid_pub", None) for c in getattr(self._sub.impl, "connections", ())}
+            if self.node_name in nodes and self.node_name in connected:
+                return self
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"{self.node_name}'s /rosout not connected within {timeout_s:.0f} s")
+            time.sleep(0.05)
+
+    def wait_for(self, text: str, timeout_s: float = 10.0):
+        """The first message of the node whose text holds `text`, or None by the timeout."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while True:
+                found = next((m for m in self.messages if text in m.msg), None)
+                left = deadline - time.monotonic()
+                if found is not None or left <= 0:
+                    return found
+                self._cond.wait(min(left, 0.1))
+
+    def close(self) -> None:
+        self._sub.unregister()
 
 
 def rosservice_call(service: str, request_yaml: str, env: Mapping[str, str],

@@ -1,6 +1,8 @@
 """scripts/vision_node under a private roscore, fed by this test on its own topics and clock:
 a call with no frames, clouds without x/y/z fields, unorganised or of the wrong size all fail
-with a message that says which, and the node keeps serving; from rospy and from the shell."""
+with a message that says which, and the node keeps serving; from rospy and from the shell. The
+camera's calibration: without camera_info SPEC's ZED intrinsics are assumed (said once), a
+camera_info of the image's size is used, one of another size or unusable fails the call."""
 from __future__ import annotations
 
 import threading
@@ -10,13 +12,17 @@ import numpy as np
 import pytest
 import rosgraph
 
-from ros_harness import python_node, rosservice_call, script
+from ros_harness import RosoutWatch, python_node, rosservice_call, script
+from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.vision.synthetic import SynthBlock, render
 
 pytestmark = pytest.mark.timeout(180)
 
 IMAGE_TOPIC = "/test_vision/image"
 CLOUD_TOPIC = "/test_vision/cloud"
+INFO_TOPIC = "/test_vision/camera_info"
+NODE_NAME = "/vision_node_fed_by_test"
+ASSUMED = "SPEC's ZED intrinsics assumed"
 BLOCKS = [SynthBlock("X1-Y2-Z2", 0.35, 0.45, 0.4), SynthBlock("X1-Y4-Z2", 0.6, 0.6, -0.3)]
 
 
@@ -30,19 +36,22 @@ def _weights_available() -> bool:
 
 class FakeCamera:
     """Publishes /clock (its own simulated time, from 1e6 s on) and the current image/cloud
-    messages at 20 Hz of wall time, stamped with that clock, from a plain thread."""
+    messages at 20 Hz of wall time, stamped with that clock, from a plain thread; and, once
+    set (`info`), a CameraInfo before each image."""
 
     def __init__(self, rospy) -> None:
         from rosgraph_msgs.msg import Clock
-        from sensor_msgs.msg import Image, PointCloud2
+        from sensor_msgs.msg import CameraInfo, Image, PointCloud2
         self.rospy = rospy
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self.image_pub = rospy.Publisher(IMAGE_TOPIC, Image, queue_size=1)
         self.cloud_pub = rospy.Publisher(CLOUD_TOPIC, PointCloud2, queue_size=1)
+        self.info_pub = rospy.Publisher(INFO_TOPIC, CameraInfo, queue_size=1)
         self.Clock = Clock
         self.t = 1.0e6
         self.image = None
         self.cloud = None
+        self.info = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
@@ -52,6 +61,9 @@ class FakeCamera:
             self.t += 0.05
             stamp = self.rospy.Time.from_sec(self.t)
             self.clock_pub.publish(self.Clock(clock=stamp))
+            if self.info is not None:
+                self.info.header.stamp = stamp
+                self.info_pub.publish(self.info)
             if self.image is not None and self.cloud is not None:
                 self.image.header.stamp = stamp
                 self.cloud.header.stamp = stamp
@@ -100,8 +112,8 @@ def camera_and_node(ros_master, rospy_node, tmp_path_factory):
     camera = FakeCamera(rospy_node)
     log_dir = tmp_path_factory.mktemp("vision_node_logs")
     # Its own node name, so that its private parameters (kept by the master) reach no other test.
-    node = NodeProcess(python_node(script("vision_node"), "__name:=vision_node_fed_by_test",
-                                   f"_image_topic:={IMAGE_TOPIC}",
+    node = NodeProcess(python_node(script("vision_node"), f"__name:={NODE_NAME[1:]}",
+                                   f"_image_topic:={IMAGE_TOPIC}", f"_camera_info_topic:={INFO_TOPIC}",
                                    f"_cloud_topic:={CLOUD_TOPIC}", "_timeout_s:=1.5",
                                    f"_debug_dir:={log_dir / 'debug'}"),
                        ros_master.env, log_dir / "vision_node.log", name="vision_node").start()
@@ -223,6 +235,83 @@ def test_rosservice_call_from_the_shell_reports_the_failure(ros_master, camera_a
     out = rosservice_call("/vision", "", ros_master.env, timeout_s=60)
     assert out.returncode != 0
     assert "no camera image" in (out.stdout + out.stderr)
+
+
+def _check_blocks(res) -> None:
+    assert not res.finished and res.n_blocks == len(BLOCKS)
+    for pose, name in zip(res.poses, res.blocks_id):
+        d = [np.hypot(pose.position.x - b.x_m, pose.position.y - b.y_m) for b in BLOCKS]
+        assert min(d) < 0.005 and name == BLOCKS[int(np.argmin(d))].class_name
+
+
+def test_without_camera_info_specs_zed_intrinsics_are_assumed_and_said_once(ros_master, rospy_node,
+                                                                            camera_and_node, good_frame):
+    if not _weights_available():
+        pytest.skip("no detector weights: a call fails before the intrinsics are chosen")
+    camera, node, _ = camera_and_node
+    assert camera.info is None      # the camera of this module sends none until the tests below
+    camera.show(image_msg(good_frame.rgb), cloud_msg(good_frame.points_cam))
+    watch = RosoutWatch(rospy_node, NODE_NAME, ros_master.uri).wait_connected()
+    try:
+        for _ in range(2):
+            _check_blocks(_call(rospy_node))
+        assert watch.wait_for("intrinsics SPEC's ZED (assumed)") is not None
+    finally:
+        watch.close()
+    # stderr (the warning's) is not buffered: the log file holds every one said so far
+    assert node.log(10 ** 7).count(ASSUMED) == 1, node.log()
+
+
+def _show_with_info(camera, frame, info) -> None:
+    camera.info = info
+    camera.show(image_msg(frame.rgb), cloud_msg(frame.points_cam))
+    time.sleep(0.3)   # a few of the camera's ticks: the node holds this camera_info, not the last
+
+
+def test_a_camera_info_of_another_size_fails_the_call_naming_field_value_and_expected(rospy_node, camera_and_node,
+                                                                                     good_frame):
+    from ur5_block_sorter.ros.messages import camera_info
+    if not _weights_available():
+        pytest.skip("no detector weights: a call fails before the intrinsics are chosen")
+    camera, node, _ = camera_and_node
+    _show_with_info(camera, good_frame, camera_info(Intrinsics.zed_left(640, 360), rospy_node.Time(0)))
+    with pytest.raises(rospy_node.ServiceException) as info:
+        _call(rospy_node)
+    assert (f"bad camera data: camera_info on {INFO_TOPIC} width is 640 px, expected the image's 1280 px"
+            in str(info.value)), str(info.value)
+    assert node.running(), node.log()
+
+
+def test_an_unusable_camera_info_fails_the_call_and_says_why(rospy_node, camera_and_node, good_frame):
+    from ur5_block_sorter.ros.messages import camera_info
+    if not _weights_available():
+        pytest.skip("no detector weights: a call fails before the intrinsics are chosen")
+    camera, _, _ = camera_and_node
+    uncalibrated = camera_info(Intrinsics.zed_left(1280, 720), rospy_node.Time(0))
+    uncalibrated.K = [0.0] * 9
+    _show_with_info(camera, good_frame, uncalibrated)
+    with pytest.raises(rospy_node.ServiceException,
+                       match=f"camera_info on {INFO_TOPIC} refused: K is all zeros .the camera is not calibrated"):
+        _call(rospy_node)
+
+
+def test_a_camera_info_of_the_images_size_is_used(ros_master, rospy_node, camera_and_node, good_frame):
+    from ur5_block_sorter.ros.messages import camera_info
+    if not _weights_available():
+        pytest.skip("no detector weights: a call fails before the intrinsics are chosen")
+    camera, _, _ = camera_and_node
+    own = good_frame.intrinsics   # the synthetic camera's: cx = W/2, not SPEC's W/2 - 1/2
+    assert own != Intrinsics.zed_left(1280, 720)
+    watch = RosoutWatch(rospy_node, NODE_NAME, ros_master.uri).wait_connected()
+    try:
+        _show_with_info(camera, good_frame, camera_info(own, rospy_node.Time(0)))
+        _check_blocks(_call(rospy_node))
+        used = watch.wait_for(f"intrinsics from camera_info on {INFO_TOPIC}: ")
+        assert used is not None and used.msg.endswith(f"1280 x 720, fx {own.fx:.2f}, fy {own.fy:.2f}, "
+                                                      f"cx 640.00, cy 360.00 px"), used
+        assert watch.wait_for(f"; intrinsics from camera_info on {INFO_TOPIC}") is not None
+    finally:
+        watch.close()
 
 
 def test_unknown_method_parameter_stops_the_node_with_the_reason(ros_master, tmp_path):

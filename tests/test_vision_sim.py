@@ -144,6 +144,24 @@ def test_node_answers_from_simulated_frames_from_rospy(rospy_node, sim_and_visio
         assert pose.position.z == pytest.approx(block_classes.block_class(name).rest_centre_z_m)
 
 
+def test_node_serves_the_simulations_frames_with_the_simulations_camera_info(ros_master, rospy_node, sim_and_vision):
+    from ros_harness import RosoutWatch
+    from ur5_block_sorter.srv import GetBlocks
+    if not _weights_available():
+        pytest.skip("no detector weights: a call fails before the intrinsics are chosen")
+    vision_node = sim_and_vision[-1]
+    watch = RosoutWatch(rospy_node, "/vision_node_sim_test", ros_master.uri).wait_connected()
+    try:
+        rospy_node.ServiceProxy("/vision", GetBlocks)()
+        assert watch.wait_for("; intrinsics from camera_info on /ur5/zed_node/left/camera_info") is not None, \
+            [m.msg for m in watch.messages]
+    finally:
+        watch.close()
+    # never SPEC's numbers assumed, not even on the node's first call (the simulation sends the
+    # camera_info just after the cloud; the node waits for the first one)
+    assert "SPEC's ZED intrinsics assumed" not in vision_node.log(10 ** 7)
+
+
 def test_node_answers_from_the_shell(ros_master, sim_and_vision):
     from ros_harness import rosservice_call
     out = rosservice_call("/vision", "", ros_master.env, timeout_s=60)

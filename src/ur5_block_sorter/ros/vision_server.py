@@ -1,8 +1,9 @@
 """The vision node's server (scripts/vision_node is its wiring): vision over the vision
 pipeline, the camera frames it waits for (subscribed only while a request waits, by default),
-and the debug image drawn after each answer. Which image goes with which cloud is a plain
-function here (frame_pair), tested without a master; the answer's message is built by
-ros.messages.blocks_response."""
+the camera's calibration (its camera_info, always subscribed) and the debug image drawn after
+each answer. Which image goes with which cloud is a plain function here (frame_pair), which
+intrinsics go with the image camera_model.intrinsics_for_image, both tested without a master;
+the answer's message is built by ros.messages.blocks_response."""
 from __future__ import annotations
 
 import queue
@@ -13,17 +14,20 @@ from typing import Sequence
 
 import numpy as np
 import rospy
-from sensor_msgs.msg import Image, PointCloud2
+from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
-from ur5_block_sorter.camera_model import Intrinsics
+from ur5_block_sorter.camera_model import Intrinsics, intrinsics_for_image
 from ur5_block_sorter.ros import names
-from ur5_block_sorter.ros.messages import blocks_response
+from ur5_block_sorter.ros.messages import blocks_response, intrinsics_from_camera_info
 from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse
 from ur5_block_sorter.vision import cloud as cloud_mod
 from ur5_block_sorter.vision import debug_draw, fusion, messages
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 
 RECV_BUFFER_BYTES = 2 ** 20
+#: The longest wait (s) for a first camera_info after the first frame, while its topic has a
+#: publisher: a camera sends it with each frame, the simulation just after the cloud.
+FIRST_INFO_WAIT_S = 1.0
 
 
 def frames_after(images: Sequence, cloud, stamp) -> tuple[list, object | None]:
@@ -42,22 +46,30 @@ def frame_pair(images: Sequence, cloud):
 
 
 class FrameBuffer:
-    """The latest image and cloud messages, and a condition to wait for newer ones.
+    """The latest image and cloud messages, and a condition to wait for newer ones; the
+    camera's latest calibration.
 
     Lazy (the default), it subscribes to the camera only while a request waits for its frame
     (`attach` / `detach`): a camera that renders or sends only while someone listens (the
     simulation, a ZED driver) then spends nothing between requests and nothing while the
-    pipeline runs. Otherwise it stays subscribed from the start."""
+    pipeline runs. Otherwise it stays subscribed from the start. The camera_info topic (small,
+    and no reason for the simulation to render) is subscribed from the start: `info` is the
+    latest as camera_model.Intrinsics, or the reason it was refused (str), or None before any."""
 
-    def __init__(self, image_topic: str, cloud_topic: str, timeout_s: float, lazy: bool = True) -> None:
-        self.image_topic, self.cloud_topic = image_topic, cloud_topic
+    def __init__(self, image_topic: str, cloud_topic: str, timeout_s: float, lazy: bool = True,
+                 info_topic: str | None = None) -> None:
+        self.image_topic, self.cloud_topic, self.info_topic = image_topic, cloud_topic, info_topic
         self.timeout_s = timeout_s  # the callers' wait for a frame, for the messages
         self.lazy = lazy
         self._cond = threading.Condition()
         self.images: list[Image] = []
         self.cloud: PointCloud2 | None = None
+        self.info: Intrinsics | str | None = None
+        self._first_info_waited = False
         self._subscribers: list[rospy.Subscriber] = []
         self._detaching: threading.Thread | None = None
+        self._info_subscriber = (rospy.Subscriber(info_topic, CameraInfo, self.on_info, queue_size=1)
+                                 if info_topic else None)
         if not lazy:
             self.attach()
 
@@ -93,6 +105,28 @@ class FrameBuffer:
         with self._cond:
             self.cloud = msg
             self._cond.notify_all()
+
+    def on_info(self, msg: CameraInfo) -> None:
+        try:
+            info: Intrinsics | str = intrinsics_from_camera_info(msg)
+        except ValueError as exc:
+            info = str(exc)
+        with self._cond:
+            self.info = info
+            self._cond.notify_all()
+
+    def latest_info(self, deadline: float) -> Intrinsics | str | None:
+        """The latest camera_info (as `info`). Before the first one, while the topic has a
+        publisher, waits for it once, until `deadline` and at most FIRST_INFO_WAIT_S (the
+        camera sends it with its frame, the simulation just after the cloud); a camera that
+        publishes none costs no wait."""
+        with self._cond:
+            if self.info is not None or self._first_info_waited or self._info_subscriber is None:
+                return self.info
+            if self._info_subscriber.get_num_connections() == 0:
+                return None
+            self._first_info_waited = True
+        return self._wait_for(lambda: self.info, min(deadline, time.monotonic() + FIRST_INFO_WAIT_S))
 
     def _fresh(self, stamp: rospy.Time) -> tuple[list[Image], PointCloud2 | None]:
         """The images and the cloud stamped after `stamp` (call with the condition held)."""
@@ -136,6 +170,7 @@ class VisionServer:
         self.timeout_s = float(rospy.get_param("~timeout_s", 5.0))
         image_topic = rospy.get_param("~image_topic", names.CAMERA_IMAGE)
         cloud_topic = rospy.get_param("~cloud_topic", names.POINT_CLOUD)
+        info_topic = rospy.get_param("~camera_info_topic", names.CAMERA_INFO)
         method = rospy.get_param("~method", "fit") or "fit"
         config = PipelineConfig(
             method=method,
@@ -164,7 +199,9 @@ class VisionServer:
         self.pipeline = VisionPipeline(detector, config) if detector is not None else None
         self.method = method
         self.buffer = FrameBuffer(rospy.resolve_name(image_topic), rospy.resolve_name(cloud_topic),
-                                  self.timeout_s, lazy=bool(rospy.get_param("~lazy_camera", True)))
+                                  self.timeout_s, lazy=bool(rospy.get_param("~lazy_camera", True)),
+                                  info_topic=rospy.resolve_name(info_topic))
+        self._intrinsics_used: tuple[Intrinsics, bool] | None = None
         self.request_count = 0
         self.lock = threading.Lock()
         self.debug_pub = rospy.Publisher(names.VISION_DEBUG_IMAGE, Image, queue_size=1, latch=True)
@@ -172,8 +209,9 @@ class VisionServer:
         threading.Thread(target=self._debug_loop, name="vision_debug", daemon=True).start()
         self.service = rospy.Service(names.VISION, GetBlocks, self.handle)
         rospy.on_shutdown(self.shutdown)
-        rospy.loginfo("vision_node: %s ready (method %s, image %s, cloud %s)", self.service.resolved_name,
-                      method, self.buffer.image_topic, self.buffer.cloud_topic)
+        rospy.loginfo("vision_node: %s ready (method %s, image %s, cloud %s, camera_info %s)",
+                      self.service.resolved_name, method, self.buffer.image_topic, self.buffer.cloud_topic,
+                      self.buffer.info_topic)
 
     def shutdown(self) -> None:
         if self.pipeline is not None:
@@ -209,8 +247,7 @@ class VisionServer:
             cloud_mod.check_cloud(points, rgb.shape[1], rgb.shape[0])
         except ValueError as exc:
             raise self._bad_camera_data(exc) from None
-        height, width = rgb.shape[:2]
-        intrinsics = Intrinsics.zed_left(width, height)
+        intrinsics, assumed = self._intrinsics(rgb.shape[1], rgb.shape[0], deadline)
         try:
             result = self.pipeline.process(rgb, points, intrinsics, detection=job)
         except ValueError as exc:
@@ -218,9 +255,10 @@ class VisionServer:
             raise rospy.ServiceException(str(exc)) from None
         response = blocks_response(result)
         self.request_count += 1
-        rospy.loginfo("vision_node: %d block(s) (%s), finished=%s, %.0f ms (frames_wait_ms %.0f, %s)",
+        rospy.loginfo("vision_node: %d block(s) (%s), finished=%s, %.0f ms (frames_wait_ms %.0f, %s); intrinsics %s",
                       len(result.blocks), result.rule, result.finished, 1e3 * (time.perf_counter() - t_wall),
-                      1e3 * (t_frames - t_wall), ", ".join(f"{k} {v:.0f}" for k, v in result.timings_ms.items()))
+                      1e3 * (t_frames - t_wall), ", ".join(f"{k} {v:.0f}" for k, v in result.timings_ms.items()),
+                      "SPEC's ZED (assumed)" if assumed else f"from {self._info_source}")
         if self.publish_debug or self.debug_dir:
             try:  # drawn by the debug thread, after the answer; only the latest request is kept
                 self.debug_jobs.get_nowait()
@@ -231,6 +269,28 @@ class VisionServer:
             except queue.Full:
                 pass
         return response
+
+    @property
+    def _info_source(self) -> str:
+        return f"camera_info on {self.buffer.info_topic}"
+
+    def _intrinsics(self, width: int, height: int, deadline: float) -> tuple[Intrinsics, bool]:
+        """(intrinsics, assumed) of an image width x height (camera_model.intrinsics_for_image):
+        the latest camera_info of the image's size; SPEC's ZED camera, said once in the log, when
+        the camera never sent one; a ServiceException naming the field, value and expected
+        for one that is refused or of another size."""
+        source = self._info_source
+        try:
+            intrinsics, assumed = intrinsics_for_image(self.buffer.latest_info(deadline), width, height, source)
+        except ValueError as exc:
+            raise self._bad_camera_data(exc) from None
+        if assumed:
+            rospy.logwarn_once("vision_node: no %s received: SPEC's ZED intrinsics assumed (%s)", source,
+                               _describe(intrinsics))
+        elif (intrinsics, assumed) != self._intrinsics_used:   # the first, and each change
+            rospy.loginfo("vision_node: intrinsics from %s: %s", source, _describe(intrinsics))
+        self._intrinsics_used = (intrinsics, assumed)
+        return intrinsics, assumed
 
     @staticmethod
     def _bad_camera_data(exc: ValueError) -> rospy.ServiceException:
@@ -261,3 +321,8 @@ class VisionServer:
                 debug_draw.save_slice_plot(result, f"{stem}_slice.png")
         except Exception as exc:  # a debug picture must never fail a call
             rospy.logwarn("vision_node: debug output failed: %s", exc)
+
+
+def _describe(intrinsics: Intrinsics) -> str:
+    k = intrinsics
+    return f"{k.width} x {k.height}, fx {k.fx:.2f}, fy {k.fy:.2f}, cx {k.cx:.2f}, cy {k.cy:.2f} px"
