@@ -26,10 +26,34 @@ def _yaw_err_deg(est: float, block: SynthBlock) -> float:
     return math.degrees(block_classes.yaw_error_rad(est, block.yaw_rad, block.cls.yaw_symmetry_rad))
 
 
-def test_region_scales_with_image_size():
-    assert cloud.table_region(1280, 720, margin_px=0) == (459, 274, 1149, 605)
-    u0, v0, u1, v1 = cloud.table_region(640, 360, margin_px=0)
-    assert (u0, v0) == (229, 137) and abs(u1 - 575) <= 1 and abs(v1 - 303) <= 1
+def test_the_table_region_is_where_the_camera_sees_the_table_top():
+    from ur5_block_sorter import frames, world
+    from ur5_block_sorter.camera_model import Intrinsics
+    spec = Intrinsics.zed_left(1280, 720)
+    u0, v0, u1, v1 = cloud.table_region(spec, margin_px=0)
+    # SPEC.md: at 1280 x 720 the table top spans about u 459-1148, v 274-604; the work area
+    # (y >= 0.165: no strip, no slots) is its left part, the tops of far blocks stand higher.
+    assert abs(u0 - 424) <= 2 and abs(u1 - 1038) <= 2 and abs(v0 - 250) <= 2 and abs(v1 - 600) <= 2
+    # Every place a block can stand (the spawn area, x 0.05-0.95 x y 0.2-0.78, up to a Z2 block's
+    # studs) is inside the region.
+    corners = np.array([(x, y, world.TABLE_TOP_Z_M + z) for x in (0.05, 0.95) for y in (0.2, 0.78)
+                        for z in (0.0, 0.058)])
+    uv = spec.project(frames.world_to_camera(corners))
+    assert np.all((uv[:, 0] >= u0) & (uv[:, 0] < u1) & (uv[:, 1] >= v0) & (uv[:, 1] < v1))
+    # Half the size: half the region; a principal point moved by 40 px moves the region with it.
+    h0, hv0, h1, hv1 = cloud.table_region(Intrinsics.zed_left(640, 360), margin_px=0)
+    assert abs(h0 - u0 / 2) <= 1 and abs(h1 - u1 / 2) <= 1 and abs(hv0 - v0 / 2) <= 1 and abs(hv1 - v1 / 2) <= 1
+    moved = cloud.table_region(Intrinsics(1280, 720, spec.fx, spec.fy, spec.cx + 40, spec.cy), margin_px=0)
+    assert moved == (u0 + 40, v0, u1 + 40, v1)
+
+
+def test_a_camera_that_does_not_see_the_table_is_refused():
+    from ur5_block_sorter.camera_model import Intrinsics
+    looking_away = Intrinsics(1280, 720, 527.0, 527.0, 5000.0, 360.0)   # principal point far off
+    with pytest.raises(ValueError, match="not in this camera's view"):
+        cloud.prepare(np.full((720, 1280, 3), np.nan, dtype=np.float32), intrinsics=looking_away)
+    with pytest.raises(ValueError, match="intrinsics are of a 640x360"):
+        cloud.prepare(np.zeros((720, 1280, 3), np.float32), intrinsics=Intrinsics.zed_left(640, 360))
 
 
 def test_bad_cloud_shape_is_refused_with_its_shape():

@@ -5,9 +5,10 @@ H x W (pixel (u, v) -> points[v, u]); world = table frame, z up (SPEC.md), p_wor
 (`frames.camera_to_world`).
 
 Steps (report section 1.2, with the choices written here):
-1. Only the table region of the image is used: at 1280 x 720 the table top spans about u 459-1148,
-   v 274-604; the region is that rectangle widened by `REGION_MARGIN_PX` (tops of blocks at the
-   far edge stand above the table's far edge in the image) and scaled with the image size.
+1. Only the table region of the image is used: the bounding box of the work area (step 3) and of
+   what can stand on it (up to object_z_max_m), seen through the frame's intrinsics from SPEC's
+   camera pose (at 1280 x 720 with SPEC's ZED: u 424-1037, v 250-599), widened by
+   `REGION_MARGIN_PX` (at 1280 pixels wide; scaled with the width) and clipped to the image.
 2. Depth de-noising (`median_px` 3 or 5): a median of the optical-frame depth over the pixel's
    neighbours, the point moved along its ray. The median keeps depth steps (block/table edges)
    sharp. Without it, at depth sigma 7 mm (height noise of a table point about 3.5 mm) a quarter
@@ -35,9 +36,9 @@ import cv2
 import numpy as np
 
 from ur5_block_sorter import frames, world
+from ur5_block_sorter.camera_model import Intrinsics
 
-#: Table region of the image at 1280 x 720 (pixels, inclusive): u0, v0, u1, v1.
-TABLE_REGION_1280x720: tuple[int, int, int, int] = (459, 274, 1148, 604)
+#: The table region's margin (pixels of an image 1280 wide, scaled with the width).
 REGION_MARGIN_PX: int = 24
 WORK_X_RANGE_M: tuple[float, float] = (-0.02, 1.02)
 WORK_Y_MIN_M: float = 0.165
@@ -91,13 +92,21 @@ class PreparedCloud:
         return self.points_world[self.is_object]
 
 
-def table_region(width: int, height: int, margin_px: int = REGION_MARGIN_PX) -> tuple[int, int, int, int]:
-    """(u0, v0, u1, v1) of the table region (half-open u0..u1, v0..v1) for an image width x height."""
-    su, sv = width / 1280.0, height / 720.0
-    u0, v0, u1, v1 = TABLE_REGION_1280x720
-    return (max(0, int((u0 - margin_px) * su)), max(0, int((v0 - margin_px) * sv)),
-            min(width, int(np.ceil((u1 + 1 + margin_px) * su))),
-            min(height, int(np.ceil((v1 + 1 + margin_px) * sv))))
+@functools.lru_cache(maxsize=8)
+def table_region(intrinsics: Intrinsics, top_m: float = 0.06,
+                 margin_px: int = REGION_MARGIN_PX) -> tuple[int, int, int, int]:
+    """(u0, v0, u1, v1), half-open, of the pixels that can see the work area (WORK_X_RANGE_M x
+    WORK_Y_MIN_M..WORK_Y_MAX_M on the table top) or something on it up to `top_m` above it: the
+    image's bounding box of that box's corners (SPEC's camera pose, these intrinsics), widened
+    by margin_px (at 1280 pixels wide) and clipped to the image. Nothing outside it is kept."""
+    corners = np.array([(x, y, world.TABLE_TOP_Z_M + z) for x in WORK_X_RANGE_M
+                        for y in (WORK_Y_MIN_M, WORK_Y_MAX_M) for z in (0.0, top_m)])
+    uv = intrinsics.project(frames.world_to_camera(corners))
+    margin = margin_px * intrinsics.width / 1280.0
+    lo, hi = uv.min(axis=0) - margin, uv.max(axis=0) + margin
+    w, h = intrinsics.width, intrinsics.height
+    return (int(np.clip(np.floor(lo[0]), 0, w)), int(np.clip(np.floor(lo[1]), 0, h)),
+            int(np.clip(np.ceil(hi[0]) + 1, 0, w)), int(np.clip(np.ceil(hi[1]) + 1, 0, h)))
 
 
 def check_cloud(points_cam: np.ndarray, width: int | None = None, height: int | None = None) -> None:
@@ -124,14 +133,24 @@ def depth_scale(points_cam: np.ndarray, median_px: int) -> np.ndarray:
         return np.where(valid & (z_med < 50.0), z_med / z, np.float32(np.nan))
 
 
-def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> PreparedCloud:
-    """The table region of an organised camera-frame cloud, in the world frame, with its masks."""
+def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig(),
+            intrinsics: Intrinsics | None = None) -> PreparedCloud:
+    """The table region of an organised camera-frame cloud, in the world frame, with its masks.
+    intrinsics: the camera's, of the cloud's size; None: SPEC's ZED (Intrinsics.zed_left)."""
     check_cloud(points_cam)
     height, width = points_cam.shape[:2]
-    u0, v0, u1, v1 = table_region(width, height)
+    if intrinsics is None:
+        intrinsics = Intrinsics.zed_left(width, height)
+    elif (intrinsics.width, intrinsics.height) != (width, height):
+        raise ValueError(f"intrinsics are of a {intrinsics.width}x{intrinsics.height} image but the cloud "
+                         f"is {width}x{height}")
+    u0, v0, u1, v1 = table_region(intrinsics, config.object_z_max_m - world.TABLE_TOP_Z_M)
+    if u1 - u0 < 2 or v1 - v0 < 2:
+        raise ValueError(f"the table is not in this camera's view (table region {u0}..{u1} x {v0}..{v1} "
+                         f"of a {width}x{height} image): are the intrinsics the camera's?")
     region = points_cam[v0:v1, u0:u1]
     table_noise = table_height_noise(region)
-    seen = table_seen_share(region, (u0, v0, u1, v1), width, height)
+    seen = table_seen_share(region, (u0, v0, u1, v1), intrinsics)
     median_px = config.median_px
     if median_px < 0:
         median_px = 3 if table_noise < AUTO_MEDIAN_NOISE_M else 5
@@ -159,14 +178,14 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig()) -> Prep
                          (u0, v0, u1, v1), region_scale)
 
 
-def table_seen_share(region_cam: np.ndarray, region: tuple[int, int, int, int], width: int, height: int,
+def table_seen_share(region_cam: np.ndarray, region: tuple[int, int, int, int], intrinsics: Intrinsics,
                      stride: int = 3) -> float:
-    """Share of the pixels that look at the table top (the camera of SPEC.md, rays through the
-    slab's top; every `stride`-th of `region` (u0, v0, u1, v1) of a width x height image) whose
+    """Share of the pixels that look at the table top (SPEC.md's camera pose, these intrinsics,
+    rays through the slab's top; every `stride`-th of `region` (u0, v0, u1, v1)) whose
     point stands on the table or on something on it (world z from 15 mm under the top to 0.3 m
     over it). A frame of the table shows it nearly everywhere; a cloud without depth, or of
     something else, does not, and an empty slice in it says nothing about the table."""
-    looks = _pixels_on_table(width, height, region, stride)
+    looks = _pixels_on_table(intrinsics, region, stride)
     sub = region_cam[::stride, ::stride]
     if not looks.any():
         return 0.0
@@ -177,12 +196,11 @@ def table_seen_share(region_cam: np.ndarray, region: tuple[int, int, int, int], 
 
 
 @functools.lru_cache(maxsize=4)
-def _pixels_on_table(width: int, height: int, region: tuple[int, int, int, int], stride: int) -> np.ndarray:
+def _pixels_on_table(intrinsics: Intrinsics, region: tuple[int, int, int, int], stride: int) -> np.ndarray:
     """(h, w) bool over the region's every `stride`-th pixel: its ray meets the table slab's top."""
     u0, v0, u1, v1 = region
-    f = frames.camera_focal_px(width)
-    u = (np.arange(u0, u1, stride) - (width / 2 - 0.5)) / f
-    v = (np.arange(v0, v1, stride) - (height / 2 - 0.5)) / f
+    u = (np.arange(u0, u1, stride) - intrinsics.cx) / intrinsics.fx
+    v = (np.arange(v0, v1, stride) - intrinsics.cy) / intrinsics.fy
     uu, vv = np.meshgrid(u, v)
     rays = np.stack([uu, vv, np.ones_like(uu)], axis=-1) @ frames.WORLD_R_CAMERA.T
     origin = frames.WORLD_P_CAMERA

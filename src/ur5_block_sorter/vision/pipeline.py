@@ -260,7 +260,7 @@ class VisionPipeline:
         cfg = self.config
         timings: dict[str, float] = {}
 
-        prepared = cloud_mod.prepare(points_cam, cfg.cloud)
+        prepared = cloud_mod.prepare(points_cam, cfg.cloud, intrinsics)
         t1 = time.perf_counter()
         timings["cloud_ms"] = 1e3 * (t1 - t0)
         if cfg.method == "report":
