@@ -32,6 +32,16 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>rosservice</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-sklearn</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
+  <exec_depend>python3-psutil</exec_depend>
+  <!-- Without a rosdep key here, from pip (scripts/setup installs them into .venv, pinned in
+       requirements.txt beside the versions of the ones above): torch (the detector), pybullet
+       (the simulation), pybind11 (the build of the C++ module). -->
 
   <test_depend>rostest</test_depend>
+  <test_depend>python3-pytest</test_depend>
 </package>
