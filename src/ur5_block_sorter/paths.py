@@ -34,26 +34,30 @@ def repo_root() -> Path:
     return prefix / "share" / PACKAGE if prefix is not None else _HERE.parents[2]
 
 
+def _installed_root_prefix() -> Path | None:
+    """PREFIX when the root in use is an install space's share/ur5_block_sorter (not a clone,
+    nor a $UR5BS_ROOT elsewhere)."""
+    prefix = _install_prefix()
+    return prefix if prefix is not None and repo_root() == prefix / "share" / PACKAGE else None
+
+
 def models_dir() -> Path:
     return repo_root() / "models"
 
 
 def scripts_dir() -> Path:
     """The node executables: scripts/ of a clone, PREFIX/lib/ur5_block_sorter when installed."""
-    root, prefix = repo_root(), _install_prefix()
-    if prefix is not None and root == prefix / "share" / PACKAGE:
-        return prefix / "lib" / PACKAGE
-    return root / "scripts"
+    prefix = _installed_root_prefix()
+    return prefix / "lib" / PACKAGE if prefix is not None else repo_root() / "scripts"
 
 
 def runs_dir() -> Path:
     """Where a run's logs and report go by default: runs/ of a clone; in an install space (not
     writable as a rule) $ROS_HOME/ur5_block_sorter/runs, ~/.ros/... without ROS_HOME."""
-    root, prefix = repo_root(), _install_prefix()
-    if prefix is not None and root == prefix / "share" / PACKAGE:
+    if _installed_root_prefix() is not None:
         ros_home = Path(os.environ.get("ROS_HOME") or Path.home() / ".ros")
         return ros_home / PACKAGE / "runs"
-    return root / "runs"
+    return repo_root() / "runs"
 
 
 def block_urdf_path(class_name: str, models: Path | None = None) -> Path:
