@@ -183,6 +183,18 @@ def test_a_listen_backlog_out_of_range_stops_the_node_with_the_reason(start_node
     assert "~listen_backlog = " in node.log() and "is out of range; allowed 1 .. 65535" in node.log()
 
 
+def test_an_unbounded_joint_state_timeout_stops_the_node_with_the_reason(start_node):
+    import time
+    node = start_node(python_node(script("movement_node"), "__name:=movement_node_bad_timeout",
+                                  "_joint_state_timeout_s:=0"), name="movement_node_bad_timeout")
+    deadline = time.monotonic() + 60
+    while node.running():
+        assert time.monotonic() < deadline, "movement_node kept running with ~joint_state_timeout_s:=0"
+        time.sleep(0.2)
+    assert node.returncode == 1
+    assert "~joint_state_timeout_s = 0 is not allowed; allowed: 0 < seconds <= 60" in node.log()
+
+
 def request_from(rospy_node, start, block_id="X1-Y2-Z2", x=0.3, y=0.6):
     from geometry_msgs.msg import Pose
     from ur5_block_sorter.srv import MovementHandlerFrom

@@ -314,16 +314,22 @@ def test_a_camera_info_of_the_images_size_is_used(ros_master, rospy_node, camera
         watch.close()
 
 
-def test_unknown_method_parameter_stops_the_node_with_the_reason(ros_master, tmp_path):
+@pytest.mark.parametrize("param, reason", [
+    ("_method:=bogus", "unknown method 'bogus'"),
+    # a request would wait for its frames this long, holding the node
+    ("_timeout_s:=1000000000", "~timeout_s = 1000000000 is not allowed; allowed: 0 < seconds <= 60"),
+    ("_confidence_threshold:=2", "~confidence_threshold = 2 is not allowed; allowed: a number 0 .. 1"),
+])
+def test_a_bad_parameter_stops_the_node_with_the_reason(ros_master, tmp_path, param, reason):
     from ros_harness import NodeProcess
-    node = NodeProcess(python_node(script("vision_node"), "__name:=vision_node_bad_param", "_method:=bogus"),
+    node = NodeProcess(python_node(script("vision_node"), "__name:=vision_node_bad_param", param),
                        ros_master.env, tmp_path / "bad.log", name="vision_node_bad").start()
     try:
         deadline = time.monotonic() + 60
         while node.running():
-            assert time.monotonic() < deadline, "vision_node kept running with ~method:=bogus"
+            assert time.monotonic() < deadline, f"vision_node kept running with {param}"
             time.sleep(0.2)
         assert node.returncode == 2
-        assert "unknown method 'bogus'" in node.log()
+        assert reason in node.log()
     finally:
         node.stop()

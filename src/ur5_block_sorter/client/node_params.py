@@ -1,5 +1,6 @@
 """The client node's private parameters, read and checked in one place (no ROS: `get` is any
-get_param(name, default) function, rospy's in the node, a dict's in a test).
+get_param(name, default) function, rospy's in the node, a dict's in a test; the checks are
+ur5_block_sorter.params').
 
 ~park_q (6 arm joints, rad; default the home configuration): where the arm goes when the pose
 it stands in hides part of the table from the camera; ~max_rounds_without_progress (3);
@@ -9,7 +10,6 @@ round's last path leaves the camera's view, instead of after it); ~max_looks (2:
 a block before it is rejected, 0 .. MAX_LOOKS)."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -17,6 +17,7 @@ import numpy as np
 
 from ur5_block_sorter import world
 from ur5_block_sorter.client.cascade import CascadeConfig
+from ur5_block_sorter.params import int_in, seconds_in, text
 
 #: ~max_looks at most: each look is a pick and place of its own.
 MAX_LOOKS = 5
@@ -28,13 +29,6 @@ class ClientParams:
     arrival_timeout_s: float      # simulation seconds
     result_path: str
     config: CascadeConfig
-
-
-def _int_in(get, name: str, default: int, lo: int, hi: int) -> int:
-    value = get(name, default)
-    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: an integer {lo} .. {hi}")
-    return value
 
 
 def read_params(get: Callable[[str, Any], Any]) -> ClientParams:
@@ -49,17 +43,12 @@ def read_params(get: Callable[[str, Any], Any]) -> ClientParams:
     vision_ahead = get("~vision_ahead", True)
     if not isinstance(vision_ahead, bool):
         raise ValueError(f"~vision_ahead = {vision_ahead!r:.40} is not allowed; allowed: true or false")
-    timeout = get("~arrival_timeout_s", 5.0)
-    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 0 < timeout <= 600 \
-            or not math.isfinite(timeout):
-        raise ValueError(f"~arrival_timeout_s = {timeout!r:.40} is not allowed; allowed: 0 < seconds <= 600")
-    result_path = get("~result_path", "")
-    if not isinstance(result_path, str):
-        raise ValueError(f"~result_path = {result_path!r:.40} is not allowed; allowed: a file path or ''")
+    timeout = seconds_in(get, "~arrival_timeout_s", 5.0, 600.0)
+    result_path = text(get, "~result_path", "")
     config = CascadeConfig(
-        max_rounds_without_progress=_int_in(get, "~max_rounds_without_progress", 3, 1, 1000),
-        max_rounds=_int_in(get, "~max_rounds", 60, 1, 100000),
-        vision_attempts=_int_in(get, "~vision_attempts", 5, 1, 1000),
+        max_rounds_without_progress=int_in(get, "~max_rounds_without_progress", 3, 1, 1000),
+        max_rounds=int_in(get, "~max_rounds", 60, 1, 100000),
+        vision_attempts=int_in(get, "~vision_attempts", 5, 1, 1000),
         vision_ahead=vision_ahead,
-        max_looks=_int_in(get, "~max_looks", 2, 0, MAX_LOOKS))
-    return ClientParams(np.r_[park, 0.0, 0.0], float(timeout), result_path, config)
+        max_looks=int_in(get, "~max_looks", 2, 0, MAX_LOOKS))
+    return ClientParams(np.r_[park, 0.0, 0.0], timeout, result_path, config)

@@ -12,7 +12,7 @@ from typing import Callable
 import rospy
 from sensor_msgs.msg import JointState
 
-from ur5_block_sorter import ur5_motion
+from ur5_block_sorter import params, ur5_motion
 from ur5_block_sorter.motion import joint_state, planning, request
 from ur5_block_sorter.msg import Path
 from ur5_block_sorter.ros import names
@@ -58,8 +58,8 @@ class MovementServer:
     def __init__(self) -> None:
         self.model = ur5_motion.Ur5Model.by_name(rospy.get_param("~model", "course"))
         self.params = ur5_motion.PlannerParams()
-        self.timeout_s = float(rospy.get_param("~joint_state_timeout_s", 2.0))
-        self.max_age_s = float(rospy.get_param("~joint_state_max_age_s", 0.5))
+        self.timeout_s = params.seconds_in(rospy.get_param, "~joint_state_timeout_s", 2.0, 60.0)
+        self.max_age_s = params.seconds_in(rospy.get_param, "~joint_state_max_age_s", 0.5, 60.0)
         self.states = JointStateCache()
         # relative names (ros.names): in the root namespace /ur5/joint_states, /movement_handler ...
         # as SPEC.md fixes them; elsewhere as the namespace and the remappings say

@@ -16,6 +16,7 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
+from ur5_block_sorter import params
 from ur5_block_sorter.camera_model import Intrinsics, intrinsics_for_image
 from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.messages import blocks_response, intrinsics_from_camera_info
@@ -25,6 +26,8 @@ from ur5_block_sorter.vision import debug_draw, fusion, messages
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 
 RECV_BUFFER_BYTES = 2 ** 20
+#: ~timeout_s at most (s): a request waits this long for its frames, holding the node.
+MAX_TIMEOUT_S = 60.0
 #: The longest wait (s) for a first camera_info after the first frame, while its topic has a
 #: publisher: a camera sends it with each frame, the simulation just after the cloud.
 FIRST_INFO_WAIT_S = 1.0
@@ -167,31 +170,35 @@ class VisionServer:
     parameters as scripts/vision_node's docstring lists them. A bad parameter raises ValueError."""
 
     def __init__(self) -> None:
-        self.timeout_s = float(rospy.get_param("~timeout_s", 5.0))
-        image_topic = rospy.get_param("~image_topic", names.CAMERA_IMAGE)
-        cloud_topic = rospy.get_param("~cloud_topic", names.POINT_CLOUD)
-        info_topic = rospy.get_param("~camera_info_topic", names.CAMERA_INFO)
-        method = rospy.get_param("~method", "fit") or "fit"
+        get = rospy.get_param
+        # checked before any work: no value may make a request wait without end
+        self.timeout_s = params.seconds_in(get, "~timeout_s", 5.0, MAX_TIMEOUT_S)
+        image_topic = params.text(get, "~image_topic", names.CAMERA_IMAGE)
+        cloud_topic = params.text(get, "~cloud_topic", names.POINT_CLOUD)
+        info_topic = params.text(get, "~camera_info_topic", names.CAMERA_INFO)
+        method = params.text(get, "~method", "fit") or "fit"
+        threads = params.int_in(get, "~detector_threads", 1, 1, 64)
         config = PipelineConfig(
             method=method,
-            cloud=cloud_mod.CloudConfig(median_px=int(rospy.get_param("~median_px", -1))),
-            fusion=fusion.FusionConfig(confidence_threshold=float(rospy.get_param("~confidence_threshold", 0.65))))
-        self.debug_dir = str(rospy.get_param("~debug_dir", "") or "")
+            cloud=cloud_mod.CloudConfig(median_px=params.int_in(get, "~median_px", -1, -1, 5)),
+            fusion=fusion.FusionConfig(confidence_threshold=params.number_in(get, "~confidence_threshold",
+                                                                               0.65, 0.0, 1.0)))
+        self.debug_dir = params.text(get, "~debug_dir", "")
         if self.debug_dir:
             Path(self.debug_dir).mkdir(parents=True, exist_ok=True)
         self.publish_debug = bool(rospy.get_param("~publish_debug", True))
-        weights = rospy.get_param("~weights", "") or None
+        weights = params.text(get, "~weights", "") or None
         # The detector's second stage (the box classifier); ~use_classifier false: the network alone.
         classifier = None
         if bool(rospy.get_param("~use_classifier", True)):
             from ur5_block_sorter.detector.classifier import DEFAULT_CLASSIFIER_WEIGHTS
-            classifier = rospy.get_param("~classifier_weights", "") or DEFAULT_CLASSIFIER_WEIGHTS
+            classifier = params.text(get, "~classifier_weights", "") or DEFAULT_CLASSIFIER_WEIGHTS
         self.detector_error = ""
         detector = None
         try:
             from ur5_block_sorter.detector import Detector
             detector = Detector(weights_path=weights, classifier_path=classifier,
-                                num_threads=int(rospy.get_param("~detector_threads", 1)))
+                                num_threads=threads)
             detector.predict(np.zeros((720, 1280, 3), np.uint8))  # warm-up: the first run is slow
         except Exception as exc:  # the node keeps serving and says why each call fails
             self.detector_error = f"detector not available ({type(exc).__name__}: {exc})"
