@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from ur5_block_sorter import block_classes, world
+from ur5_block_sorter import block_classes, frames, world
 from ur5_block_sorter.vision import cloud, clustering, footprint_fit, vertices
 from ur5_block_sorter.vision.synthetic import SynthBlock, render
 
@@ -196,6 +196,41 @@ def test_footprint_fit_at_7mm_noise_stays_within_the_targets():
     assert np.median(yaws) < 1.0
 
 
+def test_ray_weights_trust_a_grazing_face_more_than_one_seen_head_on():
+    # A block at the origin, yaw 0: its +x face has the normal (1, 0).
+    half = np.array([0.031, 0.0155])
+    xy = np.array([[0.031, 0.0], [0.031, 0.0]])
+    head_on = np.array([[1.0, 0.0], [0.0, 1.0]])      # ray xy parts: along the normal, along the face
+    is_side = np.array([True, True])
+    _, _, w = footprint_fit._residuals_and_jacobian(np.zeros(3), xy, is_side, half, head_on)
+    floor = footprint_fit.RAY_WEIGHT_FLOOR
+    assert w[0] == pytest.approx(1 / (1 + floor ** 2)) and w[1] == pytest.approx(1 / floor ** 2)
+    _, _, unweighted = footprint_fit._residuals_and_jacobian(np.zeros(3), xy, is_side, half)
+    assert np.all(unweighted == 1.0)
+
+
+def test_weighting_by_the_camera_rays_lowers_the_yaw_error_at_7mm_noise():
+    """Depth noise moves points along their rays: weighted by that, the same points give a
+    better yaw (six synthetic scenes of 8 blocks; one of them, 33, is worse weighted)."""
+    errs: dict[bool, list[float]] = {False: [], True: []}
+    for seed in (20, 23, 28, 29, 31, 33):   # the scenes of 20-33 where each block is one cluster
+        rng = np.random.default_rng(seed)
+        blocks = _random_scene(rng)
+        frame = render(blocks, noise_sigma_m=0.007, rng=rng)
+        _, pts, clusters = _clusters(frame, "object")
+        assert len(clusters) == len(blocks)
+        for c in clusters:
+            p = pts[c]
+            block = blocks[int(np.argmin([math.hypot(*(p[:, :2].mean(axis=0) - [b.x_m, b.y_m])) for b in blocks]))]
+            for weighted in (False, True):
+                fit = footprint_fit.fit_footprint(p, block.cls.length_m, block.cls.width_m,
+                                                  footprint_fit.side_band_height_m(block.cls),
+                                                  camera_xyz_m=frames.WORLD_P_CAMERA if weighted else None)
+                errs[weighted].append(_yaw_err_deg(fit.yaw_rad, block))
+    assert np.mean(errs[True]) < 0.9 * np.mean(errs[False])
+    assert max(errs[True]) < max(errs[False])
+
+
 def test_fit_of_a_square_block_reports_extents_of_its_sides():
     block = SynthBlock("X2-Y2-Z2", 0.45, 0.5, 0.4)
     frame = render([block], noise_sigma_m=0.002, rng=np.random.default_rng(6))
@@ -217,11 +252,11 @@ def test_fit_jacobian_matches_finite_differences():
     is_side = rng.random(200) < 0.5
     half = np.array([0.031, 0.0155])
     params = np.array([0.004, -0.003, 0.3])
-    r, jac = footprint_fit._residuals_and_jacobian(params, xy, is_side, half)
+    r, jac, _ = footprint_fit._residuals_and_jacobian(params, xy, is_side, half)
     for k, step in enumerate((1e-7, 1e-7, 1e-6)):
         p = params.copy()
         p[k] += step
-        r2, _ = footprint_fit._residuals_and_jacobian(p, xy, is_side, half)
+        r2, _, _ = footprint_fit._residuals_and_jacobian(p, xy, is_side, half)
         numeric = (r2 - r) / step
         close = np.abs(numeric - jac[:, k]) < 1e-3
         assert close.mean() > 0.97  # all but points sitting on a kink of the distance

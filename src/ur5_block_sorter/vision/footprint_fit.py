@@ -8,6 +8,11 @@ points go straight into the centre. Here every point of the block takes part:
 - top points (top face, studs, chamfers/fillets) lie inside the footprint, so only their distance
   outside the rectangle counts.
 The rectangle (length x width of the class, world xy) has three unknowns: centre (x, y) and yaw.
+Depth noise moves a point along its camera ray, so a residual measured along the normal n of the
+side nearest to it carries that noise times |n . ray| (`_residuals_and_jacobian`): a point on a face the camera
+sees at a grazing angle is moved along the face, hardly off it, and says more about where the face
+is than a point on a face seen head-on. With the camera's position given, each residual is weighted
+by that (its inverse variance, up to a floor).
 They minimise the sum of Huber-weighted squared residuals, by Gauss-Newton with an analytic
 Jacobian (a few ms for a few hundred points), started from OpenCV's minimum-area rectangle of
 the points at its two orientations (one for a square), and from there moved along a side that
@@ -60,11 +65,21 @@ class FootprintFit:
                 and self.inside_share >= min_inside)
 
 
-def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray,
-                            half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Residuals (N,) of the points against the rectangle (cx, cy, yaw) and their analytic
-    Jacobian (N, 3): side points give their signed distance to the boundary, top points their
-    distance outside it (0 inside)."""
+#: The least share of the depth noise a residual is taken to carry, however grazing its ray:
+#: the rest of what moves a point off the model (a mesh's chamfered edges and studs where the
+#: box has none, the depth median's mixing at an edge) does not vanish with |n . ray|. On 60
+#: rendered scenes at depth noise 7 mm the yaw's 95th percentile fell from 3.4 to 2.4 deg with
+#: 0.2 (0.1 and 0.3 within 0.3 deg of it); at 2 mm it stayed within 0.1 deg.
+RAY_WEIGHT_FLOOR: float = 0.2
+
+
+def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
+                            rays_xy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Residuals (N,) of the points against the rectangle (cx, cy, yaw), their analytic
+    Jacobian (N, 3) and weights (N,): side points give their signed distance to the boundary,
+    top points their distance outside it (0 inside). Weight 1 / (|n . ray|^2 + floor^2), n the
+    world normal of the rectangle's side nearest the point, ray the point's unit 3D camera ray
+    (rays_xy: its xy part); ones when no rays are given."""
     cx, cy, yaw = params
     cs, sn = math.cos(yaw), math.sin(yaw)
     dx, dy = xy[:, 0] - cx, xy[:, 1] - cy
@@ -84,18 +99,34 @@ def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndar
     r = np.where(is_out, outside_dist, np.where(is_side, np.maximum(ax, ay), 0.0))
     sx, sy = np.sign(qx) * gx, np.sign(qy) * gy
     jac = np.column_stack([-cs * sx + sn * sy, -sn * sx - cs * sy, qy * sx - qx * sy])
-    return r, jac
+    if rays_xy is None:
+        return r, jac, np.ones(len(r))
+    # the ray's components along the rectangle's local x and y axes; the nearest side's normal
+    # is the axis whose side is nearer (x_wins)
+    along_x = cs * rays_xy[:, 0] + sn * rays_xy[:, 1]
+    along_y = -sn * rays_xy[:, 0] + cs * rays_xy[:, 1]
+    cos_ray = np.where(x_wins, along_x, along_y)
+    return r, jac, 1.0 / (cos_ray ** 2 + RAY_WEIGHT_FLOOR ** 2)
+
+
+def _weighted_huber(r: np.ndarray, w: np.ndarray, huber_m: float) -> tuple[np.ndarray, float]:
+    """IRLS weights (N,) and the Huber cost of residuals r whose inverse variances are w (the
+    Huber scale applies to the residual in units of a head-on point's noise, r * sqrt(w))."""
+    a = np.abs(r) * np.sqrt(w)
+    irls = np.where(a <= huber_m, 1.0, huber_m / np.maximum(a, 1e-12)) * w
+    cost = float(np.sum(np.where(a <= huber_m, 0.5 * a ** 2, huber_m * (a - 0.5 * huber_m))))
+    return irls, cost
 
 
 def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
-                  huber_m: float, iterations: int = 10) -> tuple[np.ndarray, float]:
+                  huber_m: float, iterations: int = 10, rays_xy: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, float]:
     # 10 iterations: the piecewise residuals make the last steps dither by microns rather than
     # converge; on 10 rendered scenes at depth noise 2 and 7 mm the poses after 10 and after 20
     # iterations gave the same errors to the micron (vision_bench --oracle), at 2/3 of the time.
     for _ in range(iterations):
-        r, jac = _residuals_and_jacobian(params, xy, is_side, half)
-        a = np.abs(r)
-        w = np.where(a <= huber_m, 1.0, huber_m / np.maximum(a, 1e-12))
+        r, jac, ray_w = _residuals_and_jacobian(params, xy, is_side, half, rays_xy)
+        w, _ = _weighted_huber(r, ray_w, huber_m)
         jw = jac * w[:, None]
         h = jw.T @ jac + 1e-9 * np.eye(3)
         g = jw.T @ r
@@ -105,9 +136,8 @@ def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half:
         params = params + delta
         if abs(delta[0]) < 1e-6 and abs(delta[1]) < 1e-6 and abs(delta[2]) < 1e-5:
             break
-    r, _ = _residuals_and_jacobian(params, xy, is_side, half)
-    a = np.abs(r)
-    cost = float(np.sum(np.where(a <= huber_m, 0.5 * a ** 2, huber_m * (a - 0.5 * huber_m))))
+    r, _, ray_w = _residuals_and_jacobian(params, xy, is_side, half, rays_xy)
+    _, cost = _weighted_huber(r, ray_w, huber_m)
     return params, cost
 
 
@@ -146,12 +176,14 @@ def _starts(xy: np.ndarray, centre: np.ndarray, yaw: float, length_m: float, wid
 
 
 def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band_m: float,
-                  huber_m: float = 0.003, extra_inits: list[tuple[float, float, float]] | None = None
-                  ) -> FootprintFit:
+                  huber_m: float = 0.003, extra_inits: list[tuple[float, float, float]] | None = None,
+                  camera_xyz_m: np.ndarray | None = None) -> FootprintFit:
     """Fit the length x width rectangle to a block's world points (N, 3; metres).
 
     Points lower than `side_band_m` above the table count as side points (`side_band_height_m`);
-    `extra_inits` adds (x, y, yaw) starting poses (e.g. the report's estimate)."""
+    `extra_inits` adds (x, y, yaw) starting poses (e.g. the report's estimate); camera_xyz_m, the
+    camera's position in the world frame (metres) the points were seen from, weights each
+    residual by its ray (`_residuals_and_jacobian`; None: all alike)."""
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 5:
         raise ValueError(f"need at least 5 points of shape (N, 3), got {pts.shape}")
@@ -166,6 +198,10 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
     used = np.sort(np.r_[np.flatnonzero(is_side_all), top_idx])
     xy = pts[used, :2]
     is_side = is_side_all[used]
+    rays_xy = None
+    if camera_xyz_m is not None:
+        rays = pts[used] - np.asarray(camera_xyz_m, dtype=float)
+        rays_xy = rays[:, :2] / np.maximum(np.linalg.norm(rays, axis=1), 1e-9)[:, None]
     half = np.array([length_m / 2, width_m / 2])
 
     (rcx, rcy), (rw, rh), rangle = cv2.minAreaRect(xy.astype(np.float32))
@@ -180,11 +216,11 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
 
     # Every start takes a few steps; only the best goes on to converge (a start in the wrong
     # quarter turn is far behind after three steps, and each step costs the same for all).
-    starts = [_gauss_newton(np.array(init, dtype=float), xy, is_side, half, huber_m, SCOUT_ITERATIONS)
+    starts = [_gauss_newton(np.array(init, dtype=float), xy, is_side, half, huber_m, SCOUT_ITERATIONS, rays_xy)
               for init in inits]
     best = min(starts, key=lambda pc: pc[1])[0]
-    params, _ = _gauss_newton(best, xy, is_side, half, huber_m, FIT_ITERATIONS - SCOUT_ITERATIONS)
-    r_all, _ = _residuals_and_jacobian(params, pts[:, :2], is_side_all, half)
+    params, _ = _gauss_newton(best, xy, is_side, half, huber_m, FIT_ITERATIONS - SCOUT_ITERATIONS, rays_xy)
+    r_all, _, _ = _residuals_and_jacobian(params, pts[:, :2], is_side_all, half)
     inliers = np.abs(r_all) <= INLIER_M
     cs, sn = math.cos(params[2]), math.sin(params[2])
     rel = pts[inliers, :2] - params[:2]

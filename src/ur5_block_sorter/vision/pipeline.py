@@ -24,7 +24,7 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from ur5_block_sorter import block_classes, world
+from ur5_block_sorter import block_classes, frames, world
 from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.vision import cloud as cloud_mod
 from ur5_block_sorter.vision import clustering, footprint_fit, fusion, possible_classes, top_shape, vertices
@@ -408,7 +408,8 @@ class VisionPipeline:
         else:
             if len(info.points) >= 5:
                 fit = footprint_fit.fit_footprint(info.points, cls.length_m, cls.width_m,
-                                                  footprint_fit.side_band_height_m(cls))
+                                                  footprint_fit.side_band_height_m(cls),
+                                                  camera_xyz_m=frames.WORLD_P_CAMERA)
                 centre, yaw = fit.centre_xy, fit.yaw_rad
                 # The points span the class's size, or the slice's two sides measure it (a
                 # sloped top hides its far end from the camera, its sides still show it).
