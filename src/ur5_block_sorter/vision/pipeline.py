@@ -137,6 +137,19 @@ class ClusterInfo:
     candidate: fusion.Candidate | None = None
     over_tol_m: float | None = None            # footprint fit: the most the inliers may exceed
     #                                            the class's sides (None: the side tolerance)
+    _top_z_m: float | None = field(default=None, repr=False)
+
+    @property
+    def top_z_m(self) -> float:
+        """The cluster's top: the 95th percentile of its world z (metres; the stud tops)."""
+        if self._top_z_m is None:
+            self._top_z_m = float(np.percentile(self.points[:, 2], 95))
+        return self._top_z_m
+
+    def stands_at_height_of(self, cls: block_classes.BlockClass) -> bool:
+        """Whether the cluster's top stands at the class's top of studs (within HEIGHT_TOL_M)."""
+        top = self.top_z_m - world.TABLE_TOP_Z_M - cls.top_of_studs_m
+        return HEIGHT_TOL_M[0] <= top <= HEIGHT_TOL_M[1]
 
 
 @dataclass
@@ -435,8 +448,7 @@ class VisionPipeline:
                 # of z: the stud tops) must stand at the class's top of studs. This rejects a
                 # patch of table points lifted by noise near a block's edge, and a Z1 block
                 # called Z2 (or the reverse) by the detector.
-                top = np.percentile(info.points[:, 2], 95) - world.TABLE_TOP_Z_M - cls.top_of_studs_m
-                tall = HEIGHT_TOL_M[0] <= top <= HEIGHT_TOL_M[1]
+                tall = info.stands_at_height_of(cls)
                 # The shape of the top: a CHAMFER called X1-Y2-Z2 (or the reverse) by the
                 # detector has the right footprint and height, but not its studs where they are.
                 shape_ok = (not self.config.top_shape_check
@@ -469,9 +481,11 @@ class VisionPipeline:
             # All 11 classes, not only the box's footprint: a far block whose end is hidden can
             # pass as a class one unit shorter too (an X1-Y2-Z2 as an X1-Y1-Z2, whose footprint
             # no other class shares), and such a block must not be confirmed.
+            # (a class the cluster's height rules out is not fitted: it fails sides_ok anyway)
             fitting = [cls.name for cls in block_classes.BLOCK_CLASSES
-                       if self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
-                                        cand.vertex_x_m).sides_ok]
+                       if info.stands_at_height_of(cls)
+                       and self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
+                                         cand.vertex_x_m).sides_ok]
             if fitting == [cand.class_name]:
                 out.append(cand)
         return out
@@ -480,7 +494,7 @@ class VisionPipeline:
         """The cluster measured as each of the 11 classes, those that fit it (in full, or
         plausibly with a part hidden) and give a pose."""
         trials = (self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence, cand.vertex_x_m)
-                  for cls in block_classes.BLOCK_CLASSES)
+                  for cls in block_classes.BLOCK_CLASSES if info.stands_at_height_of(cls))
         return [t for t in trials if (t.sides_ok or t.plausible) and t.centre_xy is not None]
 
     def _unsure(self, candidates: Sequence[fusion.Candidate], infos: Sequence[ClusterInfo]
