@@ -209,10 +209,10 @@ def test_ray_weights_trust_a_grazing_face_more_than_one_seen_head_on():
     assert np.all(unweighted == 1.0)
 
 
-def test_weighting_by_the_camera_rays_lowers_the_yaw_error_at_7mm_noise():
+def test_refining_along_the_camera_rays_lowers_the_yaw_error_at_7mm_noise():
     """Depth noise moves points along their rays: weighted by that, the same points give a
-    better yaw (six synthetic scenes of 8 blocks; one of them, 33, is worse weighted)."""
-    errs: dict[bool, list[float]] = {False: [], True: []}
+    better yaw than the plain fit they start from (six synthetic scenes of 8 blocks)."""
+    plain, refined = [], []
     for seed in (20, 23, 28, 29, 31, 33):   # the scenes of 20-33 where each block is one cluster
         rng = np.random.default_rng(seed)
         blocks = _random_scene(rng)
@@ -222,13 +222,14 @@ def test_weighting_by_the_camera_rays_lowers_the_yaw_error_at_7mm_noise():
         for c in clusters:
             p = pts[c]
             block = blocks[int(np.argmin([math.hypot(*(p[:, :2].mean(axis=0) - [b.x_m, b.y_m])) for b in blocks]))]
-            for weighted in (False, True):
-                fit = footprint_fit.fit_footprint(p, block.cls.length_m, block.cls.width_m,
-                                                  footprint_fit.side_band_height_m(block.cls),
-                                                  camera_xyz_m=frames.WORLD_P_CAMERA if weighted else None)
-                errs[weighted].append(_yaw_err_deg(fit.yaw_rad, block))
-    assert np.mean(errs[True]) < 0.9 * np.mean(errs[False])
-    assert max(errs[True]) < max(errs[False])
+            band = footprint_fit.side_band_height_m(block.cls)
+            fit = footprint_fit.fit_footprint(p, block.cls.length_m, block.cls.width_m, band)
+            _, yaw = footprint_fit.refine_along_rays(p, block.cls.length_m, block.cls.width_m, band,
+                                                     fit.centre_xy, fit.yaw_rad, frames.WORLD_P_CAMERA)
+            plain.append(_yaw_err_deg(fit.yaw_rad, block))
+            refined.append(_yaw_err_deg(yaw, block))
+    assert np.mean(refined) < 0.9 * np.mean(plain)
+    assert max(refined) < max(plain)
 
 
 def test_fit_of_a_square_block_reports_extents_of_its_sides():

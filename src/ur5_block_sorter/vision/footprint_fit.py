@@ -8,15 +8,19 @@ points go straight into the centre. Here every point of the block takes part:
 - top points (top face, studs, chamfers/fillets) lie inside the footprint, so only their distance
   outside the rectangle counts.
 The rectangle (length x width of the class, world xy) has three unknowns: centre (x, y) and yaw.
-Depth noise moves a point along its camera ray, so a residual measured along the normal n of the
-side nearest to it carries that noise times |n . ray| (`_residuals_and_jacobian`): a point on a face the camera
-sees at a grazing angle is moved along the face, hardly off it, and says more about where the face
-is than a point on a face seen head-on. With the camera's position given, each residual is weighted
-by that (its inverse variance, up to a floor).
 They minimise the sum of Huber-weighted squared residuals, by Gauss-Newton with an analytic
 Jacobian (a few ms for a few hundred points), started from OpenCV's minimum-area rectangle of
 the points at its two orientations (one for a square), and from there moved along a side that
 shows shorter than the class's (`_starts`); the best end is kept.
+
+The returned block's pose is then refined along the camera's rays (`refine_along_rays`): depth
+noise moves a point along its ray, so a residual measured along the normal n of the side nearest
+to it carries that noise times |n . ray|. A point on a face the camera sees at a grazing angle is
+moved along the face, hardly off it, and says more about where the face is than a point on a
+face seen head-on; weighted by that (the inverse variance, up to a floor), the same points give a
+better yaw. The weights start only from the converged plain fit: from the fit's starting poses
+they sometimes led to another minimum (20 deg off on a far synthetic cube), and the class checks
+keep the plain fit that they were made with.
 """
 from __future__ import annotations
 
@@ -67,10 +71,11 @@ class FootprintFit:
 
 #: The least share of the depth noise a residual is taken to carry, however grazing its ray:
 #: the rest of what moves a point off the model (a mesh's chamfered edges and studs where the
-#: box has none, the depth median's mixing at an edge) does not vanish with |n . ray|. On 60
-#: rendered scenes at depth noise 7 mm the yaw's 95th percentile fell from 3.4 to 2.4 deg with
-#: 0.2 (0.1 and 0.3 within 0.3 deg of it); at 2 mm it stayed within 0.1 deg.
-RAY_WEIGHT_FLOOR: float = 0.2
+#: box has none, the depth median's mixing at an edge) does not vanish with |n . ray|. Chosen on
+#: rendered scenes the benchmark does not use (seeds 500-529 and 1000-1059 at depth noise 7 mm,
+#: seeds 0-29 at 2 mm): yaw p95 2.42 / 2.04 / 0.95 deg with 0.3, 2.45 / 2.25 / 1.19 with 0.2,
+#: 2.57 / 2.18 / 1.25 with 0.1 (the plain fit: 2.49 / 2.48 / 1.02).
+RAY_WEIGHT_FLOOR: float = 0.3
 
 
 def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
@@ -175,33 +180,38 @@ def _starts(xy: np.ndarray, centre: np.ndarray, yaw: float, length_m: float, wid
     return starts
 
 
-def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band_m: float,
-                  huber_m: float = 0.003, extra_inits: list[tuple[float, float, float]] | None = None,
-                  camera_xyz_m: np.ndarray | None = None) -> FootprintFit:
-    """Fit the length x width rectangle to a block's world points (N, 3; metres).
-
-    Points lower than `side_band_m` above the table count as side points (`side_band_height_m`);
-    `extra_inits` adds (x, y, yaw) starting poses (e.g. the report's estimate); camera_xyz_m, the
-    camera's position in the world frame (metres) the points were seen from, weights each
-    residual by its ray (`_residuals_and_jacobian`; None: all alike)."""
+def _check_fit_input(points: np.ndarray, length_m: float, width_m: float) -> np.ndarray:
     pts = np.asarray(points, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 5:
         raise ValueError(f"need at least 5 points of shape (N, 3), got {pts.shape}")
     if not (length_m > 0 and width_m > 0 and length_m >= width_m):
         raise ValueError(f"bad footprint {length_m} x {width_m} m (length >= width > 0)")
+    return pts
+
+
+def _fit_points(pts: np.ndarray, side_band_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the points that take part in a fit, and which of all the points are side points.
+
+    At most MAX_TOP_POINTS top points (an even stride through them) take part: the top face of a
+    near block has thousands, which add time and nothing to the fit."""
     is_side_all = pts[:, 2] < world.TABLE_TOP_Z_M + side_band_m
-    # At most MAX_TOP_POINTS top points (an even stride through them) take part: the top face
-    # of a near block has thousands, which add time and nothing to the fit.
     top_idx = np.flatnonzero(~is_side_all)
     if top_idx.size > MAX_TOP_POINTS:
         top_idx = top_idx[np.linspace(0, top_idx.size - 1, MAX_TOP_POINTS).astype(int)]
-    used = np.sort(np.r_[np.flatnonzero(is_side_all), top_idx])
+    return np.sort(np.r_[np.flatnonzero(is_side_all), top_idx]), is_side_all
+
+
+def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band_m: float,
+                  huber_m: float = 0.003, extra_inits: list[tuple[float, float, float]] | None = None
+                  ) -> FootprintFit:
+    """Fit the length x width rectangle to a block's world points (N, 3; metres).
+
+    Points lower than `side_band_m` above the table count as side points (`side_band_height_m`);
+    `extra_inits` adds (x, y, yaw) starting poses (e.g. the report's estimate)."""
+    pts = _check_fit_input(points, length_m, width_m)
+    used, is_side_all = _fit_points(pts, side_band_m)
     xy = pts[used, :2]
     is_side = is_side_all[used]
-    rays_xy = None
-    if camera_xyz_m is not None:
-        rays = pts[used] - np.asarray(camera_xyz_m, dtype=float)
-        rays_xy = rays[:, :2] / np.maximum(np.linalg.norm(rays, axis=1), 1e-9)[:, None]
     half = np.array([length_m / 2, width_m / 2])
 
     (rcx, rcy), (rw, rh), rangle = cv2.minAreaRect(xy.astype(np.float32))
@@ -216,10 +226,10 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
 
     # Every start takes a few steps; only the best goes on to converge (a start in the wrong
     # quarter turn is far behind after three steps, and each step costs the same for all).
-    starts = [_gauss_newton(np.array(init, dtype=float), xy, is_side, half, huber_m, SCOUT_ITERATIONS, rays_xy)
+    starts = [_gauss_newton(np.array(init, dtype=float), xy, is_side, half, huber_m, SCOUT_ITERATIONS)
               for init in inits]
     best = min(starts, key=lambda pc: pc[1])[0]
-    params, _ = _gauss_newton(best, xy, is_side, half, huber_m, FIT_ITERATIONS - SCOUT_ITERATIONS, rays_xy)
+    params, _ = _gauss_newton(best, xy, is_side, half, huber_m, FIT_ITERATIONS - SCOUT_ITERATIONS)
     r_all, _, _ = _residuals_and_jacobian(params, pts[:, :2], is_side_all, half)
     inliers = np.abs(r_all) <= INLIER_M
     cs, sn = math.cos(params[2]), math.sin(params[2])
@@ -235,3 +245,27 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
     return FootprintFit(np.array(params[:2]), yaw,
                         float(np.sqrt(np.mean(r_used ** 2))) if r_used.size else float("inf"),
                         extents, float(np.mean(inliers)), int(np.count_nonzero(r_all > FAR_OUTSIDE_M)))
+
+
+#: Gauss-Newton steps of `refine_along_rays` (it stops earlier once the steps are below a micron
+#: and 1e-5 rad; the piecewise residuals keep the last steps dithering). On 150 rendered scenes
+#: at depth noise 7 mm (four sets) 10 steps gave yaw p95s of 2.2-2.5 deg, 3 steps 2.1-2.9.
+RAY_REFINE_ITERATIONS: int = 10
+
+
+def refine_along_rays(points: np.ndarray, length_m: float, width_m: float, side_band_m: float,
+                      centre_xy: np.ndarray, yaw_rad: float, camera_xyz_m: np.ndarray,
+                      huber_m: float = 0.003) -> tuple[np.ndarray, float]:
+    """The pose (centre world xy m, yaw rad) of a fitted rectangle moved to the minimum of the
+    ray-weighted residuals (module doc; weights in `_residuals_and_jacobian`), from the fit's
+    pose (centre_xy, yaw_rad); camera_xyz_m: the camera's position in the world frame (metres)
+    that the points (N, 3, world) were seen from. The yaw keeps the fit's branch: yaw_rad plus
+    the (small) change, unwrapped."""
+    pts = _check_fit_input(points, length_m, width_m)
+    used, is_side_all = _fit_points(pts, side_band_m)
+    rays = pts[used] - np.asarray(camera_xyz_m, dtype=float)
+    rays_xy = rays[:, :2] / np.maximum(np.linalg.norm(rays, axis=1), 1e-9)[:, None]
+    start = np.array([centre_xy[0], centre_xy[1], yaw_rad], dtype=float)
+    params, _ = _gauss_newton(start, pts[used, :2], is_side_all[used], np.array([length_m / 2, width_m / 2]),
+                              huber_m, RAY_REFINE_ITERATIONS, rays_xy)
+    return params[:2], float(params[2])

@@ -101,6 +101,9 @@ class PipelineConfig:
     #: each returned block's possible classes (`possible_classes`: the classes its cloud cannot
     #: rule out); None: not computed (BlockEstimate.possible_classes holds the class alone)
     possible: possible_classes.PossibleConfig | None = possible_classes.PossibleConfig()
+    #: footprint fit: each returned block's pose refined along the camera's rays
+    #: (`footprint_fit.refine_along_rays`; the camera at SPEC's pose, frames.WORLD_P_CAMERA)
+    ray_refine: bool = True
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -330,9 +333,12 @@ class VisionPipeline:
         blocks = []
         for cand in chosen:
             cls = block_classes.block_class(cand.class_name)
+            centre, yaw = cand.centre_xy, cand.yaw_rad
+            if cfg.method == "fit" and cfg.ray_refine:
+                centre, yaw = self._refined(infos[cand.cluster_index], cls, centre, yaw)
             blocks.append(BlockEstimate(cand.class_name,
-                                        (float(cand.centre_xy[0]), float(cand.centre_xy[1]), cls.rest_centre_z_m),
-                                        float(cand.yaw_rad), float(cand.confidence), rule,
+                                        (float(centre[0]), float(centre[1]), cls.rest_centre_z_m),
+                                        float(yaw), float(cand.confidence), rule,
                                         (cand.class_name,)))
         t4 = time.perf_counter()
         timings["fusion_ms"] = 1e3 * (t4 - t3)
@@ -350,6 +356,18 @@ class VisionPipeline:
         timings["cloud_cpu_ms"] = 1e3 * (time.thread_time() - cpu0)
         return VisionResult(blocks, finished=not cluster_idx, rule=rule, detections=detections,
                             clusters=infos, quads=quads, timings_ms=timings, prepared=prepared)
+
+    @staticmethod
+    def _refined(info: ClusterInfo, cls: block_classes.BlockClass, centre_xy: np.ndarray, yaw_rad: float
+                 ) -> tuple[np.ndarray, float]:
+        """A returned block's fitted pose refined along the camera's rays (the class checks were
+        made with the plain fit). The yaw stays in [-pi/2, pi/2), on the branch of `yaw_rad` (for
+        a square with a sloped top, the slope's: the rectangle's residuals repeat every quarter
+        turn, so the refinement moves it only a little)."""
+        centre, yaw = footprint_fit.refine_along_rays(info.points, cls.length_m, cls.width_m,
+                                                      footprint_fit.side_band_height_m(cls),
+                                                      centre_xy, yaw_rad, frames.WORLD_P_CAMERA)
+        return centre, vertices.wrap_half_pi(yaw)
 
     def _candidate(self, k: int, info: ClusterInfo, link: fusion.Link, detections: Sequence) -> fusion.Candidate:
         """The cluster measured with the class of its box. For the footprint fit, a centre inside
@@ -421,8 +439,7 @@ class VisionPipeline:
         else:
             if len(info.points) >= 5:
                 fit = footprint_fit.fit_footprint(info.points, cls.length_m, cls.width_m,
-                                                  footprint_fit.side_band_height_m(cls),
-                                                  camera_xyz_m=frames.WORLD_P_CAMERA)
+                                                  footprint_fit.side_band_height_m(cls))
                 centre, yaw = fit.centre_xy, fit.yaw_rad
                 # The points span the class's size, or the slice's two sides measure it (a
                 # sloped top hides its far end from the camera, its sides still show it).
