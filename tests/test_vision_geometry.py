@@ -206,7 +206,7 @@ def test_ray_weights_trust_a_grazing_face_more_than_one_seen_head_on():
     floor = footprint_fit.RAY_WEIGHT_FLOOR
     assert w[0] == pytest.approx(1 / (1 + floor ** 2)) and w[1] == pytest.approx(1 / floor ** 2)
     _, _, unweighted = footprint_fit._residuals_and_jacobian(np.zeros(3), xy, is_side, half)
-    assert np.all(unweighted == 1.0)
+    assert unweighted is None   # all alike
 
 
 def test_refining_along_the_camera_rays_lowers_the_yaw_error_at_7mm_noise():
@@ -245,6 +245,14 @@ def test_fit_of_a_square_block_reports_extents_of_its_sides():
 def test_fit_refuses_too_few_points():
     with pytest.raises(ValueError, match="at least 5 points"):
         footprint_fit.fit_footprint(np.zeros((3, 3)), 0.062, 0.031, 0.03)
+
+
+def test_the_3x3_solve_matches_numpy():
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        m = rng.normal(size=(3, 3))
+        h, g = m @ m.T + 0.1 * np.eye(3), rng.normal(size=3)
+        assert np.allclose(footprint_fit._solve3(h, g), np.linalg.solve(h, g), rtol=1e-9, atol=1e-12)
 
 
 def test_fit_jacobian_matches_finite_differences():

@@ -78,13 +78,14 @@ class FootprintFit:
 RAY_WEIGHT_FLOOR: float = 0.3
 
 
-def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
-                            rays_xy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Residuals (N,) of the points against the rectangle (cx, cy, yaw), their analytic
-    Jacobian (N, 3) and weights (N,): side points give their signed distance to the boundary,
-    top points their distance outside it (0 inside). Weight 1 / (|n . ray|^2 + floor^2), n the
-    world normal of the rectangle's side nearest the point, ray the point's unit 3D camera ray
-    (rays_xy: its xy part); ones when no rays are given."""
+def _residuals_and_jacobian(params, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
+                            rays_xy: np.ndarray | None = None, jacobian: bool = True
+                            ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """Residuals (N,) of the points against the rectangle params = (cx, cy, yaw), their analytic
+    Jacobian (N, 3; None unless `jacobian`) and weights (N,): side points give their signed
+    distance to the boundary, top points their distance outside it (0 inside). Weight
+    1 / (|n . ray|^2 + floor^2), n the world normal of the rectangle's side nearest the point,
+    ray the point's unit 3D camera ray (rays_xy: its xy part); None (all 1) without rays."""
     cx, cy, yaw = params
     cs, sn = math.cos(yaw), math.sin(yaw)
     dx, dy = xy[:, 0] - cx, xy[:, 1] - cy
@@ -93,19 +94,21 @@ def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndar
     ox, oy = np.maximum(ax, 0.0), np.maximum(ay, 0.0)
     outside_dist = np.hypot(ox, oy)
     is_out = outside_dist > 0
-    safe = np.where(is_out, outside_dist, 1.0)
-    # d r / d ax and d r / d ay
-    gx = np.where(is_out, ox / safe, 0.0)
-    gy = np.where(is_out, oy / safe, 0.0)
-    inside_side = is_side & ~is_out
     x_wins = ax >= ay
-    gx = np.where(inside_side & x_wins, 1.0, gx)
-    gy = np.where(inside_side & ~x_wins, 1.0, gy)
     r = np.where(is_out, outside_dist, np.where(is_side, np.maximum(ax, ay), 0.0))
-    sx, sy = np.sign(qx) * gx, np.sign(qy) * gy
-    jac = np.column_stack([-cs * sx + sn * sy, -sn * sx - cs * sy, qy * sx - qx * sy])
+    jac = None
+    if jacobian:
+        safe = np.where(is_out, outside_dist, 1.0)
+        # d r / d ax and d r / d ay
+        gx = np.where(is_out, ox / safe, 0.0)
+        gy = np.where(is_out, oy / safe, 0.0)
+        inside_side = is_side & ~is_out
+        gx = np.where(inside_side & x_wins, 1.0, gx)
+        gy = np.where(inside_side & ~x_wins, 1.0, gy)
+        sx, sy = np.sign(qx) * gx, np.sign(qy) * gy
+        jac = np.column_stack([-cs * sx + sn * sy, -sn * sx - cs * sy, qy * sx - qx * sy])
     if rays_xy is None:
-        return r, jac, np.ones(len(r))
+        return r, jac, None
     # the ray's components along the rectangle's local x and y axes; the nearest side's normal
     # is the axis whose side is nearer (x_wins)
     along_x = cs * rays_xy[:, 0] + sn * rays_xy[:, 1]
@@ -114,13 +117,31 @@ def _residuals_and_jacobian(params: np.ndarray, xy: np.ndarray, is_side: np.ndar
     return r, jac, 1.0 / (cos_ray ** 2 + RAY_WEIGHT_FLOOR ** 2)
 
 
-def _weighted_huber(r: np.ndarray, w: np.ndarray, huber_m: float) -> tuple[np.ndarray, float]:
+def _weighted_huber(r: np.ndarray, w: np.ndarray | None, huber_m: float) -> tuple[np.ndarray, float]:
     """IRLS weights (N,) and the Huber cost of residuals r whose inverse variances are w (the
-    Huber scale applies to the residual in units of a head-on point's noise, r * sqrt(w))."""
-    a = np.abs(r) * np.sqrt(w)
-    irls = np.where(a <= huber_m, 1.0, huber_m / np.maximum(a, 1e-12)) * w
-    cost = float(np.sum(np.where(a <= huber_m, 0.5 * a ** 2, huber_m * (a - 0.5 * huber_m))))
+    Huber scale applies to the residual in units of a head-on point's noise, r * sqrt(w));
+    w None: all 1."""
+    a = np.abs(r) if w is None else np.abs(r) * np.sqrt(w)
+    small = a <= huber_m
+    irls = np.where(small, 1.0, huber_m / np.maximum(a, 1e-12))
+    if w is not None:
+        irls *= w
+    cost = float(np.sum(np.where(small, 0.5 * a * a, huber_m * (a - 0.5 * huber_m))))
     return irls, cost
+
+
+def _solve3(h: np.ndarray, g: np.ndarray) -> tuple[float, float, float]:
+    """h^-1 g for a symmetric 3x3 h (Cramer's rule: numpy's solve costs more than the rest of a
+    Gauss-Newton step for a few hundred points)."""
+    a, b, c = h[0, 0], h[0, 1], h[0, 2]
+    e, f, i = h[1, 1], h[1, 2], h[2, 2]
+    co0, co1, co2 = e * i - f * f, c * f - b * i, b * f - c * e
+    det = a * co0 + b * co1 + c * co2
+    g0, g1, g2 = g
+    x0 = (co0 * g0 + co1 * g1 + co2 * g2) / det
+    x1 = (co1 * g0 + (a * i - c * c) * g1 + (b * c - a * f) * g2) / det
+    x2 = (co2 * g0 + (b * c - a * f) * g1 + (a * e - b * b) * g2) / det
+    return x0, x1, x2
 
 
 def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half: np.ndarray,
@@ -129,21 +150,23 @@ def _gauss_newton(params: np.ndarray, xy: np.ndarray, is_side: np.ndarray, half:
     # 10 iterations: the piecewise residuals make the last steps dither by microns rather than
     # converge; on 10 rendered scenes at depth noise 2 and 7 mm the poses after 10 and after 20
     # iterations gave the same errors to the micron (vision_bench --oracle), at 2/3 of the time.
+    cx, cy, yaw = (float(v) for v in params)
     for _ in range(iterations):
-        r, jac, ray_w = _residuals_and_jacobian(params, xy, is_side, half, rays_xy)
+        r, jac, ray_w = _residuals_and_jacobian((cx, cy, yaw), xy, is_side, half, rays_xy)
         w, _ = _weighted_huber(r, ray_w, huber_m)
         jw = jac * w[:, None]
-        h = jw.T @ jac + 1e-9 * np.eye(3)
-        g = jw.T @ r
-        delta = -np.linalg.solve(h, g)
-        delta[:2] = np.clip(delta[:2], -0.01, 0.01)
-        delta[2] = np.clip(delta[2], -0.2, 0.2)
-        params = params + delta
-        if abs(delta[0]) < 1e-6 and abs(delta[1]) < 1e-6 and abs(delta[2]) < 1e-5:
+        h = jw.T @ jac
+        h[0, 0] += 1e-9
+        h[1, 1] += 1e-9
+        h[2, 2] += 1e-9
+        d0, d1, d2 = _solve3(h, jw.T @ r)
+        d0, d1, d2 = min(max(-d0, -0.01), 0.01), min(max(-d1, -0.01), 0.01), min(max(-d2, -0.2), 0.2)
+        cx, cy, yaw = cx + d0, cy + d1, yaw + d2
+        if abs(d0) < 1e-6 and abs(d1) < 1e-6 and abs(d2) < 1e-5:
             break
-    r, _, ray_w = _residuals_and_jacobian(params, xy, is_side, half, rays_xy)
+    r, _, ray_w = _residuals_and_jacobian((cx, cy, yaw), xy, is_side, half, rays_xy, jacobian=False)
     _, cost = _weighted_huber(r, ray_w, huber_m)
-    return params, cost
+    return np.array([cx, cy, yaw]), cost
 
 
 def side_band_height_m(cls: block_classes.BlockClass) -> float:
@@ -230,14 +253,14 @@ def fit_footprint(points: np.ndarray, length_m: float, width_m: float, side_band
               for init in inits]
     best = min(starts, key=lambda pc: pc[1])[0]
     params, _ = _gauss_newton(best, xy, is_side, half, huber_m, FIT_ITERATIONS - SCOUT_ITERATIONS)
-    r_all, _, _ = _residuals_and_jacobian(params, pts[:, :2], is_side_all, half)
+    r_all, _, _ = _residuals_and_jacobian(params, pts[:, :2], is_side_all, half, jacobian=False)
     inliers = np.abs(r_all) <= INLIER_M
     cs, sn = math.cos(params[2]), math.sin(params[2])
     rel = pts[inliers, :2] - params[:2]
     if len(rel) >= 5:
         local_x, local_y = rel @ np.array([cs, sn]), rel @ np.array([-sn, cs])
-        extents = (float(np.percentile(local_x, 99.5) - np.percentile(local_x, 0.5)),
-                   float(np.percentile(local_y, 99.5) - np.percentile(local_y, 0.5)))
+        (x_lo, x_hi), (y_lo, y_hi) = np.percentile(local_x, (0.5, 99.5)), np.percentile(local_y, (0.5, 99.5))
+        extents = (float(x_hi - x_lo), float(y_hi - y_lo))
     else:
         extents = (0.0, 0.0)
     yaw = wrap_half_pi(float(params[2]))

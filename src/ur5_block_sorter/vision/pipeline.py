@@ -497,15 +497,18 @@ class VisionPipeline:
             info = infos[cand.cluster_index]
             # All 11 classes, not only the box's footprint: a far block whose end is hidden can
             # pass as a class one unit shorter too (an X1-Y2-Z2 as an X1-Y1-Z2, whose footprint
-            # no other class shares), and such a block must not be confirmed.
-            # (a class the cluster's height rules out is not fitted: it fails sides_ok anyway)
-            fitting = [cls.name for cls in block_classes.BLOCK_CLASSES
-                       if info.stands_at_height_of(cls)
-                       and self._measure(cand.cluster_index, info, cand.link, cls, cand.confidence,
-                                         cand.vertex_x_m).sides_ok]
-            if fitting == [cand.class_name]:
+            # no other class shares), and such a block must not be confirmed. (Its own class
+            # passed already: cand.sides_ok.)
+            if not any(self._fits_in_full(cand, info, cls) for cls in block_classes.BLOCK_CLASSES
+                       if cls.name != cand.class_name):
                 out.append(cand)
         return out
+
+    def _fits_in_full(self, cand: fusion.Candidate, info: ClusterInfo, cls: block_classes.BlockClass) -> bool:
+        """Whether the cluster's points match class `cls` in full (footprint, height, top). A
+        class the cluster's height rules out is not fitted (it fails sides_ok anyway)."""
+        return info.stands_at_height_of(cls) and self._measure(
+            cand.cluster_index, info, cand.link, cls, cand.confidence, cand.vertex_x_m).sides_ok
 
     def _fitting(self, cand: fusion.Candidate, info: ClusterInfo) -> list[fusion.Candidate]:
         """The cluster measured as each of the 11 classes, those that fit it (in full, or
