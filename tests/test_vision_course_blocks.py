@@ -79,3 +79,4 @@ def test_an_unsure_box_is_held_back_when_the_cloud_disagrees_or_it_is_too_unsure
 def test_a_cloud_confirm_threshold_out_of_range_is_refused(value):
     with pytest.raises(ValueError, match=r"cloud_confirm_min_confidence = .* is out of range; allowed 0 \.\. 0\.65"):
         PipelineConfig(cloud_confirm_min_confidence=value)
+

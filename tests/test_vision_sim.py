@@ -68,6 +68,49 @@ def test_footprint_fit_meets_the_targets_on_rendered_scenes(sim_frames):
     assert np.median(yaw) <= 1.0 and np.percentile(yaw, 95) <= 3.0
 
 
+@pytest.fixture(scope="module")
+def noisy_sim_frames():
+    """Rendered scenes at the course simulator's depth noise (7 mm)."""
+    sim = pytest.importorskip("ur5_block_sorter.sim")
+    world = sim.SimWorld(sim.SimConfig(depth_noise_sigma_m=0.007, with_arm=False))
+    try:
+        frames = []
+        for seed in NOISY_SEEDS:
+            world.reset(seed=seed, n_blocks=8)
+            frames.append((world.capture(), world.ground_truth()))
+        yield frames
+    finally:
+        world.close()
+
+
+NOISY_SEEDS = (301, 302, 303, 304)
+
+
+def _blocks(frame, truth, config):
+    pipe = VisionPipeline(SegmentationOracle(frame.segmentation, [t.class_name for t in truth]), config)
+    try:
+        return pipe.process(frame.rgb, frame.points_cam, frame.intrinsics).blocks
+    finally:
+        pipe.close()
+
+
+def test_refining_the_poses_along_the_rays_lowers_the_yaw_error_at_7mm_noise(noisy_sim_frames):
+    """The returned poses are refined along the camera's rays; the class checks use the plain
+    fit, so the same blocks come back with the same classes."""
+    plain_err, refined_err = [], []
+    for frame, truth in noisy_sim_frames:
+        plain = _blocks(frame, truth, PipelineConfig(ray_refine=False))
+        refined = _blocks(frame, truth, PipelineConfig())
+        assert [b.class_name for b in refined] == [b.class_name for b in plain] and len(plain) >= 6
+        for p, r in zip(plain, refined):
+            t = min(truth, key=lambda t: math.hypot(p.position_m[0] - t.position_m[0], p.position_m[1] - t.position_m[1]))
+            sym = block_classes.block_class(t.class_name).yaw_symmetry_rad
+            plain_err.append(math.degrees(block_classes.yaw_error_rad(p.yaw_rad, t.yaw_rad, sym)))
+            refined_err.append(math.degrees(block_classes.yaw_error_rad(r.yaw_rad, t.yaw_rad, sym)))
+    assert np.mean(refined_err) < 0.95 * np.mean(plain_err)
+    assert np.median(refined_err) <= np.median(plain_err)
+
+
 def test_report_method_finds_blocks_on_rendered_scenes(sim_frames):
     centre, yaw, recall, wrong = _score(sim_frames, "report")
     assert wrong == 0
