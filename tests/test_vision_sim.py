@@ -15,22 +15,41 @@ from ur5_block_sorter.vision.synthetic import SegmentationOracle
 pytestmark = pytest.mark.timeout(240)
 
 SEEDS = (101, 102, 103)
+NOISY_SEEDS = (301, 302, 303, 304)
+
+
+def _render_scenes(noise_m: float, seeds, empty_too: bool = False) -> list:
+    """(frame, ground truth) of 8-block scenes rendered at depth noise noise_m, one per seed, and
+    with empty_too an empty table last."""
+    sim = pytest.importorskip("ur5_block_sorter.sim")
+    world = sim.SimWorld(sim.SimConfig(depth_noise_sigma_m=noise_m, with_arm=False))
+    try:
+        frames = []
+        for seed, n_blocks in [(seed, 8) for seed in seeds] + ([(0, 0)] if empty_too else []):
+            world.reset(seed=seed, n_blocks=n_blocks)
+            frames.append((world.capture(), world.ground_truth()))
+        return frames
+    finally:
+        world.close()
 
 
 @pytest.fixture(scope="module")
 def sim_frames():
-    sim = pytest.importorskip("ur5_block_sorter.sim")
-    world = sim.SimWorld(sim.SimConfig(depth_noise_sigma_m=0.002, with_arm=False))
+    return _render_scenes(0.002, SEEDS, empty_too=True)
+
+
+@pytest.fixture(scope="module")
+def noisy_sim_frames():
+    """Rendered scenes at the course simulator's depth noise (7 mm)."""
+    return _render_scenes(0.007, NOISY_SEEDS)
+
+
+def _blocks(frame, truth, config):
+    pipe = VisionPipeline(SegmentationOracle(frame.segmentation, [t.class_name for t in truth]), config)
     try:
-        frames = []
-        for seed in SEEDS:
-            world.reset(seed=seed, n_blocks=8)
-            frames.append((world.capture(), world.ground_truth()))
-        world.reset(seed=0, n_blocks=0)
-        frames.append((world.capture(), world.ground_truth()))
-        yield frames
+        return pipe.process(frame.rgb, frame.points_cam, frame.intrinsics).blocks
     finally:
-        world.close()
+        pipe.close()
 
 
 def _score(frames, method):
@@ -38,14 +57,8 @@ def _score(frames, method):
     for frame, truth in frames:
         if not truth:
             continue
-        det = SegmentationOracle(frame.segmentation, [t.class_name for t in truth])
-        pipe = VisionPipeline(det, PipelineConfig(method=method))
-        try:
-            result = pipe.process(frame.rgb, frame.points_cam, frame.intrinsics)
-        finally:
-            pipe.close()
         total += len(truth)
-        for block in result.blocks:
+        for block in _blocks(frame, truth, PipelineConfig(method=method)):
             d = [math.hypot(block.position_m[0] - t.position_m[0], block.position_m[1] - t.position_m[1])
                  for t in truth]
             t = truth[int(np.argmin(d))]
@@ -66,32 +79,6 @@ def test_footprint_fit_meets_the_targets_on_rendered_scenes(sim_frames):
     assert recall >= 0.8
     assert np.median(centre) <= 0.002 and np.percentile(centre, 95) <= 0.005
     assert np.median(yaw) <= 1.0 and np.percentile(yaw, 95) <= 3.0
-
-
-@pytest.fixture(scope="module")
-def noisy_sim_frames():
-    """Rendered scenes at the course simulator's depth noise (7 mm)."""
-    sim = pytest.importorskip("ur5_block_sorter.sim")
-    world = sim.SimWorld(sim.SimConfig(depth_noise_sigma_m=0.007, with_arm=False))
-    try:
-        frames = []
-        for seed in NOISY_SEEDS:
-            world.reset(seed=seed, n_blocks=8)
-            frames.append((world.capture(), world.ground_truth()))
-        yield frames
-    finally:
-        world.close()
-
-
-NOISY_SEEDS = (301, 302, 303, 304)
-
-
-def _blocks(frame, truth, config):
-    pipe = VisionPipeline(SegmentationOracle(frame.segmentation, [t.class_name for t in truth]), config)
-    try:
-        return pipe.process(frame.rgb, frame.points_cam, frame.intrinsics).blocks
-    finally:
-        pipe.close()
 
 
 def test_refining_the_poses_along_the_rays_lowers_the_yaw_error_at_7mm_noise(noisy_sim_frames):

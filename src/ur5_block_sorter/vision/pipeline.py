@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -140,14 +141,11 @@ class ClusterInfo:
     candidate: fusion.Candidate | None = None
     over_tol_m: float | None = None            # footprint fit: the most the inliers may exceed
     #                                            the class's sides (None: the side tolerance)
-    _top_z_m: float | None = field(default=None, repr=False)
 
-    @property
+    @functools.cached_property
     def top_z_m(self) -> float:
         """The cluster's top: the 95th percentile of its world z (metres; the stud tops)."""
-        if self._top_z_m is None:
-            self._top_z_m = float(np.percentile(self.points[:, 2], 95))
-        return self._top_z_m
+        return float(np.percentile(self.points[:, 2], 95))
 
     def stands_at_height_of(self, cls: block_classes.BlockClass) -> bool:
         """Whether the cluster's top stands at the class's top of studs (within HEIGHT_TOL_M)."""
