@@ -14,8 +14,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 catkin_python_setup()
 
-add_message_files(FILES Path.msg BlockClasses.msg)
-add_service_files(FILES GetBlocks.srv MovementHandler.srv MovementHandlerFrom.srv MovementHandlerTo.srv SimReset.srv SimGroundTruth.srv SimPushBlock.srv)
+add_message_files(FILES Path.msg BlockClasses.msg StripBlock.msg StripSlot.msg)
+add_service_files(FILES GetBlocks.srv GetStrip.srv MovementHandler.srv MovementHandlerFrom.srv MovementHandlerTo.srv SimReset.srv SimGroundTruth.srv SimPushBlock.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs sensor_msgs trajectory_msgs)
 
 catkin_package(

@@ -2,7 +2,9 @@
 a call with no frames, clouds without x/y/z fields, unorganised or of the wrong size all fail
 with a message that says which, and the node keeps serving; from rospy and from the shell. The
 camera's calibration: without camera_info SPEC's ZED intrinsics are assumed (said once), a
-camera_info of the image's size is used, one of another size or unusable fails the call."""
+camera_info of the image's size is used, one of another size or unusable fails the call.
+vision/strip, on the same node: it fails as /vision does without frames, says so of a cloud
+without the strip, and answers every slot of a strip the simulation rendered."""
 from __future__ import annotations
 
 import threading
@@ -333,3 +335,69 @@ def test_a_bad_parameter_stops_the_node_with_the_reason(ros_master, tmp_path, pa
         assert reason in node.log()
     finally:
         node.stop()
+
+
+# --- vision/strip: the same node, frames and checks; the strip rendered by the simulation ---
+
+def _call_strip(rospy):
+    from ur5_block_sorter.srv import GetStrip
+    return rospy.ServiceProxy("/vision/strip", GetStrip)()
+
+
+@pytest.fixture(scope="module")
+def strip_frame():
+    from strip_scene import render_strip_scene
+    return render_strip_scene(0.002)
+
+
+def test_strip_call_without_frames_fails_naming_both_topics(rospy_node, camera_and_node):
+    camera, _, _ = camera_and_node
+    camera.show(None, None)
+    with pytest.raises(rospy_node.ServiceException) as info:
+        _call_strip(rospy_node)
+    assert f"no camera image on {IMAGE_TOPIC}" in str(info.value) and "stamped after the request" in str(info.value)
+
+
+def test_strip_call_on_a_cloud_without_the_strip_fails_saying_so(rospy_node, camera_and_node, good_frame):
+    if not _weights_available():
+        pytest.skip("no detector weights: a call fails before the strip is read")
+    from ur5_block_sorter.ros.messages import camera_info
+    camera, node, _ = camera_and_node
+    camera.info = camera_info(good_frame.intrinsics, rospy_node.Time(0))
+    camera.show(image_msg(good_frame.rgb), cloud_msg(np.full_like(good_frame.points_cam, np.nan)))
+    time.sleep(0.3)   # the node holds this camera_info, not an earlier test's
+    with pytest.raises(rospy_node.ServiceException, match="too little of the strip"):
+        _call_strip(rospy_node)
+    assert node.running(), node.log()
+
+
+def test_strip_service_answers_every_slot_from_a_rendered_frame(rospy_node, camera_and_node, strip_frame):
+    from strip_scene import BETWEEN, MOVED, MOVED_DX_M
+    from ur5_block_sorter import block_classes, world
+    from ur5_block_sorter.frames import quaternion_to_yaw
+    from ur5_block_sorter.ros.messages import camera_info
+    camera, node, _ = camera_and_node
+    frame, truth = strip_frame
+    _show_with_info(camera, frame, camera_info(frame.intrinsics, rospy_node.Time(0)))
+    if not _weights_available():
+        with pytest.raises(rospy_node.ServiceException, match="detector not available"):
+            _call_strip(rospy_node)
+        return
+    res = _call_strip(rospy_node)
+    assert [s.expected_class for s in res.slots] == list(block_classes.CLASS_NAMES)
+    for slot in res.slots:
+        if slot.expected_class == BETWEEN:
+            assert not slot.occupied
+            continue
+        b = slot.block
+        assert slot.occupied and b.class_name == slot.expected_class and b.possible_classes[0] == b.class_name
+        _, position, yaw = next(t for t in truth if t[0] == b.class_name)
+        assert np.hypot(b.pose.position.x - position[0], b.pose.position.y - position[1]) < 0.004
+        cls = block_classes.block_class(b.class_name)
+        assert b.pose.position.z == pytest.approx(world.STRIP_TOP_Z_M + cls.height_m / 2)
+        o = b.pose.orientation
+        assert np.degrees(block_classes.yaw_error_rad(quaternion_to_yaw(o.x, o.y, o.z, o.w), yaw,
+                                                      cls.yaw_symmetry_rad)) < 3.0
+        assert b.offset_m == pytest.approx(MOVED_DX_M if b.class_name == MOVED else 0.0, abs=0.004)
+    assert [b.class_name for b in res.off_slot] == [BETWEEN]
+    assert node.running(), node.log()

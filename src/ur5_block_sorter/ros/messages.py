@@ -12,10 +12,10 @@ from geometry_msgs.msg import Point, Pose, TransformStamped
 from sensor_msgs.msg import CameraInfo
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-from ur5_block_sorter import frames
+from ur5_block_sorter import block_classes, frames
 from ur5_block_sorter.camera_model import Intrinsics
-from ur5_block_sorter.msg import BlockClasses, Path
-from ur5_block_sorter.srv import GetBlocksResponse
+from ur5_block_sorter.msg import BlockClasses, Path, StripBlock, StripSlot
+from ur5_block_sorter.srv import GetBlocksResponse, GetStripResponse
 
 WORLD_FRAME_ID = "world"
 CAMERA_FRAME_ID = "zed_left_camera_optical_frame"
@@ -106,4 +106,32 @@ def blocks_response(result):
     for obj in result.objects():
         response.objects.append(Point(*obj.centre_m))
         response.object_radii_m.append(obj.radius_m)
+    return response
+
+
+def _pose(position_m, yaw_rad: float) -> Pose:
+    """A world pose: position (metres), orientation the yaw (rad) about world z."""
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position_m)
+    q = frames.yaw_to_quaternion(float(yaw_rad))
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = q
+    return pose
+
+
+def strip_block_message(block) -> StripBlock:
+    """A ur5_block_sorter/StripBlock of a vision.strip.StripBlock (offset yaw in degrees)."""
+    return StripBlock(class_name=block.class_name, possible_classes=list(block.possible_classes),
+                      pose=_pose(block.position_m, block.yaw_rad), fit_residual_m=float(block.fit_rms_m),
+                      confidence=float(block.confidence), rule=block.rule, nearest_slot=int(block.nearest_slot),
+                      offset_m=float(block.offset_m), offset_deg=float(np.degrees(block.offset_rad)))
+
+
+def strip_response(result):
+    """The GetStrip answer of a vision.strip.StripResult: the 11 slots in slot order (the class
+    each is for, whether a block stands on it and that block), then the blocks on no slot."""
+    response = GetStripResponse()
+    for name, block in zip(block_classes.CLASS_NAMES, result.slots):
+        response.slots.append(StripSlot(expected_class=name, occupied=block is not None,
+                                        block=StripBlock() if block is None else strip_block_message(block)))
+    response.off_slot = [strip_block_message(b) for b in result.off_slot]
     return response

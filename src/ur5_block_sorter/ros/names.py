@@ -38,6 +38,8 @@ MOVEMENT_PATHS = "movement/paths"
 # --- services --------------------------------------------------------------------------------
 #: ur5_block_sorter/GetBlocks: the blocks vision returns this round (vision_node)
 VISION = "vision"
+#: ur5_block_sorter/GetStrip: what stands in each slot of the elevated strip (vision_node)
+VISION_STRIP = "vision/strip"
 #: ur5_block_sorter/MovementHandler: a block's path to its slot from the latest joint state
 MOVEMENT_HANDLER = "movement_handler"
 #: ur5_block_sorter/MovementHandlerFrom: the same from given start positions
@@ -69,7 +71,7 @@ GLOBAL_NAMES: tuple[str, ...] = (CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
 #: Every topic here, and every service (relative ones as written).
 TOPICS: tuple[str, ...] = (JOINT_STATES, JOINT_COMMAND, CAMERA_IMAGE, CAMERA_INFO, POINT_CLOUD,
                            VISION_DEBUG_IMAGE, MOVEMENT_PATHS, CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
-SERVICES: tuple[str, ...] = (VISION, MOVEMENT_HANDLER, MOVEMENT_HANDLER_FROM, MOVEMENT_HANDLER_TO,
+SERVICES: tuple[str, ...] = (VISION, VISION_STRIP, MOVEMENT_HANDLER, MOVEMENT_HANDLER_FROM, MOVEMENT_HANDLER_TO,
                              SIM_RESET, SIM_GROUND_TRUTH, SIM_PUSH_BLOCK)
 
 

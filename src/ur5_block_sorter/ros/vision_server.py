@@ -1,5 +1,5 @@
 """The vision node's server (scripts/vision_node is its wiring): vision over the vision
-pipeline, the camera frames it waits for (subscribed only while a request waits, by default),
+pipeline, vision/strip over vision.strip (the same frames, detector and checks), the camera frames it waits for (subscribed only while a request waits, by default),
 the camera's calibration (its camera_info, always subscribed) and the debug image drawn after
 each answer. Which image goes with which cloud is a plain function here (frame_pair), which
 intrinsics go with the image camera_model.intrinsics_for_image, both tested without a master;
@@ -19,10 +19,10 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from ur5_block_sorter import params
 from ur5_block_sorter.camera_model import Intrinsics, intrinsics_for_image
 from ur5_block_sorter.ros import names
-from ur5_block_sorter.ros.messages import blocks_response, intrinsics_from_camera_info
-from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse
+from ur5_block_sorter.ros.messages import blocks_response, intrinsics_from_camera_info, strip_response
+from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse, GetStrip, GetStripResponse
 from ur5_block_sorter.vision import cloud as cloud_mod
-from ur5_block_sorter.vision import debug_draw, fusion, messages
+from ur5_block_sorter.vision import debug_draw, fusion, messages, strip
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 
 RECV_BUFFER_BYTES = 2 ** 20
@@ -215,6 +215,7 @@ class VisionServer:
         self.debug_jobs: "queue.Queue[tuple]" = queue.Queue(maxsize=1)
         threading.Thread(target=self._debug_loop, name="vision_debug", daemon=True).start()
         self.service = rospy.Service(names.VISION, GetBlocks, self.handle)
+        self.strip_service = rospy.Service(names.VISION_STRIP, GetStrip, self.handle_strip)
         rospy.on_shutdown(self.shutdown)
         rospy.loginfo("vision_node: %s ready (method %s, image %s, cloud %s, camera_info %s)",
                       self.service.resolved_name, method, self.buffer.image_topic, self.buffer.cloud_topic,
@@ -228,7 +229,15 @@ class VisionServer:
         with self.lock:  # one request at a time: the pipeline and the detector are not re-entrant
             return self._handle()
 
-    def _handle(self) -> GetBlocksResponse:
+    def handle_strip(self, _req) -> GetStripResponse:
+        with self.lock:  # the strip's request shares the pipeline's detector
+            return self._handle_strip()
+
+    def _frame(self) -> tuple:
+        """(rgb, points, intrinsics, assumed, detection job or None, image message, wall time of
+        the request, wall time the frames came): a frame stamped after the request, its
+        detection started on the image as soon as the image came; rospy.ServiceException
+        saying why when there is none or it cannot be served."""
         t_wall = time.perf_counter()
         requested = rospy.get_rostime()
         if self.pipeline is None:
@@ -255,6 +264,23 @@ class VisionServer:
         except ValueError as exc:
             raise self._bad_camera_data(exc) from None
         intrinsics, assumed = self._intrinsics(rgb.shape[1], rgb.shape[0], deadline)
+        return rgb, points, intrinsics, assumed, job, image_msg, t_wall, t_frames
+
+    def _handle_strip(self) -> GetStripResponse:
+        rgb, points, intrinsics, _, job, _, t_wall, t_frames = self._frame()
+        try:
+            result = strip.read_strip(self.pipeline, rgb, points, intrinsics, detection=job)
+        except ValueError as exc:
+            rospy.logwarn("vision_node: strip: %s", exc)
+            raise rospy.ServiceException(str(exc)) from None
+        rospy.loginfo("vision_node: strip: %d of %d slots occupied, %d block(s) off the slots, %.0f ms "
+                      "(frames_wait_ms %.0f, %s)", sum(b is not None for b in result.slots), len(result.slots),
+                      len(result.off_slot), 1e3 * (time.perf_counter() - t_wall), 1e3 * (t_frames - t_wall),
+                      ", ".join(f"{k} {v:.0f}" for k, v in result.timings_ms.items()))
+        return strip_response(result)
+
+    def _handle(self) -> GetBlocksResponse:
+        rgb, points, intrinsics, assumed, job, image_msg, t_wall, t_frames = self._frame()
         try:
             result = self.pipeline.process(rgb, points, intrinsics, detection=job)
         except ValueError as exc:

@@ -92,21 +92,42 @@ class PreparedCloud:
         return self.points_world[self.is_object]
 
 
+@dataclass(frozen=True)
+class Surface:
+    """A horizontal rectangle that blocks stand on (world frame, metres): its height and extent."""
+
+    z_m: float
+    x_range_m: tuple[float, float]
+    y_range_m: tuple[float, float]
+
+
+#: The table's top (SPEC.md): what the table pipeline's heights are measured from.
+TABLE_SURFACE = Surface(world.TABLE_TOP_Z_M, world.TABLE_X_RANGE_M, world.TABLE_Y_RANGE_M)
+
+
 @functools.lru_cache(maxsize=8)
-def table_region(intrinsics: Intrinsics, top_m: float = 0.06,
-                 margin_px: int = REGION_MARGIN_PX) -> tuple[int, int, int, int]:
-    """(u0, v0, u1, v1), half-open, of the pixels that can see the work area (WORK_X_RANGE_M x
-    WORK_Y_MIN_M..WORK_Y_MAX_M on the table top) or something on it up to `top_m` above it: the
-    image's bounding box of that box's corners (SPEC's camera pose, these intrinsics), widened
-    by margin_px (at 1280 pixels wide) and clipped to the image. Nothing outside it is kept."""
-    corners = np.array([(x, y, world.TABLE_TOP_Z_M + z) for x in WORK_X_RANGE_M
-                        for y in (WORK_Y_MIN_M, WORK_Y_MAX_M) for z in (0.0, top_m)])
+def box_region(intrinsics: Intrinsics, x_range_m: tuple[float, float], y_range_m: tuple[float, float],
+               z_range_m: tuple[float, float], margin_px: int = REGION_MARGIN_PX) -> tuple[int, int, int, int]:
+    """(u0, v0, u1, v1), half-open, of the pixels that can see the world box x_range_m x
+    y_range_m x z_range_m: the image's bounding box of its corners (SPEC's camera pose, these
+    intrinsics), widened by margin_px (at 1280 pixels wide) and clipped to the image."""
+    corners = np.array([(x, y, z) for x in x_range_m for y in y_range_m for z in z_range_m])
     uv = intrinsics.project(frames.world_to_camera(corners))
     margin = margin_px * intrinsics.width / 1280.0
     lo, hi = uv.min(axis=0) - margin, uv.max(axis=0) + margin
     w, h = intrinsics.width, intrinsics.height
     return (int(np.clip(np.floor(lo[0]), 0, w)), int(np.clip(np.floor(lo[1]), 0, h)),
             int(np.clip(np.ceil(hi[0]) + 1, 0, w)), int(np.clip(np.ceil(hi[1]) + 1, 0, h)))
+
+
+@functools.lru_cache(maxsize=8)
+def table_region(intrinsics: Intrinsics, top_m: float = 0.06,
+                 margin_px: int = REGION_MARGIN_PX) -> tuple[int, int, int, int]:
+    """(u0, v0, u1, v1), half-open, of the pixels that can see the work area (WORK_X_RANGE_M x
+    WORK_Y_MIN_M..WORK_Y_MAX_M on the table top) or something on it up to `top_m` above it
+    (`box_region`, widened by margin_px). Nothing outside it is kept."""
+    return box_region(intrinsics, WORK_X_RANGE_M, (WORK_Y_MIN_M, WORK_Y_MAX_M),
+                      (world.TABLE_TOP_Z_M, world.TABLE_TOP_Z_M + top_m), margin_px)
 
 
 def check_cloud(points_cam: np.ndarray, width: int | None = None, height: int | None = None) -> None:
@@ -156,19 +177,9 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig(),
         median_px = 3 if table_noise < AUTO_MEDIAN_NOISE_M else 5
     region_scale = depth_scale(region, median_px)
     scale = region_scale.reshape(-1)
-    flat = region.reshape(-1, 3)
-    # World z first (one row of R; a point moved along its ray scales its camera coordinates,
-    # so z_world = scale * (R[2] . p) + t_z) and keep only what can belong to a block: the
-    # table's own points, most of the region, are never de-noised or transformed.
-    r = frames.WORLD_R_CAMERA
-    with np.errstate(invalid="ignore"):
-        z_all = scale * (flat @ r[2].astype(np.float32)) + np.float32(frames.WORLD_P_CAMERA[2])
-        keep = np.flatnonzero((z_all >= min(config.slice_z_lo_m, config.object_z_min_m))
-                              & (z_all <= max(config.slice_z_hi_m, config.object_z_max_m)))
-    denoised = flat[keep] * scale[keep, None].astype(flat.dtype)
-    pts = frames.camera_to_world(denoised.astype(np.float64))
-    region_w = u1 - u0
-    pix = np.c_[keep % region_w + u0, keep // region_w + v0]
+    pts, pix = band_points(region, scale, (u0, v0, u1, v1),
+                           min(config.slice_z_lo_m, config.object_z_min_m),
+                           max(config.slice_z_hi_m, config.object_z_max_m))
     x, y, z = pts[:, 0], pts[:, 1], pts[:, 2]
     in_work = (x >= WORK_X_RANGE_M[0]) & (x <= WORK_X_RANGE_M[1]) & (y >= WORK_Y_MIN_M) & (y <= WORK_Y_MAX_M)
     pts, pix, z = pts[in_work], pix[in_work], z[in_work]
@@ -178,26 +189,48 @@ def prepare(points_cam: np.ndarray, config: CloudConfig = CloudConfig(),
                          (u0, v0, u1, v1), region_scale)
 
 
+def band_points(region_cam: np.ndarray, scale: np.ndarray, region: tuple[int, int, int, int],
+                z_lo_m: float, z_hi_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The de-noised world points (N, 3; metres) of a region of the camera-frame cloud whose world
+    z lies in [z_lo_m, z_hi_m], and their full-image pixels (N, 2) (u, v). scale: (h * w,) the
+    region's `depth_scale`, flattened; region: (u0, v0, u1, v1) of the region in the image."""
+    flat = region_cam.reshape(-1, 3)
+    # World z first (one row of R; a point moved along its ray scales its camera coordinates,
+    # so z_world = scale * (R[2] . p) + t_z) and keep only what can belong to a block: the
+    # surface's own points, most of the region, are never de-noised or transformed.
+    r = frames.WORLD_R_CAMERA
+    with np.errstate(invalid="ignore"):
+        z_all = scale * (flat @ r[2].astype(np.float32)) + np.float32(frames.WORLD_P_CAMERA[2])
+        keep = np.flatnonzero((z_all >= z_lo_m) & (z_all <= z_hi_m))
+    denoised = flat[keep] * scale[keep, None].astype(flat.dtype)
+    pts = frames.camera_to_world(denoised.astype(np.float64))
+    u0, v0, u1, _ = region
+    region_w = u1 - u0
+    return pts, np.c_[keep % region_w + u0, keep // region_w + v0]
+
+
 def table_seen_share(region_cam: np.ndarray, region: tuple[int, int, int, int], intrinsics: Intrinsics,
-                     stride: int = 3) -> float:
-    """Share of the pixels that look at the table top (SPEC.md's camera pose, these intrinsics,
-    rays through the slab's top; every `stride`-th of `region` (u0, v0, u1, v1)) whose
-    point stands on the table or on something on it (world z from 15 mm under the top to 0.3 m
-    over it). A frame of the table shows it nearly everywhere; a cloud without depth, or of
-    something else, does not, and an empty slice in it says nothing about the table."""
-    looks = _pixels_on_table(intrinsics, region, stride)
+                     stride: int = 3, surface: Surface = TABLE_SURFACE) -> float:
+    """Share of the pixels that look at the surface's top (by default the table's; SPEC.md's
+    camera pose, these intrinsics, rays through the top's rectangle; every `stride`-th of
+    `region` (u0, v0, u1, v1)) whose point stands on it or on something on it (world z from
+    15 mm under the top to 0.3 m over it). A frame of the table shows it nearly everywhere; a
+    cloud without depth, or of something else, does not, and an empty slice in it says nothing
+    about the table."""
+    looks = _pixels_on_surface(intrinsics, region, stride, surface)
     sub = region_cam[::stride, ::stride]
     if not looks.any():
         return 0.0
     pts = sub[looks]
     with np.errstate(invalid="ignore"):
-        z = pts.astype(np.float64) @ frames.WORLD_R_CAMERA[2] + frames.WORLD_P_CAMERA[2] - world.TABLE_TOP_Z_M
+        z = pts.astype(np.float64) @ frames.WORLD_R_CAMERA[2] + frames.WORLD_P_CAMERA[2] - surface.z_m
     return float(np.mean((z > -0.015) & (z < 0.3)))
 
 
 @functools.lru_cache(maxsize=4)
-def _pixels_on_table(intrinsics: Intrinsics, region: tuple[int, int, int, int], stride: int) -> np.ndarray:
-    """(h, w) bool over the region's every `stride`-th pixel: its ray meets the table slab's top."""
+def _pixels_on_surface(intrinsics: Intrinsics, region: tuple[int, int, int, int], stride: int,
+                       surface: Surface) -> np.ndarray:
+    """(h, w) bool over the region's every `stride`-th pixel: its ray meets the surface's top."""
     u0, v0, u1, v1 = region
     u = (np.arange(u0, u1, stride) - intrinsics.cx) / intrinsics.fx
     v = (np.arange(v0, v1, stride) - intrinsics.cy) / intrinsics.fy
@@ -205,10 +238,10 @@ def _pixels_on_table(intrinsics: Intrinsics, region: tuple[int, int, int, int], 
     rays = np.stack([uu, vv, np.ones_like(uu)], axis=-1) @ frames.WORLD_R_CAMERA.T
     origin = frames.WORLD_P_CAMERA
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (world.TABLE_TOP_Z_M - origin[2]) / rays[..., 2]
+        t = (surface.z_m - origin[2]) / rays[..., 2]
     x, y = origin[0] + t * rays[..., 0], origin[1] + t * rays[..., 1]
-    return (t > 0) & (x >= world.TABLE_X_RANGE_M[0]) & (x <= world.TABLE_X_RANGE_M[1]) \
-        & (y >= world.TABLE_Y_RANGE_M[0]) & (y <= world.TABLE_Y_RANGE_M[1])
+    return (t > 0) & (x >= surface.x_range_m[0]) & (x <= surface.x_range_m[1]) \
+        & (y >= surface.y_range_m[0]) & (y <= surface.y_range_m[1])
 
 
 def table_height_noise(region_cam: np.ndarray, stride: int = 3) -> float:

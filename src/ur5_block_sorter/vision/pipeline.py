@@ -239,6 +239,29 @@ def _check_intrinsics(intrinsics: Intrinsics, width: int, height: int) -> None:
         raise ValueError(f"intrinsics: {problem}")
 
 
+def vertex_estimate(slice_points: np.ndarray, line_tol_m: float) -> vertices.VertexEstimate | None:
+    """The report's vertex estimate of a cluster's slice points (world, metres); None when they
+    are fewer than 3 or show no side."""
+    if len(slice_points) < 3:
+        return None
+    try:
+        return vertices.estimate_vertices(slice_points, line_tol_m)
+    except ValueError:
+        return None
+
+
+def check_frame(image_rgb: np.ndarray, points_cam: np.ndarray, intrinsics: Intrinsics,
+                detection: DetectionJob | None = None) -> None:
+    """ValueError, saying what is wrong, unless the image, the organised cloud (of the image's
+    size), the intrinsics (of that size, usable) and the detection job (None, or started on
+    this very image) can be served together."""
+    _check_image(image_rgb)
+    cloud_mod.check_cloud(points_cam, image_rgb.shape[1], image_rgb.shape[0])
+    _check_intrinsics(intrinsics, image_rgb.shape[1], image_rgb.shape[0])
+    if detection is not None and detection.image_rgb is not image_rgb:
+        raise ValueError("the detection job was started on another image")
+
+
 class VisionPipeline:
     """Holds the detector and the configuration; `process` serves one request."""
 
@@ -263,11 +286,7 @@ class VisionPipeline:
         frame, metres, NaN where nothing; intrinsics: the image's camera (camera_model; of the
         image's size, usable, else ValueError); detection: the detector already started on this
         very image (`start_detection`), or None to start it here."""
-        _check_image(image_rgb)
-        cloud_mod.check_cloud(points_cam, image_rgb.shape[1], image_rgb.shape[0])
-        _check_intrinsics(intrinsics, image_rgb.shape[1], image_rgb.shape[0])
-        if detection is not None and detection.image_rgb is not image_rgb:
-            raise ValueError("the detection job was started on another image")
+        check_frame(image_rgb, points_cam, intrinsics, detection)
         t0 = time.perf_counter()
         cpu0 = time.thread_time()
         future = (detection or self.start_detection(image_rgb)).future
@@ -293,12 +312,7 @@ class VisionPipeline:
         for idx in cluster_idx:
             pts = base[idx]
             spts = pts[base_in_slice[idx]]
-            vertex = None
-            if len(spts) >= 3:
-                try:
-                    vertex = vertices.estimate_vertices(spts, cfg.line_tol_m)
-                except ValueError:
-                    vertex = None
+            vertex = vertex_estimate(spts, cfg.line_tol_m)
             if cfg.method == "report":
                 if vertex is None:
                     continue
@@ -354,6 +368,18 @@ class VisionPipeline:
         timings["cloud_cpu_ms"] = 1e3 * (time.thread_time() - cpu0)
         return VisionResult(blocks, finished=not cluster_idx, rule=rule, detections=detections,
                             clusters=infos, quads=quads, timings_ms=timings, prepared=prepared)
+
+    def measure_cluster(self, k: int, info: ClusterInfo, link: fusion.Link, detections: Sequence
+                        ) -> fusion.Candidate:
+        """Cluster k measured with the class of its box by this pipeline's rules (`_candidate`:
+        a sibling renamed by the top's shape included), for a caller that clusters points of
+        its own (vision.strip)."""
+        return self._candidate(k, info, link, detections)
+
+    def classes_fitting(self, cand: fusion.Candidate, info: ClusterInfo) -> list[fusion.Candidate]:
+        """The candidate's cluster measured as each of the 11 classes, those that fit it (in
+        full, or plausibly with a part hidden; `_fitting`), for the same callers."""
+        return self._fitting(cand, info)
 
     @staticmethod
     def _refined(info: ClusterInfo, cls: block_classes.BlockClass, centre_xy: np.ndarray, yaw_rad: float
