@@ -184,13 +184,15 @@ def check_health(valid_plan: HostileRequest) -> Health:
     if not (out.answered and out.served):
         problems.append(f"a valid plan was not served: {out.message[:200] or 'no answer'}")
     truth = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)()
+    if truth.broken_reason:
+        problems.append(f"the simulation broke: {truth.broken_reason}")
     on_table = 0
     for name, pose in zip(truth.class_names, truth.poses):
         p = (pose.position.x, pose.position.y, pose.position.z)
         if not all(math.isfinite(v) for v in p):
             problems.append(f"{name} has a non-finite pose")
         elif p[2] < 0.85:
-            problems.append(f"{name} fell through the table (z = {p[2]:.3f})")
+            problems.append(f"{name} left the table (z = {p[2]:.3f})")
         elif 0 <= p[0] <= 1 and 0.17 <= p[1] <= 0.8 and p[2] < 0.95:
             on_table += 1
     try:

@@ -73,7 +73,7 @@ def test_the_measured_finger_positions_stay_within_their_joint_range(sim):
         assert np.all(fingers <= gripper.FINGER_MAX_M) and np.all(fingers >= 0.0)
 
 
-def test_a_world_broken_by_a_non_finite_state_is_detected_and_rebuilt_by_reset():
+def test_a_world_broken_by_a_non_finite_state_is_detected_kept_as_it_is_and_rebuilt_by_reset():
     import pybullet as pb
     sim = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
     try:
@@ -84,9 +84,14 @@ def test_a_world_broken_by_a_non_finite_state_is_detected_and_rebuilt_by_reset()
         pb.resetBaseVelocity(body, [1e308, 0, 0], [0, 0, 0], physicsClientId=sim.client)  # past the checks
         sim.step(240)
         reason = sim.broken_reason()
-        assert reason is not None and ("non-finite" in reason or "fell through" in reason)
-        assert sim.recover() == reason                      # rebuilt and reset to the same scene
-        assert sim.broken_reason() is None and sim.recover() is None
+        assert reason.startswith("block 2 (") and reason.endswith(") has a non-finite pose"), reason
+        # The world never resets itself: it stays broken, its blocks where the physics left them
+        # (not back at the scene's start), until a reset asks for a scene.
+        sim.step(24)
+        assert sim.broken_reason() is not None and not hasattr(sim, "recover")
+        assert not np.all(np.isfinite(sim.ground_truth()[2].position_m))   # told as it is
+        sim.reset(seed=4, n_blocks=4)                      # rebuilt, and the scene asked for
+        assert sim.broken_reason() is None
         _sane(sim)
         sim.reset(seed=5, n_blocks=6)                      # and later scenes stand too
         sim.step(240)

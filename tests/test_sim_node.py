@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from ros_harness import python_node, script
+from ros_harness import RosoutWatch, python_node, script
 
 from ur5_block_sorter import block_classes, block_shapes, frames, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
@@ -231,6 +231,75 @@ def test_sim_services_reset_report_and_push_and_a_frame_follows_the_arm_stop(ros
         states.close()
         images.close()
         pub.unregister()
+
+
+def test_a_block_knocked_off_the_table_is_reported_and_the_scene_goes_on(rospy_node, start_node, ros_master):
+    # The simulation never resets a scene by itself: a block on the floor is a fact of the
+    # episode (a warning, its state in ground truth), and the clock and every other block go on.
+    rospy = rospy_node
+    from rosgraph_msgs.msg import Clock
+    from geometry_msgs.msg import Vector3
+    from ur5_block_sorter.srv import SimGroundTruth, SimPushBlock, SimReset
+    _start_sim(start_node, "_seed:=0", "_image_width:=320", "_image_height:=180")
+    watch = RosoutWatch(rospy, "/sim_node", ros_master.uri).wait_connected()
+    truth = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)
+    push = rospy.ServiceProxy("/sim/push_block", SimPushBlock)
+    assert rospy.ServiceProxy("/sim/reset", SimReset)(seed=2, n_blocks=0, classes=["X1-Y1-Z2", "X2-Y2-Z2"]).ok
+    assert push(index=1, mode="place", x=0.95, y=0.45, yaw=0.0).ok      # at the table's edge
+    before = truth()
+    assert before.states == ["in_play", "in_play"] and before.broken_reason == ""
+    assert push(index=1, mode="velocity", velocity=Vector3(1.0, 0.0, 0.0)).ok   # off the edge
+    warning = watch.wait_for("block 1 (X2-Y2-Z2) left the table", timeout_s=30)
+    assert warning is not None and warning.level == warning.WARN
+    clock = Latest(rospy, "/clock", Clock, keep=5)
+    try:
+        t = clock.wait(timeout_s=30).clock.to_sec()
+        clock.wait(lambda m: m.clock.to_sec() > t + 1.0, timeout_s=30)     # time goes on
+    finally:
+        clock.close()
+    after = truth()
+    assert after.states[1] == "off_table" and after.poses[1].position.z < 0.1 and after.broken_reason == ""
+    p0, q0 = before.poses[0].position, after.poses[0].position
+    assert (q0.x, q0.y, q0.z) == pytest.approx((p0.x, p0.y, p0.z), abs=1e-3)   # not reset
+    assert watch.wait_for("rebuilt", timeout_s=0.1) is None
+    assert watch.wait_for("broken", timeout_s=0.1) is None
+
+
+def test_a_broken_world_stops_the_node_loudly_until_a_reset(monkeypatch):
+    # No service can break the physics (pushes and places are bounded), so the node's handling
+    # is driven here on a world broken by hand: an error said once, the reason in ground truth,
+    # pushes refused, and sim/reset rebuilding the world (never a reset of its own).
+    import types
+    import pybullet as pb
+    from ur5_block_sorter.ros import sim_server
+    from ur5_block_sorter.sim import SimConfig, SimWorld
+    from ur5_block_sorter.sim.pacing import CameraSchedule
+    said = []
+    for level in ("logerr", "logwarn", "loginfo"):
+        monkeypatch.setattr(sim_server.rospy, level, lambda fmt, *a, _l=level: said.append((_l, fmt % a)))
+    world = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
+    try:
+        node = sim_server.SimNode.__new__(sim_server.SimNode)   # the node's logic, not its graph
+        node.world, node.broken, node.prepare_at_rest = world, None, False
+        node.camera = CameraSchedule(period_s=1.0, min_wall_s=0.5)
+        node._in_loop = lambda fn, timeout_s=30.0: fn()
+        world.reset(seed=4, n_blocks=3)
+        assert not node._world_broke() and said == []
+        pb.resetBaseVelocity(world.ground_truth()[1].body_id, [1e308, 0, 0], [0, 0, 0],
+                             physicsClientId=world.client)
+        world.step(240)
+        assert node._world_broke() and node.broken == world.broken_reason()
+        assert [level for level, _ in said] == ["logerr"]
+        assert node.broken in said[0][1] and "until /sim/reset starts a new scene" in said[0][1]
+        gt = node._srv_ground_truth(None)
+        assert gt.broken_reason == node.broken and len(gt.states) == 3
+        pushed = node._srv_push_block(types.SimpleNamespace(index=0, mode="velocity", velocity=None))
+        assert not pushed.ok and "the simulation is broken" in pushed.message
+        assert node._srv_reset(types.SimpleNamespace(seed=4, n_blocks=3, classes=[])).ok
+        assert node.broken is None and world.broken_reason() is None
+        assert node._srv_ground_truth(None).broken_reason == ""
+    finally:
+        world.close()
 
 
 def test_a_new_listener_of_image_and_cloud_gets_a_frame_at_once(rospy_node, start_node):

@@ -1,7 +1,13 @@
 """The simulation node's server (scripts/sim_node is its wiring): the PyBullet world on the ROS
 graph of SPEC.md, its topics, sim/ services (names: ros.names) and main loop. Its decisions
 about time (rest, camera frames, pacing) are sim.pacing's, tested with fake clocks; its
-messages ros.messages'."""
+messages ros.messages'.
+
+A block that leaves the table is logged (a warning naming it, its class and where it is) and
+stays in sim/ground_truth with its state. A broken physics state (SimWorld.broken_reason) is
+logged once as an error and stops the simulation where it is: no step, no clock, joint states
+or camera frames (nothing made up), commands and pushes refused, sim/ground_truth answering
+with the reason; sim/reset starts a new scene in a rebuilt world. It never resets by itself."""
 from __future__ import annotations
 
 import queue
@@ -33,6 +39,7 @@ from ur5_block_sorter.srv import (SimGroundTruth, SimGroundTruthResponse, SimPus
 
 REPORT_EVERY_S = 30.0          # s of sim time between the node's timing reports in its log
 STILL_SPEED = 0.02             # rad/s (and m/s for the fingers): below this a joint stands still
+BROKEN_IDLE_S = 0.01           # wall s between two looks at the services while the world is broken
 
 
 def parse_classes(value) -> list[str] | None:
@@ -103,6 +110,7 @@ class SimNode:
                         block_mesh_cache=str(rospy.get_param("~block_mesh_cache", "")) or None)
         self.world = SimWorld(cfg)
         self.world.reset(self.seed, self.blocks, self.classes)
+        self.broken: str | None = None   # why the physics broke, until sim/reset
         if not 0 < publish_rate <= cfg.physics_hz:
             raise ValueError(f"~publish_rate must be in (0, {cfg.physics_hz}] Hz, got {publish_rate}")
         self.publish_period = 1.0 / publish_rate
@@ -162,6 +170,10 @@ class SimNode:
         return box.get("value")
 
     def _on_command(self, msg: Float64MultiArray) -> None:
+        if self.broken is not None:
+            rospy.logwarn_throttle(5.0, "sim_node: refused command: the simulation is broken (%s)",
+                                   self.broken)
+            return
         values = list(msg.data)
         if len(values) != 8:
             rospy.logwarn("sim_node: refused command: expected 8 values (6 arm joints + 2 fingers), got %d",
@@ -184,7 +196,11 @@ class SimNode:
         classes = list(req.classes) or None
 
         def do():
-            states = self.world.reset(seed, int(req.n_blocks), classes)
+            states = self.world.reset(seed, int(req.n_blocks), classes)   # rebuilds a broken world
+            if self.broken is not None:
+                rospy.loginfo("sim_node: the world broken earlier (%s) was rebuilt for the new scene",
+                              self.broken)
+                self.broken = None
             self.camera.reset(self.world.time_s)
             if self.prepare_at_rest:
                 # The new scene lies still (the world's reset lets it settle): its view is
@@ -201,17 +217,20 @@ class SimNode:
         return SimResetResponse(ok=True, message=msg)
 
     def _srv_ground_truth(self, _req) -> SimGroundTruthResponse:
-        states, grasped, stamp = self._in_loop(
-            lambda: (self.world.ground_truth(), self.world.grasped_block(), self.world.time_s))
+        states, grasped, stamp, broken = self._in_loop(
+            lambda: (self.world.ground_truth(), self.world.grasped_block(), self.world.time_s, self.broken))
         poses = [Pose(Point(*map(float, s.position_m)), Quaternion(*map(float, s.orientation_xyzw)))
                  for s in states]
         return SimGroundTruthResponse(class_names=[s.class_name for s in states], poses=poses,
                                       tilt_rad=[float(s.tilt_rad) for s in states],
-                                      grasped_index=-1 if grasped is None else grasped, stamp=stamp)
+                                      grasped_index=-1 if grasped is None else grasped, stamp=stamp,
+                                      states=[s.state for s in states], broken_reason=broken or "")
 
     def _srv_push_block(self, req) -> SimPushBlockResponse:
         mode = req.mode or "velocity"
         try:
+            if self.broken is not None:
+                raise ValueError(f"the simulation is broken ({self.broken}); sim/reset starts a new scene")
             if mode == "velocity":
                 v = (req.velocity.x, req.velocity.y, req.velocity.z)
                 self._in_loop(lambda: self.world.push_block(int(req.index), v))
@@ -295,6 +314,32 @@ class SimNode:
         self.cloud_pub.publish(cloud)
         self.info_pub.publish(camera_info(self.world.intrinsics, stamp))
 
+    def _run_jobs(self) -> None:
+        """The services' and commands' work queued for the main loop."""
+        while True:
+            try:
+                job = self._jobs.get_nowait()
+            except queue.Empty:
+                return
+            job()
+
+    def _world_broke(self) -> bool:
+        """Is the physics broken now? Said once, at error level: the episode cannot go on (a
+        scene reset here would hide that, and undo every block the client had placed)."""
+        reason = self.world.broken_reason()
+        if reason is not None:
+            self.broken = reason
+            rospy.logerr("sim_node: the physics is broken: %s; the simulation stops here (no clock, joint "
+                         "states or frames) until %s starts a new scene", reason,
+                         rospy.resolve_name(names.SIM_RESET))
+        return reason is not None
+
+    def _report_block_news(self) -> None:
+        """A warning for each block that left the table, was lost past the floor or came back."""
+        for news in self.world.take_block_news():
+            rospy.logwarn("sim_node: %s; it stays in the scene (%s reports it)", news.describe(),
+                          rospy.resolve_name(names.SIM_GROUND_TRUTH))
+
     def spin(self) -> None:
         wall0, sim0 = time.monotonic(), self.world.time_s
         steps = 0
@@ -304,12 +349,13 @@ class SimNode:
         clock = time.perf_counter
         pacer = Pacer(self.realtime, self.rest_realtime, sim0, wall0)
         while not rospy.is_shutdown():
-            while True:
-                try:
-                    job = self._jobs.get_nowait()
-                except queue.Empty:
-                    break
-                job()
+            self._run_jobs()
+            if self.broken is not None:
+                # Broken: only the services are served, until sim/reset; real time then starts
+                # afresh (not a catch-up of the time spent here).
+                time.sleep(BROKEN_IDLE_S)
+                pacer = Pacer(self.realtime, self.rest_realtime, self.world.time_s, time.monotonic())
+                continue
             t0 = clock()
             self.world.step(1)
             t1 = clock()
@@ -318,11 +364,9 @@ class SimNode:
             self._update_still()
             if self.world.time_s >= next_state_s - 1e-9:
                 next_state_s += self.publish_period
-                # A broken physics state is never served: the world is rebuilt and reset to
-                # its last scene (Bullet does not recover from a non-finite state).
-                broken = self.world.recover()
-                if broken is not None:
-                    rospy.logerr("sim_node: %s; the world was rebuilt and reset to its last scene", broken)
+                if self._world_broke():
+                    continue          # a broken state is never published
+                self._report_block_news()
                 self._publish_state(rospy.Time.from_sec(self.world.time_s))
             if self.world.time_s >= next_tf_s - 1e-9:
                 next_tf_s += self.tf_period

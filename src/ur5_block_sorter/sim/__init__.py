@@ -12,9 +12,12 @@
 Also on SimWorld: time_s, arm_moving(), arm_velocities(), reset_arm(q, f) (teleport),
 grasped_block(), flange_pose_world(), tcp_pose_world(), camera_pose(rng), push_block(i, v),
 place_block(i, x, y, yaw, z_m=None), n_blocks, renderer_name; `with SimWorld(...) as w:`.
+A block knocked off the table stays in ground_truth() with its state (BlockState.state:
+in_play, off_table, lost); take_block_news() tells each change; broken_reason() says when the
+physics itself broke (non-finite or absurd), which only reset() mends.
 
-Modules: config (SimConfig, BlockState, CameraFrame), world (SimWorld), arm (servo, grasp
-constraint, CommandError), camera (pinhole <-> PyBullet matrices, renderer choice), spawner
+Modules: config (SimConfig, BlockState, BlockNews, CameraFrame), world (SimWorld), arm (servo,
+grasp constraint, CommandError), camera (pinhole <-> PyBullet matrices, renderer choice), spawner
 (seeded scenes), block_models / ur5_urdf / table_model (generators of models/), oracle
 (ground-truth pick-and-place for tests and benchmarks only), ros_convert (cloud byte layout).
 No rospy here; scripts/sim_node wraps it.

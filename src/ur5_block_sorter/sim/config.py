@@ -65,12 +65,24 @@ class SimConfig:
             raise ValueError("give block_meshes or block_models_dir, not both")
 
 
+#: BlockState.state, where a block is in the world (not whether it is in its slot):
+#: on the table, the strip, the reject tray or in the gripper (its centre above the table top);
+IN_PLAY = "in_play"
+#: off the table: its centre below the table top (falling, or on the floor at z = 0);
+OFF_TABLE = "off_table"
+#: lost: past the floor (off its edge or through it), frozen where it was found (sim.world).
+LOST = "lost"
+BLOCK_STATES: tuple[str, ...] = (IN_PLAY, OFF_TABLE, LOST)
+
+
 @dataclass
 class BlockState:
     """One block as the simulator knows it (ground truth).
 
     position_m: world frame (3,), centre of the body (not of the studs), metres.
     yaw_rad: angle about world z of the block-local x axis (the long side), radians.
+    state: IN_PLAY, OFF_TABLE or LOST (above). A block off the table or lost stays in the
+    scene: it is a block not placed, not a broken world.
     """
 
     class_name: str
@@ -80,6 +92,28 @@ class BlockState:
     orientation_xyzw: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
     tilt_rad: float = 0.0                  # angle between block z and world z (0 = upright)
     colour_rgba: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    state: str = IN_PLAY
+
+
+@dataclass(frozen=True)
+class BlockNews:
+    """A block whose BlockState.state changed: its index (ground_truth order) and class, the new
+    state, where it was then (world, metres) and when (simulation time, seconds)."""
+
+    index: int
+    class_name: str
+    state: str
+    position_m: tuple[float, float, float]
+    time_s: float
+
+    def describe(self) -> str:
+        """One line for a log, e.g. "block 3 (X2-Y2-Z2) left the table: at (1.041, 0.082,
+        0.019) m, t = 12.30 s"."""
+        what = {IN_PLAY: "is back above the table", OFF_TABLE: "left the table",
+                LOST: "is lost past the floor (frozen where it is)"}.get(self.state, self.state)
+        x, y, z = self.position_m
+        return f"block {self.index} ({self.class_name}) {what}: at ({x:.3f}, {y:.3f}, {z:.3f}) m, " \
+               f"t = {self.time_s:.2f} s"
 
 
 @dataclass

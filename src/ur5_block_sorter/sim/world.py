@@ -4,9 +4,17 @@ Each SimWorld owns its own DIRECT physics client (no global client), so several 
 one process. World frame = table frame, z up, metres; simulation time in seconds advances
 by 1 / physics_hz per step and never goes back (reset keeps the clock running, as a ROS
 /clock must).
+
+A block that leaves the table (knocked off the strip's end, onto the floor) is a fact of the
+episode, never a broken world: ground truth keeps it, with its BlockState.state (OFF_TABLE, or
+LOST once past the floor, where it is frozen: pinned, colliding with nothing, so that a body
+falling for ever cannot upset the solver), and take_block_news() tells each change. Only a
+non-finite or absurd state is broken (broken_reason); the world then stays as it is (it never
+rebuilds or resets itself in the middle of an episode) until reset() makes a sane one.
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 from pathlib import Path
@@ -22,7 +30,8 @@ from ur5_block_sorter.sim import camera as cam
 from ur5_block_sorter import paths
 from ur5_block_sorter.sim import block_meshes, spawner
 from ur5_block_sorter.sim.arm import CommandError, SimArm
-from ur5_block_sorter.sim.config import BlockState, CameraFrame, SimConfig
+from ur5_block_sorter.sim.config import (IN_PLAY, LOST, OFF_TABLE, BlockNews, BlockState, CameraFrame,
+                                         SimConfig)
 
 __all__ = ["SimWorld", "CommandError"]
 
@@ -37,6 +46,20 @@ MAX_PUSH_SPEED_M_S = 5.0
 PLACE_X_RANGE_M = (0.0, 1.0)
 PLACE_Y_RANGE_M = (world.BACK_WALL_Y_M, world.TABLE_Y_RANGE_M[1])
 PLACE_Z_RANGE_M = (world.TABLE_TOP_Z_M, world.TABLE_TOP_Z_M + 1.0)
+#: Below this (world z, m; the floor's top is at z = 0) a block has gone past the floor, off its
+#: edge or through it: it is LOST and frozen where it is, before it falls far enough to matter.
+LOST_BELOW_Z_M = -0.1
+#: Farther than this from the world origin (m) a state is absurd: only a solver that blew up puts
+#: a body there (a lost block is frozen a few centimetres below the floor).
+ABSURD_DISTANCE_M = 100.0
+#: How often step() looks where the blocks are (s of simulated time): a block falling off the
+#: floor at 5 m/s moves 5 cm in that time.
+WATCH_PERIOD_S = 0.01
+#: The block news kept until take_block_news() (the oldest go first).
+MAX_BLOCK_NEWS = 64
+#: PyBullet's collision filter of a dynamic body loaded from a URDF (group DefaultFilter, mask
+#: AllFilter), restored when a frozen block comes back.
+DYNAMIC_COLLISION_GROUP, DYNAMIC_COLLISION_MASK = 1, -1
 #: PyBullet light of the nominal camera (capture without rng)
 NOMINAL_LIGHT: dict = dict(lightDirection=[0.4, 0.9, 1.0], lightColor=[1.0, 1.0, 1.0],
                            lightAmbientCoeff=0.55, lightDiffuseCoeff=0.5, lightSpecularCoeff=0.05)
@@ -54,12 +77,15 @@ class SimWorld:
         self.dt = 1.0 / self.cfg.physics_hz
         self._connect()
         self._closed = False
-        self._last_reset: tuple = (0, 0, None)
         self.intrinsics = Intrinsics.zed_left(self.cfg.image_width, self.cfg.image_height)
         self._rays = cam.PixelRays(self.intrinsics)
         self._proj = cam.projection_matrix(self.intrinsics, self.cfg.near_m, self.cfg.far_m)
         self._blocks: list[tuple[int, str, tuple]] = []      # (body id, class, colour)
         self._block_bodies: dict[int, float] = {}   # body id -> width across the pads (m)
+        self._states: list[str] = []                 # BlockState.state of each block
+        self._pins: dict[int, int] = {}              # block index -> constraint freezing it (LOST)
+        self._news: collections.deque[BlockNews] = collections.deque(maxlen=MAX_BLOCK_NEWS)
+        self._watch_every = max(1, round(WATCH_PERIOD_S * self.cfg.physics_hz))   # steps
         self._seg_lut = np.full(1, -1, np.int32)
         self._steps = 0
         self._noise_rng = np.random.default_rng(0)
@@ -83,9 +109,11 @@ class SimWorld:
         self.arm: SimArm | None = SimArm(c, self.cfg.ur5_model, self.dt) if self.cfg.with_arm else None
 
     def broken_reason(self) -> str | None:
-        """Why the physics cannot be trusted any more (a block or joint state not finite, a block
-        fallen through the table), or None. Bullet does not recover from a non-finite state: its
-        broadphase lets the other blocks fall through the table from then on."""
+        """Why the physics cannot be trusted any more, or None: a block's pose or the arm's joint
+        state not finite, or a block farther than ABSURD_DISTANCE_M from the origin. Bullet does
+        not recover from a non-finite state (its broadphase lets the other blocks fall through
+        the table from then on), and nothing here tries: the world stays as it is until reset().
+        A block off the table, on the floor or lost (BlockState.state) is not a broken world."""
         # Plain Python on PyBullet's tuples: sim_node asks at every state publication (100 Hz of
         # simulated time), where numpy's per-call cost on 7-number arrays tripled the check.
         self._check_open()
@@ -93,8 +121,9 @@ class SimWorld:
             pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
             if not all(map(math.isfinite, pos + orn)):
                 return f"block {i} ({name}) has a non-finite pose"
-            if pos[2] < world.TABLE_TOP_Z_M - 0.3:
-                return f"block {i} ({name}) fell through the table (z = {pos[2]:.3f} m)"
+            if math.hypot(*pos) > ABSURD_DISTANCE_M:
+                return (f"block {i} ({name}) is at ({pos[0]:.4g}, {pos[1]:.4g}, {pos[2]:.4g}) m, "
+                        f"beyond {ABSURD_DISTANCE_M:.0f} m of the origin")
         if self.arm is not None:
             states = pb.getJointStates(self.arm.body, self.arm.joints, physicsClientId=self.client)
             if not all(math.isfinite(x) for s in states for x in s[:2]):
@@ -102,21 +131,13 @@ class SimWorld:
         return None
 
     def _rebuild(self) -> None:
-        """Throw the physics client away and make a fresh one (the clock keeps running)."""
+        """Throw the physics client away and make a fresh one (the clock keeps running); reset's
+        first step on a broken world."""
         self.renderer.close()
         pb.disconnect(physicsClientId=self.client)
-        self._blocks, self._block_bodies = [], {}
+        self._blocks, self._block_bodies, self._states, self._pins = [], {}, [], {}
         self._render_cache_key = self._render_cache = self._prepared_frame = None
         self._connect()
-
-    def recover(self) -> str | None:
-        """If the physics is broken (`broken_reason`), rebuild the world and reset it to the
-        last scene asked for; returns the reason, or None when nothing was wrong."""
-        reason = self.broken_reason()
-        if reason is not None:
-            seed, n_blocks, classes = self._last_reset
-            self.reset(seed, n_blocks, classes)
-        return reason
 
     def _block_models_dir(self) -> Path:
         """The folder of the blocks' URDFs: a user's meshes (checked first: MeshError), a given
@@ -156,10 +177,11 @@ class SimWorld:
         placements = spawner.layout(rng, int(n_blocks), classes, self.cfg)
         if self.broken_reason() is not None:
             self._rebuild()          # a sane world whatever came before
-        self._last_reset = (seed, int(n_blocks), None if classes is None else list(classes))
         c = self.client
         if self.arm is not None:
             self.arm.release(collide_now=True)
+        for index in list(self._pins):
+            self._unfreeze(index)
         for body, _, _ in self._blocks:
             pb.removeBody(body, physicsClientId=c)
         self._blocks = []
@@ -176,6 +198,8 @@ class SimWorld:
             # (Bullet's ~1 mm margin around convex hulls: the models' hulls are inset by it,
             # sim.convex; it is left as it is, margin 0 would reach only some shapes.)
             self._blocks.append((body, cls.name, p.colour_rgba))
+        self._states = [IN_PLAY] * len(self._blocks)
+        self._news.clear()
         # body id -> width (m) across the pads of a grasp, for the gripper's reading
         self._block_bodies = {b: block_classes.block_class(name).width_m for b, name, _ in self._blocks}
         # Segmentation look-up: body id -> block index; the last entry (-1) serves id -1.
@@ -193,16 +217,64 @@ class SimWorld:
         return self.ground_truth()
 
     def ground_truth(self) -> list[BlockState]:
-        """Every block of the scene in spawn order (the index used by segmentation)."""
+        """Every block of the scene in spawn order (the index used by segmentation), those off
+        the table or lost included (BlockState.state), as they are now: a broken world's
+        non-finite poses too."""
         self._check_open()
         out = []
-        for body, name, colour in self._blocks:
+        for (body, name, colour), state in zip(self._blocks, self._states):
             pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
             r = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
             yaw = math.atan2(r[1, 0], r[0, 0])
             tilt = math.acos(max(-1.0, min(1.0, r[2, 2])))
-            out.append(BlockState(name, np.array(pos), yaw, body, np.array(orn), tilt, colour))
+            out.append(BlockState(name, np.array(pos), yaw, body, np.array(orn), tilt, colour, state))
         return out
+
+    def take_block_news(self) -> list[BlockNews]:
+        """The changes of BlockState.state since the last call (a block left the table, was lost
+        past the floor, came back above the table), oldest first; at most MAX_BLOCK_NEWS are
+        kept. A reset starts afresh."""
+        self._check_open()
+        news = list(self._news)
+        self._news.clear()
+        return news
+
+    # --- blocks off the table ------------------------------------------------------------------
+    def _watch_blocks(self) -> None:
+        """Note each block's state (BlockState.state) and every change of it; freeze a block
+        found past the floor. A non-finite pose is left to broken_reason."""
+        for i, (body, name, _) in enumerate(self._blocks):
+            if self._states[i] == LOST:
+                continue          # frozen: LOST until place_block or reset
+            pos, _ = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            state = _where(pos)
+            if state is None or state == self._states[i]:
+                continue
+            if state == LOST:
+                self._freeze(i)
+            self._states[i] = state
+            self._news.append(BlockNews(i, name, state, tuple(pos), self.time_s))
+
+    def _freeze(self, index: int) -> None:
+        """Pin block `index` where it is, colliding with nothing: a lost block would otherwise
+        fall for ever (its coordinates growing until the solver's numbers are absurd) or
+        press into another lost block."""
+        body, c = self._blocks[index][0], self.client
+        if self.arm is not None and self.arm.grasped_body == body:
+            self.arm.release(collide_now=True)
+        pb.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        pb.setCollisionFilterGroupMask(body, -1, 0, 0, physicsClientId=c)
+        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
+        self._pins[index] = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0],
+                                                parentFramePosition=[0, 0, 0], childFramePosition=pos,
+                                                childFrameOrientation=orn, physicsClientId=c)
+
+    def _unfreeze(self, index: int) -> None:
+        """Undo _freeze: the block moves and collides again."""
+        body, c = self._blocks[index][0], self.client
+        pb.removeConstraint(self._pins.pop(index), physicsClientId=c)
+        pb.setCollisionFilterGroupMask(body, -1, DYNAMIC_COLLISION_GROUP, DYNAMIC_COLLISION_MASK,
+                                       physicsClientId=c)
 
     @property
     def n_blocks(self) -> int:
@@ -219,6 +291,9 @@ class SimWorld:
         if speed > MAX_PUSH_SPEED_M_S:
             raise ValueError(f"velocity: speed {speed:.3g} m/s is out of range; allowed 0 .. "
                              f"{MAX_PUSH_SPEED_M_S} m/s")
+        if self._states[int(index)] == LOST:
+            raise ValueError(f"block {index} ({self._blocks[int(index)][1]}) is lost past the floor and "
+                             "frozen: place_block brings it back")
         held = self.arm is not None and self.arm.grasped_body == body
         if held:
             self.arm.release(collide_now=True)
@@ -228,7 +303,8 @@ class SimWorld:
     def place_block(self, index: int, x_m: float, y_m: float, yaw_rad: float = 0.0,
                     z_m: float | None = None) -> bool:
         """Teleport block `index` upright to world (x, y[, z]) at yaw (out of the grasp if held);
-        z defaults to resting on the table top. True when it was taken out of the grasp."""
+        z defaults to resting on the table top. True when it was taken out of the grasp. A block
+        off the table or lost is in play again (a lost one unfrozen)."""
         body = self._block_body(index)
         vals = [x_m, y_m, yaw_rad] + ([] if z_m is None else [z_m])
         if not all(math.isfinite(float(v)) for v in vals):
@@ -241,6 +317,9 @@ class SimWorld:
         held = self.arm is not None and self.arm.grasped_body == body
         if held:
             self.arm.release(collide_now=True)
+        if int(index) in self._pins:
+            self._unfreeze(int(index))
+        self._states[int(index)] = IN_PLAY      # every place is above the table top
         cls = block_classes.block_class(self._blocks[index][1])
         z = cls.rest_centre_z_m + 1e-4 if z_m is None else float(z_m)
         pb.resetBasePositionAndOrientation(body, [float(x_m), float(y_m), z],
@@ -263,7 +342,8 @@ class SimWorld:
         return self._steps * self.dt
 
     def step(self, n: int = 1) -> None:
-        """Advance the physics n steps of 1 / physics_hz seconds (arm servo and grasp included)."""
+        """Advance the physics n steps of 1 / physics_hz seconds (arm servo and grasp included;
+        every WATCH_PERIOD_S the blocks' states, see take_block_news)."""
         self._check_open()
         c = self.client
         arm = self.arm
@@ -274,6 +354,8 @@ class SimWorld:
             self._steps += 1
             if arm is not None:
                 arm.after_step(self._block_bodies, self.cfg.grasp_constraint)
+            if self._steps % self._watch_every == 0:
+                self._watch_blocks()
 
     # --- arm ------------------------------------------------------------------------------
     def set_arm_command(self, q_arm6: Sequence[float], fingers2: Sequence[float]) -> None:
@@ -492,6 +574,17 @@ class SimWorld:
             self.close()
         except Exception:
             pass
+
+
+def _where(pos: Sequence[float]) -> str | None:
+    """BlockState.state of a block whose centre is at world `pos` (m); None when not finite."""
+    z = pos[2]
+    if not all(map(math.isfinite, pos)):
+        return None
+    if z < LOST_BELOW_Z_M:
+        return LOST
+    # A block resting on the table, the strip or the tray has its centre above the table top.
+    return OFF_TABLE if z < world.TABLE_TOP_Z_M else IN_PLAY
 
 
 def _relight(rgb: np.ndarray, rng: np.random.Generator) -> np.ndarray:
