@@ -40,7 +40,7 @@
   <exec_depend>python3-psutil</exec_depend>
   <!-- Without a rosdep key here, from pip (scripts/setup installs them into .venv, pinned in
        requirements.txt beside the versions of the ones above): torch (the detector), pybullet
-       (the simulation), pybind11 (the build of the C++ module). -->
+       (the simulation), manifold3d (the block models' shells), pybind11 (the build of the C++ module). -->
 
   <test_depend>rostest</test_depend>
   <test_depend>python3-pytest</test_depend>

@@ -32,9 +32,9 @@ def test_both_layouts_are_found_and_read_back_as_written(exported):
     model = block_models.build_model(block_classes.block_class("X1-Y3-Z2-FILLET"))
     tris = block_meshes.read_stl(exported / "flat" / "X1-Y3-Z2-FILLET.stl")
     assert np.allclose(tris, block_models.mesh_frame_triangles(model), atol=1e-6)
-    # and back into the block frame: the model's own pieces
+    # and back into the block frame: the model's own shell
     back = block_meshes.to_block_frame(model.cls, tris).reshape(-1, 3)
-    own = np.vstack([p.vertices for p in model.pieces])
+    own = model.triangles.reshape(-1, 3)
     assert np.allclose(back.min(0), own.min(0), atol=1e-6) and np.allclose(back.max(0), own.max(0), atol=1e-6)
 
 

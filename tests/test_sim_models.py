@@ -92,13 +92,13 @@ def test_randomised_model_sets_keep_the_bottom_and_change_the_studs():
     nominal = block_models.build_model(cls)
     params = block_models.random_params(rng)
     other = block_models.build_model(cls, params)
-    lo = min(p.vertices[:, 2].min() for p in other.pieces)
-    hi = max(p.vertices[:, 2].max() for p in other.pieces)
+    lo = other.triangles[..., 2].min()
+    hi = other.triangles[..., 2].max()
     assert lo == pytest.approx(-cls.height_m / 2, abs=1e-9)
     length, _, height = params.size_m(cls)
     assert hi == pytest.approx(-cls.height_m / 2 + height + params.stud_height_m, abs=1e-6)
     assert abs(length - cls.length_m) <= 0.02 * cls.length_m
-    assert not np.allclose(other.body.vertices.max(0), nominal.body.vertices.max(0))
+    assert not np.allclose(other.triangles.reshape(-1, 3).max(0), nominal.triangles.reshape(-1, 3).max(0))
 
 
 def test_committed_models_equal_the_generators_output(tmp_path):

@@ -59,6 +59,13 @@ class ShapeParams:
     stud_height_m: float = STUD_HEIGHT_M
     stud_chamfer_m: float = STUD_CHAMFER_M
     edge_chamfer_m: float = 0.0          # the body's vertical and top long edges cut by this
+    # The shell (SPEC: every course block is hollow): walls, cross walls between units and the
+    # top plate this thick, open at the bottom; each stud a tube with a wall and a cap.
+    hollow: bool = True
+    wall_m: float = 0.0012
+    plate_m: float = 0.0012
+    stud_wall_m: float = 0.0012
+    stud_cap_m: float = 0.0012
 
     def size_m(self, cls: BlockClass) -> tuple[float, float, float]:
         """(length, width, body height) of `cls` in this model set."""

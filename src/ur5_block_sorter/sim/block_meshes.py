@@ -10,12 +10,24 @@ measured.
 
 `prepare_model_set` then writes, into a cache folder (never into DIR), one URDF per class: the
 visual is the mesh itself turned into the block frame (block x = mesh y, origin at the body
-centre), the collision its convex decomposition by PyBullet's VHACD, each part inset by Bullet's
-margin (sim.convex), cached by the files' content, so a second run starts at once.
+centre: the centre of the mesh's bounding box), the collision a few convex parts true to the
+mesh, measured and not assumed:
+
+1. the structure the course's blocks have (sim.block_structure: walls, cross walls, plate and
+   studs, or a solid body with studs), its dimensions measured on the mesh with rays (walls,
+   plate, top profile, each stud's outside and bore);
+2. PyBullet's VHACD decomposition when the structure does not fit.
+Each candidate is checked with rays cast at it and at the mesh from every side, from above,
+from below and inside the cells (sim.collision_check); the best is kept when it agrees within
+REFUSE_M, and the class is refused otherwise (MeshError naming the class, the place and the
+deviation). Mass and inertia are the class's real ABS shell (sim.shell_mesh), whatever the
+mesh. Everything is cached by the files' content, so a second run starts at once; each entry
+holds report.json with the parts and the deviations per class.
 """
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import struct
 from dataclasses import dataclass
@@ -26,7 +38,8 @@ from scipy.spatial import ConvexHull
 
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
 from ur5_block_sorter.block_shapes import mesh_to_block_frame
-from ur5_block_sorter.sim.block_models import DENSITY_KG_M3, block_urdf_text, collision_xml
+from ur5_block_sorter.sim import block_structure, collision_check, mesh_fit, shell_mesh
+from ur5_block_sorter.sim.block_models import block_urdf_text, obj_text
 from ur5_block_sorter.sim.convex import COLLISION_MARGIN_M, hulls_obj_text, inset_hull, read_obj_parts
 
 SIZE_TOL_M: float = 0.003
@@ -35,6 +48,10 @@ SIZE_TOL_M: float = 0.003
 VHACD_RESOLUTION: int = 1_000_000
 VHACD_CONCAVITY: float = 0.0001
 MAX_FILE_BYTES: int = 200 * 1024 * 1024
+#: A collision that cannot be made this close to the mesh (every ray, metres) is refused.
+REFUSE_M: float = 0.0005
+#: Bumped whenever the way a collision is made changes: the cache key holds it.
+METHOD_VERSION: str = "structure-2"
 
 
 class MeshError(ValueError):
@@ -143,32 +160,13 @@ def check_mesh_dir(mesh_dir: str | os.PathLike) -> dict[str, tuple[Path, np.ndar
 
 
 def to_block_frame(cls: BlockClass, tris: np.ndarray) -> np.ndarray:
-    """Triangles from the course's mesh frame to the block frame (block_shapes.mesh_to_block_frame)."""
-    return mesh_to_block_frame(cls, tris)
-
-
-def _obj_text(tris: np.ndarray) -> str:
-    verts, inverse = np.unique(np.round(tris.reshape(-1, 3), 7), axis=0, return_inverse=True)
-    faces = inverse.reshape(-1, 3) + 1
-    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
-    lines = [f"v {x:.7f} {y:.7f} {z:.7f}" for x, y, z in verts]
-    lines += [f"f {a} {b} {c}" for a, b, c in faces[keep]]
-    return "\n".join(lines) + "\n"
-
-
-def _volume_m3(tris: np.ndarray) -> float:
-    """Enclosed volume of a closed mesh (divergence theorem); the hull's if it is not closed."""
-    v = float(np.einsum("ij,ij->i", tris[:, 0], np.cross(tris[:, 1], tris[:, 2])).sum() / 6.0)
-    if v <= 0:
-        v = float(ConvexHull(tris.reshape(-1, 3)).volume)
-    return v
-
-
-def _urdf(cls: BlockClass, visual: str, collision: str, mass_kg: float, source: Path) -> str:
-    comment = (f"{cls.name} from {source} (turned into the block frame: centre of the body, x = long side);\n"
-               "     collision: VHACD convex parts. Written by ur5_block_sorter.sim.block_meshes")
-    return block_urdf_text(cls.name, comment, mass_kg, (cls.length_m, cls.width_m, cls.top_of_studs_m), visual,
-                           [collision_xml(collision)])
+    """Triangles from the course's mesh frame to the block frame (block_shapes.mesh_to_block_frame),
+    centred in x and y on their bounding box (a file's origin is the bottom face's centre, which
+    check_mesh holds within SIZE_TOL_M of it)."""
+    block = mesh_to_block_frame(cls, tris)
+    pts = block.reshape(-1, 3)
+    centre = (pts.min(0) + pts.max(0)) / 2
+    return block - np.array([centre[0], centre[1], 0.0])
 
 
 @dataclass(frozen=True)
@@ -189,37 +187,120 @@ def default_cache_dir() -> Path:
     return paths.runs_dir() / "block_mesh_cache"
 
 
+@dataclass
+class Collision:
+    """One candidate collision of a class: how it was made, its parts and how true it is."""
+
+    method: str                       # "structure (hollow)", "structure (solid)" or "vhacd"
+    boxes_xml: list[str]              # URDF <collision> elements (boxes; the hull file's element)
+    hulls_obj: str | None             # the OBJ text of the hulls (inset by the margin)
+    n_parts: int
+    deviations: list[collision_check.Deviation]
+
+    @property
+    def worst(self) -> collision_check.Deviation:
+        return max(self.deviations, key=lambda d: d.worst_m)
+
+
+def _structure_collision(cls: BlockClass, tris: np.ndarray, hull_file: str) -> Collision | None:
+    spec = mesh_fit.fit_structure(cls, tris)
+    if spec is None:
+        return None
+    parts = block_structure.collision_parts(spec)
+    devs = collision_check.measure(tris, block_structure.polytopes(parts), block_structure.ray_box(spec))
+    hulls = block_structure.hulls_text(parts, cls.name)
+    return Collision(f"structure ({'hollow' if spec.hollow else 'solid'})",
+                     block_structure.collision_xml(parts, hull_file if hulls else None), hulls, len(parts), devs)
+
+
+def _vhacd_collision(cls: BlockClass, tris: np.ndarray, workdir: Path, hull_file: str) -> Collision:
+    """VHACD's convex parts, inset by Bullet's margin where they are thick enough."""
+    visual = workdir / f"{cls.name}_for_vhacd.obj"
+    visual.write_text(obj_text(cls.name, tris))
+    raw = workdir / f"{cls.name}_vhacd_raw.obj"
+    _run_vhacd(visual, raw, workdir / f"{cls.name}_vhacd.log")
+    parts = read_obj_parts(raw.read_text()) if raw.is_file() else []
+    if not parts:
+        raise MeshError(f"{cls.name}: PyBullet's VHACD made no convex decomposition (see {workdir})")
+    inset = [inset_hull(p) for p in parts]
+    polys = [collision_check.hull_polytope(p, COLLISION_MARGIN_M) for p in inset]
+    pts = tris.reshape(-1, 3)
+    lo, hi = pts.min(0), pts.max(0)
+    box = collision_check.BlockBox(float(hi[0] - lo[0]), float(hi[1] - lo[1]), float(lo[2]), float(hi[2]), [], [])
+    devs = collision_check.measure(tris, polys, box)
+    xml = [f'    <collision>\n      <origin xyz="0 0 0" rpy="0 0 0"/>\n'
+           f'      <geometry><mesh filename="{hull_file}"/></geometry>\n    </collision>']
+    return Collision("vhacd", xml, hulls_obj_text(inset, "vhacd"), len(inset), devs)
+
+
+def make_collision(cls: BlockClass, tris: np.ndarray, workdir: Path, hull_file: str, source: Path) -> Collision:
+    """The best collision of a class's mesh (block frame): the measured structure, else VHACD;
+    MeshError when neither agrees with the mesh within REFUSE_M."""
+    tried = []
+    structure = _structure_collision(cls, tris, hull_file)
+    if structure is not None:
+        if structure.worst.worst_m <= REFUSE_M:
+            return structure
+        tried.append(structure)
+    vhacd = _vhacd_collision(cls, tris, workdir, hull_file)
+    if vhacd.worst.worst_m <= REFUSE_M:
+        return vhacd
+    tried.append(vhacd)
+    told = "; ".join(f"{c.method}: {c.worst.describe()}" for c in tried)
+    if structure is None:
+        told = "the mesh is not of the course's structure (walls, plate, studs); " + told
+    raise MeshError(f"{source}: {cls.name}: no collision within {1e3 * REFUSE_M:.1f} mm of the mesh: {told}")
+
+
 def prepare_model_set(mesh_dir: str | os.PathLike, cache_dir: str | os.PathLike | None = None) -> PreparedMeshes:
     """Check every file of `mesh_dir`, then write (or find, by content) each class's URDF, visual
-    OBJ and VHACD collision OBJ under cache_dir/<sha of the 11 files>/. MeshError on a bad file."""
+    OBJ and collision under cache_dir/<sha of the 11 files>/, with report.json (per class: the
+    method, the parts, the worst deviation of each ray set). MeshError on a bad file or a mesh
+    whose collision cannot be made true to it."""
     checked = check_mesh_dir(mesh_dir)
     digest = hashlib.sha256()
     for name in sorted(checked):
         digest.update(name.encode())
         digest.update(np.ascontiguousarray(checked[name][1], np.float64).tobytes())
-    digest.update(f"vhacd {VHACD_RESOLUTION} {VHACD_CONCAVITY}".encode())
+    digest.update(f"{METHOD_VERSION} vhacd {VHACD_RESOLUTION} {VHACD_CONCAVITY} refuse {REFUSE_M}".encode())
     out = Path(cache_dir or default_cache_dir()) / digest.hexdigest()[:16]
     out.mkdir(parents=True, exist_ok=True)
+    report_path = out / "report.json"
+    report = json.loads(report_path.read_text()) if report_path.is_file() else {}
     for cls in BLOCK_CLASSES:
         path, tris = checked[cls.name]
         urdf = out / f"{cls.name}.urdf"
-        if urdf.is_file():
+        if urdf.is_file() and cls.name in report:
             continue
         block_tris = to_block_frame(cls, tris)
         visual = out / f"{cls.name}.obj"
-        visual.write_text(_obj_text(block_tris))
-        collision = out / f"{cls.name}_vhacd.obj"
-        _vhacd(visual, collision, out / f"{cls.name}_vhacd.log", float(block_tris[..., 2].min()))
-        mass = DENSITY_KG_M3 * _volume_m3(block_tris)
+        visual.write_text(obj_text(cls.name, block_tris))
+        hull_file = f"{cls.name}_hulls.obj"
+        col = make_collision(cls, block_tris, out, hull_file, path)
+        if col.hulls_obj is not None:
+            (out / hull_file).write_text(col.hulls_obj)
+        comment = (f"{cls.name} from {path} (turned into the block frame: centre of the body, x = long side);\n"
+                   f"     collision: {col.method}, {col.n_parts} convex parts, within {1e3 * col.worst.worst_m:.2f} mm "
+                   "of the mesh. Written by ur5_block_sorter.sim.block_meshes")
         tmp = urdf.with_suffix(".urdf.tmp")
-        tmp.write_text(_urdf(cls, visual.name, collision.name, mass, path))
+        tmp.write_text(block_urdf_text(cls.name, comment, shell_mesh.class_mass_properties(cls), visual.name,
+                                       col.boxes_xml))
         tmp.replace(urdf)        # the URDF last: a cache entry with a URDF is complete
+        report[cls.name] = {"source": str(path), "method": col.method, "parts": col.n_parts,
+                            "worst_mm": round(1e3 * col.worst.worst_m, 3), "worst_at": col.worst.describe(),
+                            "per_ray_set_mm": {d.ray_set: round(1e3 * d.worst_m, 3) for d in col.deviations}}
+        report_path.write_text(json.dumps(report, indent=1))
     return PreparedMeshes(out, {name: p for name, (p, _) in checked.items()})
 
 
-def _vhacd(obj_in: Path, obj_out: Path, log: Path, bottom_z_m: float) -> None:
-    """VHACD's convex parts of obj_in into obj_out, inset so that parts + Bullet's margin stand
-    on the mesh's bottom (bottom_z_m, block frame): VHACD's voxels already lie a little inside."""
+def collision_report(mesh_dir: str | os.PathLike, cache_dir: str | os.PathLike | None = None) -> dict:
+    """Per class: how its collision was made, its parts and its worst deviation (report.json)."""
+    prepared = prepare_model_set(mesh_dir, cache_dir)
+    return json.loads((prepared.models_dir / "report.json").read_text())
+
+
+def _run_vhacd(obj_in: Path, obj_out: Path, log: Path) -> None:
+    """PyBullet's VHACD of obj_in into obj_out (its progress kept off our stdout)."""
     import pybullet as pb
 
     client = pb.connect(pb.DIRECT)
@@ -233,12 +314,6 @@ def _vhacd(obj_in: Path, obj_out: Path, log: Path, bottom_z_m: float) -> None:
         os.dup2(saved_stdout, 1)
         os.close(saved_stdout)
         pb.disconnect(client)
-    parts = read_obj_parts(obj_out.read_text()) if obj_out.is_file() else []
-    if not parts:
-        raise MeshError(f"{obj_in}: PyBullet's VHACD made no convex decomposition (see {log})")
-    inside_m = min(float(p[:, 2].min()) for p in parts) - bottom_z_m
-    inset_m = min(COLLISION_MARGIN_M, max(0.0, COLLISION_MARGIN_M - inside_m))
-    obj_out.write_text(hulls_obj_text([inset_hull(p, inset_m) for p in parts], "vhacd"))
 
 
 def mesh_sizes_mm(mesh_dir: str | os.PathLike) -> dict[str, tuple[float, float, float]]:
@@ -251,23 +326,27 @@ def mesh_sizes_mm(mesh_dir: str | os.PathLike) -> dict[str, tuple[float, float, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """`python -m ur5_block_sorter.sim.block_meshes DIR`: check a mesh folder, print each class's
-    measured size beside the expected one; exit 1 with the reason if the folder is not usable."""
+    """`python -m ur5_block_sorter.sim.block_meshes DIR`: check a mesh folder and make its
+    collision; print per class the measured size, how the collision was made, its parts and its
+    worst deviation from the mesh; exit 1 with the reason if the folder is not usable."""
     import argparse
     import sys
 
-    ap = argparse.ArgumentParser(description="check a folder of block meshes (STL)")
+    ap = argparse.ArgumentParser(description="check a folder of block meshes (STL) and make their collision")
     ap.add_argument("mesh_dir")
+    ap.add_argument("--cache", default=None, help="cache folder (default: the runs folder's block_mesh_cache)")
     a = ap.parse_args(argv)
     try:
         sizes = mesh_sizes_mm(a.mesh_dir)
+        report = collision_report(a.mesh_dir, a.cache)
     except MeshError as exc:
         print(f"block_meshes: {exc}", file=sys.stderr)
         return 1
     for cls in BLOCK_CLASSES:
-        want = " x ".join(f"{1e3 * v:.1f}" for v in expected_size_m(cls))
         got = " x ".join(f"{v:.1f}" for v in sizes[cls.name])
-        print(f"{cls.name:22s} measured {got} mm, expected {want} mm (x, y, z)")
+        r = report[cls.name]
+        print(f"{cls.name:22s} {got} mm; collision {r['method']}, {r['parts']} parts, worst {r['worst_mm']:.2f} mm "
+              f"({r['worst_at']})")
     return 0
 
 

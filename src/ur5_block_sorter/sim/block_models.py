@@ -1,12 +1,12 @@
 """Generator of the 11 block models (OBJ meshes + URDF) into models/blocks/.
 
-The shapes are block_shapes' (the course's blocks: bodies with studs 26.6 mm across and
-19.5 mm tall, chamfered at the top). Every model is a union of convex pieces: the body (a
-convex polyhedron: four sides, the bottom, one plane per segment of the top profile, and the
-edge chamfers of the ShapeParams) and one chamfered cylinder per stud. Each piece is built as
-the convex hull of its corners, so the visual mesh, the collision shapes (the body's hull and
-one cylinder per stud: a block rests on its studs the way the mesh says) and the exported STL
-files all come from one description.
+The blocks are hollow, as the course's are (SPEC.md): outer walls, a cross wall between units,
+a top plate, stud tubes with their caps, open at the bottom; the four tops of block_shapes. The
+visual mesh is that shell, built with exact booleans (sim.shell_mesh); the collision is a small
+set of convex parts that follows the same structure (sim.block_structure: walls and plate as
+box primitives, the studs solid from outside), so a block collides where its mesh is and a
+block set on another takes the lower studs into its cells. The exported STL files are the
+shell too. Mass, centre of mass and inertia are the nominal ABS shell's (sim.shell_mesh).
 
 Block frame (block_classes): origin at the centre of the nominal body (SPEC's size of the class:
 a randomised model set keeps the bottom where the nominal one has it), x along the long side,
@@ -22,77 +22,34 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import ConvexHull, HalfspaceIntersection
 
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
-from ur5_block_sorter.block_shapes import (NOMINAL, ShapeParams, block_to_mesh_frame, body_halfspaces,
-                                           stud_centres_m)
+from ur5_block_sorter.block_shapes import (NOMINAL, ShapeParams, block_to_mesh_frame, stud_centres_m,
+                                           top_profile)
 from ur5_block_sorter import paths
-from ur5_block_sorter.sim.convex import hulls_obj_text, inset_hull, outward_triangles
+from ur5_block_sorter.sim import block_structure, shell_mesh
+from ur5_block_sorter.sim.shell_mesh import MassProperties
 
-DENSITY_KG_M3: float = 450.0     # hollow ABS brick: plausible masses of 15-80 g
-STUD_SEGMENTS: int = 32
-#: A stud starts this far inside the body, so that its hull and the body's overlap (no seam).
-STUD_SINK_M: float = 0.0005
-
-
-@dataclass
-class ConvexPiece:
-    """One convex piece of a block: vertices (k, 3), outward triangles (m, 3) and, per triangle
-    corner, a shading normal (m, 3, 3) (a stud's side is shaded round)."""
-
-    vertices: np.ndarray
-    triangles: np.ndarray
-    corner_normals: np.ndarray
-
-
-def _hull_piece(points: np.ndarray, round_axis_xy: tuple[float, float] | None = None) -> ConvexPiece:
-    """The convex hull of `points` with outward triangles. round_axis_xy: the (x, y) of a
-    vertical axis whose side faces are shaded as a cylinder's (normals radial from it)."""
-    hull = ConvexHull(points)
-    tris = outward_triangles(hull)
-    verts = hull.points
-    normals = np.repeat(hull.equations[:, None, :3], 3, axis=1).copy()
-    if round_axis_xy is not None:
-        side = np.abs(hull.equations[:, 2]) < 0.2
-        radial = verts[tris[side]][..., :2] - np.asarray(round_axis_xy)
-        radial /= np.linalg.norm(radial, axis=-1, keepdims=True)
-        normals[side] = np.concatenate([radial, np.zeros(radial.shape[:-1] + (1,))], axis=-1)
-    return ConvexPiece(verts, tris, normals)
-
-
-def _body_piece(cls: BlockClass, params: ShapeParams, dz: float) -> ConvexPiece:
-    normals, offsets = body_halfspaces(cls, params)
-    hs = HalfspaceIntersection(np.column_stack([normals, -offsets]), np.zeros(3))
-    return _hull_piece(hs.intersections + np.array([0.0, 0.0, dz]))
-
-
-def _stud_piece(x: float, y: float, z_top_body: float, params: ShapeParams) -> ConvexPiece:
-    r, c = params.stud_radius_m, params.stud_chamfer_m
-    z0, z1 = z_top_body - STUD_SINK_M, z_top_body + params.stud_height_m
-    ang = np.linspace(0.0, 2 * math.pi, STUD_SEGMENTS, endpoint=False)
-    ring = np.column_stack([np.cos(ang), np.sin(ang)])
-    rings = [(r, z0), (r, z1 - c), (r - c, z1)] if c > 0 else [(r, z0), (r, z1)]
-    pts = np.vstack([np.column_stack([x + rad * ring[:, 0], y + rad * ring[:, 1], np.full(len(ring), z)])
-                     for rad, z in rings])
-    return _hull_piece(pts, round_axis_xy=(x, y))
+#: Segments of a stud's circle in the collision hull.
+STUD_HULL_SEGMENTS: int = 48
 
 
 @dataclass
 class BlockModel:
-    """One class's model: its convex pieces (body first, then the studs) in the block frame."""
+    """One class's model: the shell's triangles (m, 3, 3) and the collision structure, block frame."""
 
     cls: BlockClass
     params: ShapeParams
-    pieces: list[ConvexPiece]
-
-    @property
-    def body(self) -> ConvexPiece:
-        return self.pieces[0]
+    triangles: np.ndarray
+    structure: block_structure.StructureSpec
 
     @property
     def studs_xy(self) -> list[tuple[float, float]]:
         return stud_centres_m(self.cls, self.params)
+
+    @property
+    def parts(self) -> list:
+        return block_structure.collision_parts(self.structure)
 
 
 def body_top_z_m(cls: BlockClass, params: ShapeParams) -> float:
@@ -100,48 +57,94 @@ def body_top_z_m(cls: BlockClass, params: ShapeParams) -> float:
     return -cls.height_m / 2 + params.size_m(cls)[2]
 
 
+def structure_spec(cls: BlockClass, params: ShapeParams = NOMINAL) -> block_structure.StructureSpec:
+    """The collision structure of `cls` with the dimensions `params` (block frame)."""
+    length, width, _ = params.size_m(cls)
+    top_z = body_top_z_m(cls, params)
+    prof = top_profile(cls, params)
+    dz = shell_mesh.body_bottom_shift_m(cls, params)
+    profile = np.column_stack([prof[:, 0], prof[:, 1] + dz])
+    ux, uy = shell_mesh.unit_centres_m(cls, params)
+    studs = [block_structure.StudSpec(x, y, params.stud_radius_m, _stud_points(x, y, top_z, params),
+                                      params.stud_radius_m - params.stud_wall_m)
+             for x, y in stud_centres_m(cls, params)]
+    return block_structure.StructureSpec(length, width, -cls.height_m / 2, profile, ux, uy, studs,
+                                         params.stud_height_m, params.hollow, params.wall_m, params.plate_m)
+
+
+def _stud_points(x: float, y: float, top_z: float, params: ShapeParams) -> np.ndarray:
+    """Points of a stud's outer surface, a chamfered cylinder standing on the body's top at
+    top_z (from a little inside the plate, so that it overlaps it)."""
+    r, c = params.stud_radius_m, params.stud_chamfer_m
+    z0, z1 = top_z - shell_mesh.STUD_SINK_M, top_z + params.stud_height_m
+    ang = np.linspace(0.0, 2 * math.pi, STUD_HULL_SEGMENTS, endpoint=False)
+    rings = [(r, z0), (r, z1 - c), (r - c, z1)] if c > 0 else [(r, z0), (r, z1)]
+    return np.vstack([np.column_stack([x + rad * np.cos(ang), y + rad * np.sin(ang), np.full(len(ang), z)])
+                      for rad, z in rings])
+
+
 def build_model(cls: BlockClass, params: ShapeParams = NOMINAL) -> BlockModel:
     """The model of `cls` with the dimensions `params` (block frame: the bottom at -H_nominal/2)."""
-    _, _, height = params.size_m(cls)
-    dz = (height - cls.height_m) / 2          # keep the bottom where the nominal body has it
-    pieces = [_body_piece(cls, params, dz)]
-    pieces += [_stud_piece(x, y, body_top_z_m(cls, params), params) for x, y in stud_centres_m(cls, params)]
-    return BlockModel(cls, params, pieces)
+    return BlockModel(cls, params, shell_mesh.shell_triangles(cls, params), structure_spec(cls, params))
+
+
+def block_mass_properties(model: BlockModel) -> MassProperties:
+    """The ABS shell's mass properties: the nominal class's for the nominal set (every model
+    of a class weighs the same), the model's own shell for a randomised set."""
+    if model.params == NOMINAL:
+        return shell_mesh.class_mass_properties(model.cls)
+    return shell_mesh.mass_properties(model.triangles)
 
 
 def block_mass_kg(model: BlockModel) -> float:
-    """Mass from the body's volume and DENSITY_KG_M3 (the studs are hollow in real bricks)."""
-    return DENSITY_KG_M3 * float(ConvexHull(model.body.vertices).volume)
+    """Mass of the block (kg): ABS times the shell's volume."""
+    return block_mass_properties(model).mass_kg
 
 
-def _obj_text(name: str, pieces: list[ConvexPiece]) -> str:
-    lines = [f"# {name}: generated by ur5_block_sorter.sim.block_models (metres, block frame)", f"o {name}"]
-    faces, base_v, base_n = [], 1, 1
-    for piece in pieces:
-        lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in piece.vertices]
-        lines += [f"vn {x:.5f} {y:.5f} {z:.5f}" for x, y, z in piece.corner_normals.reshape(-1, 3)]
-        for k, tri in enumerate(piece.triangles):
-            faces.append("f " + " ".join(f"{base_v + v}//{base_n + 3 * k + j}" for j, v in enumerate(tri)))
-        base_v += len(piece.vertices)
-        base_n += 3 * len(piece.triangles)
-    return "\n".join(lines + faces) + "\n"
+def _corner_normals(tris: np.ndarray, studs_xy: list[tuple[float, float]], radius_m: float) -> np.ndarray:
+    """(m, 3, 3) shading normals: each face's own, but the studs' sides shaded round (radial
+    from the stud's axis)."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    n = np.cross(b - a, c - a)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-15)
+    normals = np.repeat(n[:, None, :], 3, axis=1)
+    side = np.abs(n[:, 2]) < 0.2
+    for x, y in studs_xy:
+        rad = tris[..., :2] - np.array([x, y])
+        dist = np.linalg.norm(rad, axis=-1)
+        on = side & (np.abs(dist - radius_m) < 2e-4).all(axis=1)
+        if not on.any():
+            continue
+        radial = rad[on] / dist[on][..., None]
+        normals[on] = np.concatenate([radial, np.zeros(radial.shape[:-1] + (1,))], axis=-1)
+    return normals
 
 
-def collision_xml(mesh_file: str | None = None, xyz=(0.0, 0.0, 0.0), cylinder: tuple[float, float] | None = None) -> str:
-    """One URDF <collision> element: a mesh file, or a cylinder (radius, length) at xyz."""
-    geometry = (f'<mesh filename="{mesh_file}"/>' if cylinder is None
-                else f'<cylinder radius="{cylinder[0]:.6f}" length="{cylinder[1]:.6f}"/>')
-    return (f'    <collision>\n      <origin xyz="{xyz[0]:.6f} {xyz[1]:.6f} {xyz[2]:.6f}" rpy="0 0 0"/>\n'
-            f'      <geometry>{geometry}</geometry>\n    </collision>')
+def obj_text(name: str, tris: np.ndarray, normals: np.ndarray | None = None) -> str:
+    """An OBJ file of triangles (m, 3, 3) with shared vertices and per-corner normals."""
+    verts, inverse = np.unique(np.round(tris.reshape(-1, 3), 7), axis=0, return_inverse=True)
+    faces = inverse.reshape(-1, 3) + 1
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    lines = [f"# {name}: generated by ur5_block_sorter (metres, block frame)", f"o {name}"]
+    lines += [f"v {x:.7f} {y:.7f} {z:.7f}" for x, y, z in verts]
+    if normals is None:
+        lines += [f"f {a} {b} {c}" for a, b, c in faces[keep]]
+        return "\n".join(lines) + "\n"
+    nrm = normals[keep].reshape(-1, 3)
+    lines += [f"vn {x:.5f} {y:.5f} {z:.5f}" for x, y, z in nrm]
+    lines += ["f " + " ".join(f"{v}//{3 * k + j + 1}" for j, v in enumerate(face))
+              for k, face in enumerate(faces[keep])]
+    return "\n".join(lines) + "\n"
 
 
-def block_urdf_text(name: str, comment: str, mass_kg: float, size_m: tuple[float, float, float],
-                    visual_file: str, collisions: list[str]) -> str:
-    """A block's URDF: one link, the blocks' contact friction, a box's inertia of size_m
-    (length, width, height) at the link origin, the visual mesh and the collision elements."""
-    length, width, height = size_m
-    ixx, iyy = mass_kg * (width ** 2 + height ** 2) / 12, mass_kg * (length ** 2 + height ** 2) / 12
-    izz = mass_kg * (length ** 2 + width ** 2) / 12
+def block_urdf_text(name: str, comment: str, mass: MassProperties, visual_file: str, collisions: list[str]) -> str:
+    """A block's URDF: one link, the blocks' contact friction, the shell's mass and inertia, the
+    visual mesh and the collision elements. The inertial frame stays at the link's origin (the
+    body centre), with the inertia moved there: PyBullet reports and sets a body's pose at its
+    inertial frame, and every pose of a block (ground truth, vision, the planner) is its body
+    centre's."""
+    c = mass.com_m
+    i = mass.inertia_kg_m2 + mass.mass_kg * (float(c @ c) * np.eye(3) - np.outer(c, c))
     collisions_xml = "\n".join(collisions)
     return f"""<?xml version="1.0"?>
 <!-- {comment} -->
@@ -154,8 +157,8 @@ def block_urdf_text(name: str, comment: str, mass_kg: float, size_m: tuple[float
     </contact>
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="{mass_kg:.6f}"/>
-      <inertia ixx="{ixx:.4e}" ixy="0" ixz="0" iyy="{iyy:.4e}" iyz="0" izz="{izz:.4e}"/>
+      <mass value="{mass.mass_kg:.6f}"/>
+      <inertia ixx="{i[0, 0]:.4e}" ixy="{i[0, 1]:.4e}" ixz="{i[0, 2]:.4e}" iyy="{i[1, 1]:.4e}" iyz="{i[1, 2]:.4e}" izz="{i[2, 2]:.4e}"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -168,27 +171,24 @@ def block_urdf_text(name: str, comment: str, mass_kg: float, size_m: tuple[float
 """
 
 
-def _urdf(model: BlockModel, visual_file: str, body_file: str) -> str:
-    cls, params = model.cls, model.params
-    length, width, height = params.size_m(cls)
-    stud_z = body_top_z_m(cls, params) + params.stud_height_m / 2
-    collisions = [collision_xml(body_file)] + [
-        collision_xml(xyz=(x, y, stud_z), cylinder=(params.stud_radius_m, params.stud_height_m))
-        for x, y in model.studs_xy]
-    comment = (f"{cls.name}: generated by ur5_block_sorter.sim.block_models. Frame: centre of the nominal\n"
-               f"     body, x = long side ({length:.4f} m), y = short side ({width:.4f} m), z up (body height\n"
-               f"     {height:.4f} m; studs {params.stud_height_m:.4f} m on top)")
-    return block_urdf_text(cls.name, comment, block_mass_kg(model), (length, width, height), visual_file,
-                           collisions)
-
-
 def write_model(model: BlockModel, out: Path) -> list[Path]:
-    """<class>.obj (visual), <class>_body.obj (the body's hull inset by Bullet's margin: the
-    collision) and <class>.urdf."""
-    name = model.cls.name
-    files = {f"{name}.obj": _obj_text(name, model.pieces),
-             f"{name}_body.obj": hulls_obj_text([inset_hull(model.body.vertices)], name + "_body"),
-             f"{name}.urdf": _urdf(model, f"{name}.obj", f"{name}_body.obj")}
+    """<class>.obj (the visual shell), <class>_studs.obj (the studs' collision hulls, inset by
+    Bullet's margin) and <class>.urdf (the boxes of the structure, the hulls' file)."""
+    cls, params = model.cls, model.params
+    name = cls.name
+    parts = model.parts
+    hulls = block_structure.hulls_text(parts, name + "_studs")
+    length, width, height = params.size_m(cls)
+    comment = (f"{name}: generated by ur5_block_sorter.sim.block_models: a hollow shell. Frame: centre of the\n"
+               f"     nominal body, x = long side ({length:.4f} m), y = short side ({width:.4f} m), z up (body\n"
+               f"     height {height:.4f} m; studs {params.stud_height_m:.4f} m on top). Collision: {len(parts)} convex parts")
+    files = {f"{name}.obj": obj_text(name, model.triangles,
+                                     _corner_normals(model.triangles, model.studs_xy, params.stud_radius_m))}
+    if hulls is not None:
+        files[f"{name}_studs.obj"] = hulls
+    files[f"{name}.urdf"] = block_urdf_text(
+        name, comment, block_mass_properties(model), f"{name}.obj",
+        block_structure.collision_xml(parts, f"{name}_studs.obj" if hulls is not None else None))
     written = []
     for fname, text in files.items():
         (out / fname).write_text(text)
@@ -220,9 +220,9 @@ def random_params(rng: np.random.Generator) -> ShapeParams:
 
 # --- STL export (the course's mesh frame) ---------------------------------------------------
 def mesh_frame_triangles(model: BlockModel) -> np.ndarray:
-    """(m, 3, 3) triangles of the whole model in the course's mesh frame: origin at the centre of
-    the bottom face, long side along y, z up (mesh x = -block y, mesh y = block x)."""
-    return block_to_mesh_frame(model.cls, np.concatenate([p.vertices[p.triangles] for p in model.pieces]))
+    """(m, 3, 3) triangles of the model's shell in the course's mesh frame: origin at the centre
+    of the bottom face, long side along y, z up (mesh x = -block y, mesh y = block x)."""
+    return block_to_mesh_frame(model.cls, model.triangles)
 
 
 def stl_bytes(triangles: np.ndarray, header: str) -> bytes:
