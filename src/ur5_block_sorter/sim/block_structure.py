@@ -167,6 +167,13 @@ def _long_wall(spec: StructureSpec, y_c: float, what: str) -> list[Box]:
             continue
         _, pitch, _ = _chord_frame(p1, p2)
         parts.append(_box_under_chord(p1, p2, y_c, w, (rise + OVERLAP_M) / math.cos(pitch), what + " under the top"))
+    # At an end of the block where a steep chord ends above the wall's box, the box under the
+    # chord is cut square to it and leaves a sliver of the wall by the end: a box fills it.
+    for p1, p2 in (spec.wall_chords[:2], spec.wall_chords[-2:]):
+        low = min(p1[1], p2[1])
+        if abs(p2[1] - p1[1]) > abs(p2[0] - p1[0]) and low > spec.low_z_m + 1e-5:
+            parts.append(_vertical_box(min(p1[0], p2[0]), max(p1[0], p2[0]), y_c - w / 2, y_c + w / 2,
+                                       spec.low_z_m - OVERLAP_M, low, what + " by the end"))
     return parts
 
 
