@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from ur5_block_sorter.block_classes import BLOCK_CLASSES, BlockClass
 from ur5_block_sorter.block_shapes import mesh_to_block_frame

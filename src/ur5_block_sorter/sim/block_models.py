@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -47,8 +48,9 @@ class BlockModel:
     def studs_xy(self) -> list[tuple[float, float]]:
         return stud_centres_m(self.cls, self.params)
 
-    @property
+    @cached_property
     def parts(self) -> list:
+        """The collision's convex parts (block_structure.collision_parts of the structure)."""
         return block_structure.collision_parts(self.structure)
 
 

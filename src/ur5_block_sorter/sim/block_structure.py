@@ -304,21 +304,23 @@ def hulls_text(parts: list[Box | Hull], name: str) -> str | None:
     return hulls_obj_text(hulls, name) if hulls else None
 
 
+def cell_spans(centres: list[float], half: float, wall: float) -> list[tuple[float, float]]:
+    """(lo, hi) of each cell's inside along one axis: the outer walls at +-half and a cross
+    wall centred between neighbouring unit centres, each `wall` thick."""
+    walls = [(a + b) / 2 for a, b in zip(centres, centres[1:])]
+    return list(zip([-half + wall] + [c + wall / 2 for c in walls], [c - wall / 2 for c in walls] + [half - wall]))
+
+
 def cell_bounds(spec: StructureSpec) -> list[tuple[float, float, float, float, float]]:
     """(x0, x1, y0, y1, ceiling z) of every cell's inside: between the walls, under the plate
     (the ceiling is the lowest over the cell)."""
     if not spec.hollow:
         return []
     w, hl, hw = spec.wall_m, spec.length_m / 2, spec.width_m / 2
-
-    def spans(centres: list[float], half: float) -> list[tuple[float, float]]:
-        walls = [(a + b) / 2 for a, b in zip(centres, centres[1:])]
-        return list(zip([-half + w] + [c + w / 2 for c in walls], [c - w / 2 for c in walls] + [half - w]))
-
     out = []
-    for x0, x1 in spans(spec.unit_x, hl):
+    for x0, x1 in cell_spans(spec.unit_x, hl, w):
         ceiling = float(spec.top_at(np.linspace(x0, x1, 33)).min()) - spec.plate_m
-        out += [(x0, x1, y0, y1, ceiling) for y0, y1 in spans(spec.unit_y, hw)]
+        out += [(x0, x1, y0, y1, ceiling) for y0, y1 in cell_spans(spec.unit_y, hw, w)]
     return out
 
 

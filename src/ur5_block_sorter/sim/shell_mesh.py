@@ -20,6 +20,7 @@ from scipy.spatial import HalfspaceIntersection
 
 from ur5_block_sorter.block_classes import BlockClass
 from ur5_block_sorter.block_shapes import NOMINAL, ShapeParams, body_halfspaces, stud_centres_m
+from ur5_block_sorter.sim.block_structure import cell_spans
 
 #: Segments of a stud's circle (Blender's default cylinder has 32; CAD exports 32-64).
 STUD_SEGMENTS: int = 48
@@ -56,16 +57,9 @@ def cell_bounds_m(cls: BlockClass, params: ShapeParams) -> list[tuple[float, flo
     """(x0, x1, y0, y1) of every cell's inside (metres, body-centred): the outer walls and the
     cross walls (centred between neighbouring units) cut the footprint into one cell per unit."""
     length, width, _ = params.size_m(cls)
-    w = params.wall_m
     xs, ys = unit_centres_m(cls, params)
-
-    def spans(centres: list[float], half: float) -> list[tuple[float, float]]:
-        walls = [(a + b) / 2 for a, b in zip(centres, centres[1:])]
-        lo = [-half + w] + [c + w / 2 for c in walls]
-        hi = [c - w / 2 for c in walls] + [half - w]
-        return list(zip(lo, hi))
-
-    return [(x0, x1, y0, y1) for x0, x1 in spans(xs, length / 2) for y0, y1 in spans(ys, width / 2)]
+    return [(x0, x1, y0, y1) for x0, x1 in cell_spans(xs, length / 2, params.wall_m)
+            for y0, y1 in cell_spans(ys, width / 2, params.wall_m)]
 
 
 def shell_manifold(cls: BlockClass, params: ShapeParams = NOMINAL, segments: int = STUD_SEGMENTS):
@@ -98,8 +92,7 @@ def shell_manifold(cls: BlockClass, params: ShapeParams = NOMINAL, segments: int
         cells.append(_halfspace_hull(n, d, inside))
     # Each stud's bore, from its cell up to under the cap; under the chamfer it narrows the
     # same way, one wall thickness (normal to the chamfer) inside it.
-    bores = [_bore(params, segments).translate((1e3 * x, 1e3 * y, 0)) for x, y in stud_centres_m(cls, params)]
-    bores = [b.translate((0, 0, top_z)) for b in bores]
+    bores = [_bore(params, segments).translate((1e3 * x, 1e3 * y, top_z)) for x, y in stud_centres_m(cls, params)]
     return solid - mf.Manifold.batch_boolean(cells + bores, mf.OpType.Add)
 
 
