@@ -36,12 +36,13 @@ def _free_port() -> int:
 
 
 def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: float,
-              block_meshes: Path | None = None) -> dict:
+              block_meshes: Path | None = None, record: bool = False) -> dict:
     run_dir = out_dir / f"seed_{seed}"
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{_free_port()}")
     argv = [sys.executable, str(ROOT / "scripts" / "start_system"), "--seed", str(seed),
             "--blocks", str(blocks), "--noise", str(noise), "--run-dir", str(run_dir),
-            "--timeout", str(timeout_s)] + (["--block-meshes", str(block_meshes)] if block_meshes else [])
+            "--timeout", str(timeout_s)] + (["--block-meshes", str(block_meshes)] if block_meshes else []) \
+        + (["--record", str(out_dir / f"seed_{seed}.bag")] if record else [])
     with open(out_dir / f"seed_{seed}.out", "w") as log:
         subprocess.run(argv, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s + 120)
     report_path = run_dir / "report.json"
@@ -76,6 +77,8 @@ def main() -> None:
     p.add_argument("--noise", type=float, default=0.002)
     p.add_argument("--timeout", type=float, default=900.0, help="wall seconds per episode")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "e2e")
+    p.add_argument("--record", action="store_true",
+                   help="keep a rosbag of each episode (OUT/seed_<S>.bag: joint states, commands, paths, /rosout)")
     p.add_argument("--block-meshes", type=Path, default=None, metavar="DIR",
                    help="the simulation's blocks from these STL files (locosim's layout or flat)")
     args = p.parse_args()
@@ -89,7 +92,7 @@ def main() -> None:
 
     reports = []
     for i in range(args.scenes):
-        report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes)
+        report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes, args.record)
         reports.append(report)
         ok = sum(b["success"] for b in report.get("blocks", []))
         print(f"seed {args.seed + i}: {ok}/{len(report.get('blocks', []))} blocks in their slots"
