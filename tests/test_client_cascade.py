@@ -7,8 +7,8 @@ import pytest
 from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, Execution, ExecutionFailed,
                                      PlanFailed, VisionAnswer, VisionFailed)
 from ur5_block_sorter.client.cascade import summary_lines
-from ur5_block_sorter.client.joint_moves import (arrived, holds_block, joint_move, lifts_after_close,
-                                                 opens_fingers, starts_finger_move)
+from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move,
+                                                 lifts_after_close, opens_fingers, starts_finger_move)
 
 
 class TableModel:
@@ -149,6 +149,18 @@ def test_the_grasp_is_checked_where_the_arm_lifts_after_the_close():
     path[:2, 0] = [0.5, 0.4]                      # down to the block, then the close at row 2
     path[4:, 0] = [0.1, 0.2, 0.3, 0.3]            # rows 2-3 hold (the settle), row 4 lifts
     assert [i for i in range(len(path)) if lifts_after_close(path, i)] == [4]
+
+
+def test_the_grasp_lift_is_the_last_lift_after_a_close_before_the_release():
+    # fingers: wide open, narrowed to the descent width (then the arm goes down), closed on the
+    # block (then the lift), opened at the slot (the release)
+    fingers = [0.06, 0.046, 0.046, 0.046, 0.0125, 0.0125, 0.0125, 0.0125, 0.046, 0.046]
+    arm = [0.0, 0.0, 0.1, 0.2, 0.2, 0.2, 0.3, 0.4, 0.4, 0.5]
+    path = np.zeros((len(fingers), 8))
+    path[:, 0], path[:, 6:] = arm, np.array(fingers)[:, None]
+    assert [i for i in range(len(path)) if lifts_after_close(path, i)] == [2, 6]
+    assert grasp_lift_row(path) == 6              # the narrowing's lift (row 2) is no grasp
+    assert grasp_lift_row(path[:8]) is None       # no release: the path carries nothing
 
 
 def test_no_check_where_the_arm_moves_after_an_opening_or_moved_since_the_close():

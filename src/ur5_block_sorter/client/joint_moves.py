@@ -80,6 +80,20 @@ def lifts_after_close(positions: np.ndarray, i: int, tol_m: float = 1e-4, tol_ra
     return j >= 1 and bool(np.mean(positions[j, 6:] - positions[j - 1, 6:]) < -tol_m)
 
 
+def grasp_lift_row(positions: np.ndarray) -> int | None:
+    """The row of a path (N x 8) that lifts from its grasp: of the lifts after a close
+    (lifts_after_close), the last one before the path's first release (an opening of the
+    fingers). Earlier closes only narrow open fingers to the width they descend with; after
+    the grasp's close the pads must stand on the block. None when the path releases nothing
+    (then it carries nothing either)."""
+    first_release = next((i for i in range(1, len(positions))
+                          if starts_finger_move(positions, i) and opens_fingers(positions, i)), None)
+    if first_release is None:
+        return None
+    lifts = [i for i in range(2, first_release) if lifts_after_close(positions, i)]
+    return lifts[-1] if lifts else None
+
+
 def opens_fingers(positions: np.ndarray, i: int, tol_m: float = 1e-3) -> bool:
     """True when row i (>= 1) of a path (N x 8) moves the fingers outwards from row i-1's (by
     more than tol_m on average): a release, when row i-1 holds them closed on a block."""

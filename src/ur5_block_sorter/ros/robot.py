@@ -14,7 +14,7 @@ from std_msgs.msg import Float64MultiArray
 
 from ur5_block_sorter import gripper
 from ur5_block_sorter.client import Execution, ExecutionFailed, camera_view
-from ur5_block_sorter.client.joint_moves import (arrived, holds_block, joint_move, lifts_after_close,
+from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move, lifts_after_close,
                                                  opens_fingers, starts_finger_move, view_clear_from)
 from ur5_block_sorter.client.rise import rise_path
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
@@ -168,13 +168,15 @@ class RosRobot:
         t0 = rospy.get_rostime()
         slide = rospy.Duration(0)
         held: bool | None = None
+        grasp_lift = grasp_lift_row(positions)
         for i, (row, t) in enumerate(zip(positions, times)):
             if lifts_after_close(positions, i):
                 # The fingers must have closed as the block's class says before the arm lifts:
                 # stopped wider, the block is another class (or held across a corner), and
-                # carried off it would be released in the wrong slot or knock others. Checked
-                # after the path's settle time, when the fingers have stopped: no wait added.
-                self._wait_grasp(positions[i - 1])
+                # carried off it would be released in the wrong slot or knock others; at the
+                # grasp, closed where they were sent, there is no block between the pads.
+                # Checked after the path's settle time, when the fingers have stopped: no wait added.
+                self._wait_grasp(positions[i - 1], must_hold=(i == grasp_lift))
             if i > 0 and starts_finger_move(positions, i):
                 # Open or close only where the path puts it: the arm must stand at the point
                 # before (a release while the arm is still coming down drops the block off
@@ -216,11 +218,21 @@ class RosRobot:
                       "asking vision ahead", row, i)
         callback()
 
-    def _wait_grasp(self, closed: np.ndarray) -> None:
+    def _wait_grasp(self, closed: np.ndarray, must_hold: bool) -> None:
         """Wait until the fingers stand closed at `closed` (8,: the path's row of the close),
         within the arrival test's tolerance; ExecutionFailed, naming where they stopped, after
-        ~arrival_timeout_s."""
+        ~arrival_timeout_s, or (must_hold: the grasp's close) when they reached `closed`
+        itself: nothing stopped them."""
         if self._arrives(closed, self._arrival_timeout_s):
+            fingers = self.current_q()[6:]
+            if must_hold and not holds_block(fingers, closed[6:]):
+                # Closed to where they were sent: nothing stopped the pads (the block slipped out
+                # between them, or a pad went through a hollow block's wall). Lifted so, the block
+                # would be dragged along and dropped on the way, beside other blocks.
+                raise ExecutionFailed(
+                    f"the fingers closed to {1e3 * fingers[0]:.1f} / {1e3 * fingers[1]:.1f} mm, where they were "
+                    f"sent ({1e3 * closed[6]:.1f} / {1e3 * closed[7]:.1f} mm): no block between the pads; "
+                    "left where it stands")
             return
         fingers = self.current_q()[6:]
         raise ExecutionFailed(

@@ -25,7 +25,12 @@ from ur5_block_sorter import frames, gripper, paths, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 
 ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits (stiff tracking)
-FINGER_FORCE_N = 25.0
+#: Each finger's force limit. A hollow block's wall is 1.2 mm thick: 25 N drove a pad 2-5 mm into
+#: an X1-Y1-Z2 now and then before the grasp formed, through the wall into the cell (the block
+#: then carried off by one pad, dropped or set in another's slot); 5 N squeezes every grasp
+#: alike (measured: the fingers' deepest squeeze before the grasp forms the same in 36 grasps)
+#: and still pushes a 30 g block across the table 20 times over.
+FINGER_FORCE_N = 5.0
 GRASP_MAX_FORCE_N = 300.0
 SQUEEZE_STEPS = 24             # physics steps (0.1 s) of two-pad contact before the constraint forms
 GRASP_ERP = 0.8                # error reduction of the grasp constraint (stiff hold)
