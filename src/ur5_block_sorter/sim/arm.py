@@ -32,7 +32,7 @@ ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits
 #: and still pushes a 30 g block across the table 20 times over.
 FINGER_FORCE_N = 5.0
 GRASP_MAX_FORCE_N = 300.0
-SQUEEZE_STEPS = 24             # physics steps (0.1 s) of two-pad contact before the constraint forms
+SQUEEZE_STEPS = 24             # physics steps (0.1 s) of two-pad contact, while closing, before the constraint forms
 GRASP_ERP = 0.8                # error reduction of the grasp constraint (stiff hold)
 RECOLLIDE_GAP_M = 0.003        # pads this far open past their grasp position collide again
 OPEN_RELEASE_M = 0.001          # a finger target this much beyond its grasp position releases
@@ -178,14 +178,14 @@ class SimArm:
             touching.append({p[2] for p in pts if p[2] in block_bodies})
         both = touching[0] & touching[1]
         # Attach once both pads have touched the block for a moment, so that the squeeze has
-        # turned it square to the pads first.
+        # turned it square to the pads first. The steps count while the fingers close: a light
+        # squeeze's contact comes and goes from step to step, and counting only unbroken runs
+        # let the arm lift (and drop) a block held by friction alone.
         if both:
             self._squeeze_steps += 1
             if self._squeeze_steps >= SQUEEZE_STEPS:
                 self._attach(min(both), block_bodies[min(both)])
                 self._squeeze_steps = 0
-        else:
-            self._squeeze_steps = 0
 
     def _attach(self, body: int, width_m: float) -> None:
         c = self.client
