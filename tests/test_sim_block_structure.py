@@ -48,8 +48,53 @@ def test_the_models_are_hollow_and_weigh_what_abs_shells_do():
 
 
 def test_small_parts_sets():
+    """At most 32 convex parts a class; a plate holed under its studs (Z1) takes four corner
+    boxes per hole beyond that (an octagon is the fewest sides that both clear a lower stud and
+    stay under the stud above it): X1-Y4-Z1 has 34."""
     for cls in block_classes.BLOCK_CLASSES:
-        parts = block_models.build_model(cls).parts
-        assert len(parts) <= 45, (cls.name, len(parts))
-        boxes = sum(isinstance(p, block_structure.Box) for p in parts)
-        assert boxes >= len(parts) - len(block_models.build_model(cls).studs_xy)
+        model = block_models.build_model(cls)
+        parts = model.parts
+        assert len(parts) <= (34 if model.structure.shallow_cells else 32), (cls.name, len(parts))
+        hulls = sum(isinstance(p, block_structure.Hull) for p in parts)
+        assert hulls == len(model.studs_xy)                 # the rest are primitives, margin inside
+
+
+def test_a_fillet_is_an_arc_a_chamfer_is_not():
+    for name in ("X1-Y2-Z2-TWINFILLET", "X2-Y2-Z2-FILLET"):
+        spec = block_models.build_model(block_classes.block_class(name)).structure
+        assert len(spec.arcs) == (2 if "TWIN" in name else 1)
+        walls_along_x = 2 + len(spec.unit_y) - 1          # the sides and the cross walls between rows
+        assert (sum(isinstance(p, block_structure.Cylinder) for p in collision_parts_of(name))
+                == walls_along_x * len(spec.arcs))
+    chamfer = block_models.build_model(block_classes.block_class("X1-Y2-Z2-CHAMFER")).structure
+    assert chamfer.arcs == []
+    # A slope a circle fits only 0.5 mm off: chords, not a cylinder.
+    x = np.linspace(0.0, 0.02, 40)
+    bumpy = np.column_stack([x, 0.02 - 0.02 * (x / 0.02) ** 2 + 0.0005 * np.sin(x / 0.02 * 3 * np.pi)])
+    profile = np.vstack([[[-0.02, 0.02]], bumpy])
+    assert block_structure.profile_arcs(profile, 0.02, -0.02) == []
+
+
+def collision_parts_of(name):
+    return block_models.build_model(block_classes.block_class(name)).parts
+
+
+def test_the_cylinders_load_as_primitives():
+    """PyBullet makes a URDF cylinder a 32-sided hull with its margin outside unless told."""
+    import pybullet as pb
+
+    from ur5_block_sorter import paths
+
+    client = pb.connect(pb.DIRECT)
+    try:
+        urdf = str(paths.block_urdf_path("X2-Y2-Z2-FILLET"))
+        for flags, cylinders in ((0, 0), (block_structure.CYLINDER_URDF_FLAGS, 3)):
+            body = pb.loadURDF(urdf, flags=flags, physicsClientId=client)
+            kinds = [shape[2] for shape in pb.getCollisionShapeData(body, -1, physicsClientId=client)]
+            assert kinds.count(pb.GEOM_CYLINDER) == cylinders     # the side walls and the cross wall
+            # The side wall under the fillet, from +y: the primitive's face is the wall's (31.5 mm).
+            hit = pb.rayTest([-0.025, 0.1, 0.012], [-0.025, -0.1, 0.012], physicsClientId=client)[0][3]
+            assert abs(hit[1] - 0.0315) < (2e-4 if cylinders else 2e-3)
+            pb.removeBody(body, physicsClientId=client)
+    finally:
+        pb.disconnect(client)

@@ -50,7 +50,7 @@ MAX_FILE_BYTES: int = 200 * 1024 * 1024
 #: A collision that cannot be made this close to the mesh (every ray, metres) is refused.
 REFUSE_M: float = 0.0005
 #: Bumped whenever the way a collision is made changes: the cache key holds it.
-METHOD_VERSION: str = "structure-2"
+METHOD_VERSION: str = "structure-3"
 
 
 class MeshError(ValueError):

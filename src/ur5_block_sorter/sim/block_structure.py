@@ -2,9 +2,11 @@
 
 A hollow block (SPEC: the course's are) collides as its shell does: the outer walls, the cross
 walls between units and the top plate are boxes, a sloped top is a few boxes along chords of
-its profile (the plate and the side walls' upper part under it), and each stud is solid from
-outside (a convex hull of its outer surface). Boxes are Bullet box primitives, whose collision
-margin lies inside their size, so a 1.2 mm wall collides 1.2 mm thick (a convex hull's margin
+its profile (the plate), the walls' part under a rounded top (a fillet: an arc of a circle) is
+one cylinder per wall and arc, under a top of any other slope boxes along chords, and each
+stud is solid from outside (a convex hull of its outer surface). Boxes and cylinders are
+Bullet primitives, whose collision margin lies inside their size, so a 1.2 mm wall collides
+1.2 mm thick (a convex hull's margin
 stands about 1 mm outside it: a hull thinner than two margins cannot be inset, sim.convex). The
 stud hulls are thick enough to be inset by the margin.
 
@@ -38,6 +40,16 @@ OVERLAP_M: float = 0.0005
 CORNER_OUT_M: float = 0.00015
 #: A cell shallower than the studs are tall plus this gets holes under its studs (metres).
 NEST_CLEARANCE_M: float = 0.0003
+#: PyBullet loads a URDF's cylinders as cylinder primitives (exact, their margin inside) only
+#: with this flag; without it, as 32-sided hulls with a margin outside.
+CYLINDER_URDF_FLAGS: int = 128          # pybullet.URDF_USE_IMPLICIT_CYLINDER
+#: Sides of the prism that stands for a cylinder in collision_check's rays.
+CYLINDER_SIDES: int = 128
+#: A sloped run of the top is an arc when a circle fits its points within this (metres).
+ARC_FIT_M: float = 0.0001
+#: A wall's cylinder under an arc has the arc's radius less this, so that it stays under the
+#: top where the measured arc is a little off a circle (metres).
+ARC_INSET_M: float = 0.00005
 
 
 @dataclass(frozen=True)
@@ -56,6 +68,31 @@ class Hull:
 
     points: np.ndarray
     what: str = ""
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A cylinder primitive: centre (3,), radius and full length along its own z axis, rpy
+    turning that axis into place. (PyBullet makes a URDF cylinder a hull unless the URDF is
+    loaded with URDF_USE_IMPLICIT_CYLINDER: CYLINDER_URDF_FLAGS.)"""
+
+    centre: tuple[float, float, float]
+    radius_m: float
+    length_m: float
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    what: str = ""
+
+
+@dataclass(frozen=True)
+class Arc:
+    """A sloped run of the top profile that is an arc of a circle: centre (x, z), radius, and the
+    x range of the run (metres, block frame)."""
+
+    x_c: float
+    z_c: float
+    radius_m: float
+    x0: float
+    x1: float
 
 
 @dataclass
@@ -91,11 +128,13 @@ class StructureSpec:
     plate_m: float = 0.0012
     chords: np.ndarray = field(init=False)
     wall_chords: np.ndarray = field(init=False)
+    arcs: list[Arc] = field(init=False)
 
     def __post_init__(self) -> None:
         self.chords = simplify_profile(np.asarray(self.profile, float), CHORD_TOLERANCE_M)
         self.wall_chords = simplify_profile(np.asarray(self.profile, float),
                                             min(WALL_CHORD_TOLERANCE_M, 0.6 * self.plate_m))
+        self.arcs = profile_arcs(np.asarray(self.profile, float), self.length_m / 2, self.bottom_z_m)
 
     @property
     def top_z_m(self) -> float:
@@ -138,6 +177,57 @@ def simplify_profile(profile: np.ndarray, tol_m: float) -> np.ndarray:
     return profile[keep]
 
 
+def fit_circle(points: np.ndarray) -> tuple[float, float, float]:
+    """(x_c, z_c, radius) of the least-squares circle through points (k, 2) (Kasa's fit)."""
+    x, z = points[:, 0], points[:, 1]
+    a = np.column_stack([x, z, np.ones(len(x))])
+    (d, e, f), *_ = np.linalg.lstsq(a, -(x ** 2 + z ** 2), rcond=None)
+    x_c, z_c = -d / 2, -e / 2
+    return float(x_c), float(z_c), float(math.sqrt(max(x_c ** 2 + z_c ** 2 - f, 0.0)))
+
+
+def _sloped_runs(profile: np.ndarray) -> list[np.ndarray]:
+    """The runs of profile points below its flat top, each with the flat point beside it."""
+    low = profile[:, 1] < profile[:, 1].max() - 1e-4
+    runs, i = [], 0
+    while i < len(profile):
+        if not low[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < len(profile) and low[j + 1]:
+            j += 1
+        runs.append(profile[max(i - 1, 0):min(j + 2, len(profile))])
+        i = j + 1
+    return runs
+
+
+def profile_arcs(profile: np.ndarray, half_length_m: float, bottom_z_m: float) -> list[Arc]:
+    """The sloped runs of a profile (k, 2) that are arcs, each fitted within ARC_FIT_M and its
+    whole disc (radius less ARC_INSET_M) inside the side of the block: within its ends, over its
+    bottom and under the profile's points; each run reaches an end of the block. Every run must be
+    one, else [] (the walls then follow chords)."""
+    arcs = []
+    for run in _sloped_runs(profile):
+        if len(run) < 4:
+            return []
+        x_c, z_c, r = fit_circle(run)
+        if np.max(np.abs(np.hypot(run[:, 0] - x_c, run[:, 1] - z_c) - r)) > ARC_FIT_M:
+            return []
+        r_in = r - ARC_INSET_M
+        # Over the disc every measured point of the profile lies outside it (radially: near a
+        # steep end a small error along the arc is a large one in z), none under its centre.
+        dx, dz = profile[:, 0] - x_c, profile[:, 1] - z_c
+        over = np.abs(dx) < r_in
+        outside = (np.hypot(dx, dz) >= r_in - ARC_FIT_M) & (dz >= -ARC_FIT_M)
+        at_end = run[:, 0].min() <= -half_length_m + 1e-3 or run[:, 0].max() >= half_length_m - 1e-3
+        if (not outside[over].all() or abs(x_c) + r_in > half_length_m + ARC_FIT_M
+                or z_c - r_in < bottom_z_m or not at_end):
+            return []
+        arcs.append(Arc(x_c, z_c, r, float(run[:, 0].min()), float(run[:, 0].max())))
+    return arcs
+
+
 def _chord_frame(p1: np.ndarray, p2: np.ndarray) -> tuple[float, float, np.ndarray]:
     """(length, angle about -y as URDF pitch, downward unit normal (x, z)) of a chord."""
     d = p2 - p1
@@ -156,11 +246,26 @@ def _vertical_box(x0: float, x1: float, y0: float, y1: float, z0: float, z1: flo
     return Box(((x0 + x1) / 2, (y0 + y1) / 2, (z0 + z1) / 2), (x1 - x0, y1 - y0, z1 - z0), (0.0, 0.0, 0.0), what)
 
 
-def _long_wall(spec: StructureSpec, y_c: float, what: str) -> list[Box]:
-    """A wall along x at y_c: a box up to the top's low point, and under each chord that
-    rises above it a box from the chord down into that box."""
+def _long_wall(spec: StructureSpec, y_c: float, what: str) -> list[Box | Cylinder]:
+    """A wall along x at y_c: a box up to the top's low point, and above it under a rounded
+    top a cylinder per arc, under any other a box from each chord down into that box."""
     hl, w = spec.length_m / 2, spec.wall_m
-    parts = [_vertical_box(-hl, hl, y_c - w / 2, y_c + w / 2, spec.bottom_z_m, spec.low_z_m, what)]
+    parts: list[Box | Cylinder] = [_vertical_box(-hl, hl, y_c - w / 2, y_c + w / 2, spec.bottom_z_m, spec.low_z_m, what)]
+    if spec.arcs:
+        # Between the arcs the top is flat: a box from the low point up to it, reaching each
+        # arc's centre, where the disc is as high as the top.
+        x0, x1 = -hl, hl
+        for arc in spec.arcs:
+            parts.append(Cylinder((arc.x_c, y_c, arc.z_c), arc.radius_m - ARC_INSET_M, w, (math.pi / 2, 0.0, 0.0),
+                                  what + " under the top"))
+            if arc.x0 + arc.x1 < 0:
+                x0 = max(x0, min(arc.x_c, arc.x1))
+            else:
+                x1 = min(x1, max(arc.x_c, arc.x0))
+        if x1 > x0:
+            parts.append(_vertical_box(x0, x1, y_c - w / 2, y_c + w / 2, spec.low_z_m - OVERLAP_M, spec.top_z_m,
+                                       what + " under the top"))
+        return parts
     for p1, p2 in zip(spec.wall_chords[:-1], spec.wall_chords[1:]):
         rise = max(p1[1], p2[1]) - spec.low_z_m
         if rise < 1e-4:
@@ -260,7 +365,7 @@ def _stud_hull(spec: StructureSpec, stud: StudSpec) -> Hull:
     return Hull(pts, "stud")
 
 
-def collision_parts(spec: StructureSpec) -> list[Box | Hull]:
+def collision_parts(spec: StructureSpec) -> list[Box | Cylinder | Hull]:
     """The convex parts of the block's collision (see the module's docstring)."""
     if not spec.hollow:
         hl, hw = spec.length_m / 2, spec.width_m / 2
@@ -268,7 +373,7 @@ def collision_parts(spec: StructureSpec) -> list[Box | Hull]:
         body = np.vstack([np.column_stack([outline[:, 0], np.full(len(outline), y), outline[:, 1]]) for y in (-hw, hw)])
         return [Hull(body, "body")] + [_stud_hull(spec, st) for st in spec.studs]
     hl, hw, w = spec.length_m / 2, spec.width_m / 2, spec.wall_m
-    parts: list[Box | Hull] = []
+    parts: list[Box | Cylinder | Hull] = []
     parts += _long_wall(spec, -hw + w / 2, "side wall") + _long_wall(spec, hw - w / 2, "side wall")
     parts += [_cross_wall(spec, -hl + w / 2, "end wall"), _cross_wall(spec, hl - w / 2, "end wall")]
     for a, b in zip(spec.unit_x, spec.unit_x[1:]):
@@ -280,16 +385,21 @@ def collision_parts(spec: StructureSpec) -> list[Box | Hull]:
     return parts
 
 
-def collision_xml(parts: list[Box | Hull], hull_file: str | None) -> list[str]:
-    """URDF <collision> elements: one per box, and one mesh element for all the hulls (written
-    with write_hulls into hull_file)."""
+def _primitive_xml(centre, rpy, geometry: str) -> str:
+    return (f'    <collision>\n      <origin xyz="{centre[0]:.6f} {centre[1]:.6f} {centre[2]:.6f}" '
+            f'rpy="{rpy[0]:.6f} {rpy[1]:.6f} {rpy[2]:.6f}"/>\n'
+            f'      <geometry>{geometry}</geometry>\n    </collision>')
+
+
+def collision_xml(parts: list[Box | Cylinder | Hull], hull_file: str | None) -> list[str]:
+    """URDF <collision> elements: one per box or cylinder, and one mesh element for all the hulls
+    (written with hulls_text into hull_file)."""
     out = []
     for p in parts:
         if isinstance(p, Box):
-            out.append(f'    <collision>\n      <origin xyz="{p.centre[0]:.6f} {p.centre[1]:.6f} {p.centre[2]:.6f}" '
-                       f'rpy="{p.rpy[0]:.6f} {p.rpy[1]:.6f} {p.rpy[2]:.6f}"/>\n'
-                       f'      <geometry><box size="{p.size[0]:.6f} {p.size[1]:.6f} {p.size[2]:.6f}"/></geometry>\n'
-                       f'    </collision>')
+            out.append(_primitive_xml(p.centre, p.rpy, f'<box size="{p.size[0]:.6f} {p.size[1]:.6f} {p.size[2]:.6f}"/>'))
+        elif isinstance(p, Cylinder):
+            out.append(_primitive_xml(p.centre, p.rpy, f'<cylinder radius="{p.radius_m:.6f}" length="{p.length_m:.6f}"/>'))
     if any(isinstance(p, Hull) for p in parts):
         if hull_file is None:
             raise ValueError("the parts hold hulls: name the OBJ file that carries them")
@@ -298,7 +408,7 @@ def collision_xml(parts: list[Box | Hull], hull_file: str | None) -> list[str]:
     return out
 
 
-def hulls_text(parts: list[Box | Hull], name: str) -> str | None:
+def hulls_text(parts: list[Box | Cylinder | Hull], name: str) -> str | None:
     """The OBJ text of the parts' hulls, each inset by Bullet's margin; None when there is none."""
     hulls = [inset_hull(p.points) for p in parts if isinstance(p, Hull)]
     return hulls_obj_text(hulls, name) if hulls else None
@@ -335,9 +445,10 @@ def ray_box(spec: StructureSpec):
                     [(st.x, st.y, st.radius_m) for st in spec.studs], bands)
 
 
-def polytopes(parts: list[Box | Hull]):
-    """The parts as Bullet collides with them, for collision_check: a box as it is, a hull as
-    written (inset by the margin) grown by the margin again."""
+def polytopes(parts: list[Box | Cylinder | Hull]):
+    """The parts as Bullet collides with them, for collision_check: a box as it is, a cylinder
+    as a prism of CYLINDER_SIDES sides around it (under 0.01 mm off it at 20 mm radius), a hull
+    as written (inset by the margin) grown by the margin again."""
     from scipy.spatial.transform import Rotation
 
     from ur5_block_sorter.sim.collision_check import box_polytope, hull_polytope
@@ -347,6 +458,12 @@ def polytopes(parts: list[Box | Hull]):
     for p in parts:
         if isinstance(p, Box):
             out.append(box_polytope(p.centre, p.size, Rotation.from_euler("xyz", p.rpy).as_matrix()))
+        elif isinstance(p, Cylinder):
+            a = np.linspace(0.0, 2 * math.pi, CYLINDER_SIDES, endpoint=False)
+            ring = np.column_stack([p.radius_m * np.cos(a), p.radius_m * np.sin(a)])
+            local = np.vstack([np.column_stack([ring, np.full(len(a), h)]) for h in (-p.length_m / 2, p.length_m / 2)])
+            pts = local @ Rotation.from_euler("xyz", p.rpy).as_matrix().T + np.asarray(p.centre)
+            out.append(hull_polytope(pts))
         else:
             out.append(hull_polytope(inset_hull(p.points), COLLISION_MARGIN_M))
     return out

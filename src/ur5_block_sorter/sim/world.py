@@ -28,7 +28,7 @@ from ur5_block_sorter import block_classes, frames, gripper, world
 from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.sim import camera as cam
 from ur5_block_sorter import paths
-from ur5_block_sorter.sim import block_meshes, spawner
+from ur5_block_sorter.sim import block_meshes, block_structure, spawner
 from ur5_block_sorter.sim.arm import CommandError, SimArm
 from ur5_block_sorter.sim.config import (IN_PLAY, LOST, OFF_TABLE, BlockNews, BlockState, CameraFrame,
                                          SimConfig)
@@ -189,7 +189,8 @@ class SimWorld:
             cls = block_classes.block_class(p.class_name)
             body = pb.loadURDF(str(paths.block_urdf_path(cls.name, self.block_models_dir)),
                                basePosition=[p.x_m, p.y_m, cls.rest_centre_z_m + 1e-4],
-                               baseOrientation=frames.yaw_to_quaternion(p.yaw_rad), physicsClientId=c)
+                               baseOrientation=frames.yaw_to_quaternion(p.yaw_rad),
+                               flags=block_structure.CYLINDER_URDF_FLAGS, physicsClientId=c)
             pb.changeVisualShape(body, -1, rgbaColor=list(p.colour_rgba), physicsClientId=c)
             # Resting blocks sleep: Bullet's contact jitter would let long boxes creep by
             # millimetres a minute. A touch (finger, arm, another block) wakes them.
