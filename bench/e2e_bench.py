@@ -11,7 +11,12 @@ vision_rounds_per_block, wrong_slot (blocks resting in another class's slot), un
 resting in the reject tray: vision could not tell their class), looks_again_per_block (the
 client's moves of a block to a look-again spot, per block), sim_s_per_block_no_look (the same
 figure over the scenes that needed no look again), peak_rss_mb (all nodes together), plus
-scenes and failures. Times are
+scenes and failures; knocks_per_block (ground truth: placed blocks that left their slot unheld,
+set again or not) with the first knocks' descriptions (what touched the block then),
+set_again_per_block (the client's own settings again after it looked at the strip) and
+camera_agrees (the share of blocks whose camera confirmation, in the client's summary, says what
+the ground truth says: in the slot or not). --load N runs N busy processes (one core each)
+beside the episodes, to see whether the outcome depends on the machine's load. Times are
 those of the episodes: the client's cascade from its first move to its end; the client
 process's own start-up (imports, before its first move) is given apart, per episode, as
 client_startup_sim_s_mean.
@@ -19,6 +24,7 @@ client_startup_sim_s_mean.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import socket
@@ -51,6 +57,18 @@ def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: fl
     return json.loads(report_path.read_text())
 
 
+@contextlib.contextmanager
+def busy_processes(n: int):
+    """n processes that each keep one core busy, for the duration of the block."""
+    procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
+    try:
+        yield procs
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.wait()
+
+
 def scene_outcomes(report: dict) -> dict:
     """Counts of one scene's report: wrong_slot (blocks resting in another class's slot, by the
     ground truth of their final poses) and unreachable (blocks left off their slot whose class
@@ -65,8 +83,13 @@ def scene_outcomes(report: dict) -> dict:
             wrong += in_wrong_slot(TruePose(b["class"], tuple(final["position_m"]), final["yaw_rad"]))
             rejected += in_reject_tray(final["position_m"][:2])
         unreachable += (not b["success"]) and b["class"] in refused
+    checked = [b for b in report.get("blocks", []) if b.get("camera_confirmed") is not None]
     return {"wrong_slot": wrong, "unreachable": unreachable, "rejected": rejected,
-            "looks_again": len(report.get("looks_again", []))}
+            "looks_again": len(report.get("looks_again", [])),
+            "knocks": list(report.get("knocks", [])),
+            "set_again": sum(b.get("set_again", 0) for b in report.get("blocks", [])),
+            "camera_checked": len(checked),
+            "camera_agrees": sum(b["camera_confirmed"] == b["success"] for b in checked)}
 
 
 def main() -> None:
@@ -81,7 +104,11 @@ def main() -> None:
                    help="keep a rosbag of each episode (OUT/seed_<S>.bag: joint states, commands, paths, /rosout)")
     p.add_argument("--block-meshes", type=Path, default=None, metavar="DIR",
                    help="the simulation's blocks from these STL files (locosim's layout or flat)")
+    p.add_argument("--load", type=int, default=0, metavar="N",
+                   help="N busy processes (one core each) beside the episodes")
     args = p.parse_args()
+    if not 0 <= args.load <= 64:
+        sys.exit(f"e2e_bench: --load {args.load} is out of range: allowed 0 .. 64")
     args.out.mkdir(parents=True, exist_ok=True)
     if args.block_meshes:      # checked once, before any episode (each start_system checks again, cached)
         from ur5_block_sorter.sim.block_meshes import MeshError, prepare_model_set
@@ -91,12 +118,19 @@ def main() -> None:
             sys.exit(f"e2e_bench: --block-meshes: {exc}")
 
     reports = []
-    for i in range(args.scenes):
-        report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes, args.record)
-        reports.append(report)
-        ok = sum(b["success"] for b in report.get("blocks", []))
-        print(f"seed {args.seed + i}: {ok}/{len(report.get('blocks', []))} blocks in their slots"
-              f"{'  ERROR ' + report['error'] if 'error' in report else ''}", flush=True)
+    with busy_processes(args.load):
+        for i in range(args.scenes):
+            report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes,
+                               args.record)
+            reports.append(report)
+            ok = sum(b["success"] for b in report.get("blocks", []))
+            o = scene_outcomes(report)
+            extra = "".join([f"; {len(o['knocks'])} knocked" if o["knocks"] else "",
+                             f"; {o['set_again']} set again" if o["set_again"] else "",
+                             f"; camera {o['camera_agrees']}/{o['camera_checked']} as the ground truth"
+                             if o["camera_checked"] and o["camera_agrees"] < o["camera_checked"] else ""])
+            print(f"seed {args.seed + i}: {ok}/{len(report.get('blocks', []))} blocks in their slots{extra}"
+                  f"{'  ERROR ' + report['error'] if 'error' in report else ''}", flush=True)
 
     n_blocks = args.scenes * args.blocks
     n_ok = sum(b["success"] for r in reports for b in r.get("blocks", []))
@@ -123,6 +157,12 @@ def main() -> None:
         "peak_rss_mb": max((r.get("peak_rss_mb", 0.0) for r in reports), default=0.0),
         "client_startup_sim_s_mean": (sum(r.get("client_startup_sim_s", 0.0) for r in reports) / len(reports)
                                       if reports else None),
+        "knocks_per_block": sum(len(o["knocks"]) for o in outcomes) / n_blocks if n_blocks else None,
+        "knocks_first": [f"seed {args.seed + i}: {k}" for i, o in enumerate(outcomes) for k in o["knocks"]][:10],
+        "set_again_per_block": sum(o["set_again"] for o in outcomes) / n_blocks if n_blocks else None,
+        "camera_agrees": (sum(o["camera_agrees"] for o in outcomes) / sum(o["camera_checked"] for o in outcomes)
+                          if sum(o["camera_checked"] for o in outcomes) else None),
+        "load": args.load,
         "scenes": args.scenes,
         "block_meshes": str(args.block_meshes) if args.block_meshes else None,
         "failures": sum("error" in r for r in reports),

@@ -8,7 +8,8 @@ from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, Exec
                                      PlanFailed, VisionAnswer, VisionFailed)
 from ur5_block_sorter.client.cascade import summary_lines
 from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move,
-                                                 lifts_after_close, opens_fingers, starts_finger_move)
+                                                 lifts_after_close, lifts_after_open, opens_fingers,
+                                                 starts_finger_move)
 
 
 class TableModel:
@@ -234,6 +235,31 @@ def test_camera_view_home_and_a_path_end_above_the_strip_are_clear_a_grasp_is_no
     assert not camera_view.arm_clear_of_view(positions[lowest, :6])  # at the block
     with pytest.raises(ValueError):
         camera_view.arm_clear_of_view([0.0, float("nan"), 0, 0, 0, 0])
+
+
+def test_the_rise_after_a_release_is_the_first_arm_move_after_the_fingers_open():
+    rows = np.zeros((7, 8))
+    rows[:, 6:] = 0.012                      # closed on a block
+    rows[3:, 6:] = 0.03                      # row 3 opens (the release)
+    rows[5:, 2] = 0.1                        # row 5: the arm rises
+    assert [i for i in range(len(rows)) if lifts_after_open(rows, i)] == [5]
+    closing = rows.copy()
+    closing[3:, 6:] = 0.005                  # a close instead: not a release's rise
+    assert not any(lifts_after_open(closing, i) for i in range(len(rows)))
+
+
+def test_camera_view_hidden_slots_home_hides_none_a_path_end_above_the_first_slot_hides_far_ones():
+    from ur5_block_sorter import world
+    from ur5_block_sorter.client import camera_view
+    from ur5_block_sorter.motion import planning
+    assert camera_view.hidden_slots(world.HOME_Q_RAD) == set()
+    assert camera_view.arm_clear_of_strip(world.HOME_Q_RAD)
+    path = planning.plan_for_world_pose(np.array(world.HOME_Q_RAD), np.array([0.03, 0.03]),
+                                        (0.3, 0.5, 0.889), (0, 0, 0, 1), "X1-Y1-Z2")
+    end = np.asarray(path.positions)[-1, :6]                        # above slot 0, travel height
+    hidden = camera_view.hidden_slots(end)
+    assert hidden and 0 not in hidden and max(hidden) == 10          # the arm hides the far end
+    assert not camera_view.arm_clear_of_strip(end)
 
 
 def test_a_finger_move_starts_where_the_fingers_first_change():

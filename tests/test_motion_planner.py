@@ -547,3 +547,17 @@ def test_a_plan_over_its_wall_time_budget_is_refused():
     with pytest.raises(m.PlanningError, match=r"planning budget exceeded: .* \(at most 0 s\)"):
         planning.plan_for_world_pose(HOME, [0, 0], [0.3, 0.6, 0.889], [0, 0, 0, 1], "X1-Y2-Z2", params=params)
     assert m.PlannerParams().max_planning_s == pytest.approx(1.0)
+
+
+def test_a_block_on_the_strip_is_picked_there_and_set_in_its_slot():
+    """A client sets again a block knocked off its slot: picked on the strip (at the height of a
+    block resting on the strip's top), the pads kept clear of the strip's top."""
+    for name in ("X1-Y2-Z1", "X1-Y4-Z2", "X2-Y2-Z2"):
+        cls = block_classes.block_class(name)
+        x, y, z = cls.slot_position_m()
+        path = planning.plan_for_world_pose(HOME, [0, 0], [x + 0.02, y + 0.01, z],
+                                            frames.yaw_to_quaternion(math.pi / 2 + 0.1), name)
+        assert path.times[-1] > 1.0
+    # at the strip's height but over the table in front of it: not a resting block
+    with pytest.raises(ValueError, match=r"pose\.position\.z = .* \(the centre of a X1-Y2-Z2 resting on the table\)$"):
+        planning.plan_for_world_pose(HOME, [0, 0], [0.3, 0.5, 1.044], [0, 0, 0, 1], "X1-Y2-Z2")

@@ -109,3 +109,17 @@ def test_an_absurd_position_is_a_broken_world():
         assert "beyond 100 m of the origin" in reason
     finally:
         w.close()
+
+
+def test_a_block_pushed_off_its_slot_is_a_knock_saying_what_touched_it(sim):
+    """Ground truth of the episode's knocks: a block that rested in its slot and left it unheld."""
+    _scene_with_two_blocks_on_the_strip(sim)
+    assert sim.knocks == []                                    # both rest in their slots: no knock
+    sim.push_block(2, [-0.5, 0.0, 0.0])                        # NEIGHBOUR towards END
+    sim.step(240)
+    knocks = sim.knocks
+    assert [k.class_name for k in knocks][:1] == [NEIGHBOUR]
+    assert knocks[0].moved_m > 0.0099 and knocks[0].time_s > 0
+    assert "left its slot at t = " in knocks[0].describe()
+    sim.reset(seed=0, n_blocks=2)
+    assert sim.knocks == []                                    # a reset starts afresh

@@ -26,7 +26,8 @@ def _answer(states, broken=""):
 def test_blocks_off_the_table_are_listed_by_class_and_are_no_error():
     verdict = _start_system().sim_verdict(_answer(["in_play", "off_table", "lost"]))
     assert verdict == {"blocks_off_table": [{"index": 1, "class": "X2-Y2-Z2-FILLET", "state": "off_table"},
-                                            {"index": 2, "class": "X1-Y4-Z1", "state": "lost"}]}
+                                            {"index": 2, "class": "X1-Y4-Z1", "state": "lost"}],
+                       "knocks": []}
 
 
 def test_a_broken_simulation_is_the_episodes_error():

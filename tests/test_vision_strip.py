@@ -114,3 +114,19 @@ def test_a_cloud_without_the_strip_fails_saying_so(scene):
             strip.read_strip(pipe, frame.rgb[:, :640], frame.points_cam, frame.intrinsics)
         finally:
             pipe.close()
+
+
+def test_a_box_of_a_longer_class_on_a_slot_is_read_as_the_slot_class_that_explains_the_points(scene):
+    """The network may box a block as a longer class whose rectangle holds its points (the far
+    end hidden): on a slot whose own class fits the points in full, the slot's class is read."""
+    import dataclasses
+
+    frame, truth, (tol_m, tol_deg) = scene
+    oracle = SegmentationOracle(frame.segmentation, [t[0] for t in truth])
+    oracle.detections = [dataclasses.replace(d, class_name="X1-Y3-Z2") if d.class_name == "X1-Y2-Z2" else d
+                         for d in oracle.detections]
+    block = _read(frame, oracle).slots[block_classes.block_class("X1-Y2-Z2").index]
+    assert block is not None and block.class_name == "X1-Y2-Z2" and block.rule == "slot_class"
+    assert len(block.possible_classes) == 2         # the class the box led to is kept second
+    c, y = _errors(block, truth)
+    assert c <= tol_m and y <= tol_deg

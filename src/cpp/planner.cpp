@@ -204,9 +204,7 @@ class Planner {
     }
     const Pose start = toolPose(model_, q(), params_.clik.tool_length_m);
 
-    const Eigen::Vector3d table_top_base = worldToBase(Eigen::Vector3d(0.5, 0.35, kTableTopZM));
-    const double grasp_z = std::min(req_.block_position.z(),
-                                    table_top_base.z() - params_.grasp_min_above_table_m);
+    const double grasp_z = std::min(req_.block_position.z(), surfaceBaseZ() - graspMinAboveSurfaceM());
     const Eigen::Vector3d grasp(req_.block_position.x(), req_.block_position.y(), grasp_z);
     // Where the block is set down (its centre resting there, world frame): the class's slot, or
     // the request's place. The release holds it release_above_slot_m higher (world +z; base z
@@ -665,16 +663,37 @@ class Planner {
     return msg.str();
   }
 
+  // True when the block stands on the strip (its centre over the strip's footprint and above
+  // its top): a client picks a block knocked off its slot there to set it again.
+  bool blockOnStrip() const {
+    const Eigen::Vector3d b = baseToWorld(req_.block_position);
+    return b.x() >= kStripXMinM && b.x() <= kStripXMaxM && b.y() >= kStripYMinM && b.y() <= kStripYMaxM &&
+           b.z() > kStripTopZM;
+  }
+
+  // Base z of the top the block stands on: the table's, or the strip's.
+  double surfaceBaseZ() const {
+    return worldToBase(Eigen::Vector3d(0.5, 0.35, blockOnStrip() ? kStripTopZM : kTableTopZM)).z();
+  }
+
+  // The TCP's least height over that top at the grasp: grasp_min_above_table_m, and on the strip
+  // as much as keeps the pads' lower ends gripper_clearance_m (and 0.5 mm) above it, as the
+  // gripper check asks of every sample.
+  double graspMinAboveSurfaceM() const {
+    if (!blockOnStrip()) return params_.grasp_min_above_table_m;
+    return std::max(params_.grasp_min_above_table_m,
+                    kPadHeightM / 2 + std::max(params_.gripper_clearance_m, 0.0) + 0.0005);
+  }
+
   // Lowest TCP (largest base z) at the grasp that keeps the lower finger pad, open to
-  // `finger_open`, 2 mm above the table top, for the grasp orientation o.
+  // `finger_open`, 2 mm above the top the block stands on, for the grasp orientation o.
   double graspZLimit(const Orient& o, double finger_open) const {
     const Eigen::Matrix3d r = o.quat().toRotationMatrix();
     const Eigen::Vector3d down = Eigen::Vector3d::UnitZ();  // world -z in the base frame
     const double drop = (finger_open + kPadThicknessM) * std::abs(r.col(1).dot(down)) +
                         kPadWidthM / 2 * std::abs(r.col(0).dot(down)) +
                         kPadHeightM / 2 * std::abs(r.col(2).dot(down));
-    const double table_z = worldToBase(Eigen::Vector3d(0.5, 0.35, kTableTopZM)).z();
-    return table_z - std::max(params_.grasp_min_above_table_m, drop + 0.002);
+    return surfaceBaseZ() - std::max(graspMinAboveSurfaceM(), drop + 0.002);
   }
 
   // Tracks desired[0..] (desired[0] = where the path stands now) and checks it; returns false

@@ -20,6 +20,12 @@ STRIP_CENTRE_M: tuple[float, float, float] = ((_STRIP_X_M[0] + _STRIP_X_M[1]) / 
 STRIP_SIZE_M: tuple[float, float, float] = (_STRIP_X_M[1] - _STRIP_X_M[0], _STRIP_Y_M[1] - _STRIP_Y_M[0],
                                             _STRIP_HEIGHT_M)
 
+
+
+def over_strip(x_m: float, y_m: float) -> bool:
+    """True when the world point (x, y) lies over the strip's top."""
+    return _STRIP_X_M[0] <= x_m <= _STRIP_X_M[1] and _STRIP_Y_M[0] <= y_m <= _STRIP_Y_M[1]
+
 # The reject tray (the project's own, not the course's): a slab beside the table's front edge,
 # its top at the table's height, outside the area vision looks at (y <= 0.82), where the client
 # sets down a block whose class vision still cannot tell after looking again. Four spots.

@@ -82,15 +82,14 @@ def body_samples(q_arm, model=None) -> tuple[np.ndarray, np.ndarray]:
     return np.vstack(pts), np.concatenate(radii)
 
 
-def hides_table(points_world: np.ndarray) -> np.ndarray:
-    """For each point (N x 3, world): True when it lies in, or hides from the camera, the
-    slab above the table where blocks stand (the table in front of the strip, grown by
-    TABLE_MARGIN_M)."""
+def hides_slab(points_world: np.ndarray, x_range: tuple[float, float], y_range: tuple[float, float],
+               z_range: tuple[float, float], floor_z: float | None = None) -> np.ndarray:
+    """For each point (N x 3, world): True when it lies in, or hides from the camera, the slab
+    x_range x y_range x z_range (world, m); a point under the slab down to floor_z (default:
+    the slab's bottom) counts as in it."""
     p = np.asarray(points_world, dtype=float).reshape(-1, 3)
     cam = frames.WORLD_P_CAMERA
-    x0, x1 = world.TABLE_X_RANGE_M[0] - TABLE_MARGIN_M, world.TABLE_X_RANGE_M[1] + TABLE_MARGIN_M
-    y0, y1 = _STRIP_FRONT_Y_M - TABLE_MARGIN_M, world.TABLE_Y_RANGE_M[1] + TABLE_MARGIN_M
-    z_low, z_high = world.TABLE_TOP_Z_M, world.TABLE_TOP_Z_M + SLAB_HEIGHT_M
+    (x0, x1), (y0, y1), (z_low, z_high) = x_range, y_range, z_range
     hidden = np.zeros(len(p), dtype=bool)
     # where the ray camera -> p (continued beyond p) crosses the slab's bottom and top planes,
     # and p itself when it is inside the slab
@@ -103,14 +102,64 @@ def hides_table(points_world: np.ndarray) -> np.ndarray:
         hit = cam + (p - cam) * s[:, None]
         inside = (hit[:, 0] >= x0) & (hit[:, 0] <= x1) & (hit[:, 1] >= y0) & (hit[:, 1] <= y1)
         hidden |= ok & inside
-    in_slab = (p[:, 2] <= z_high) & (p[:, 0] >= x0) & (p[:, 0] <= x1) & \
+    in_slab = (p[:, 2] <= z_high) & (p[:, 2] >= (z_low if floor_z is None else floor_z)) & (p[:, 0] >= x0) & (p[:, 0] <= x1) & \
         (p[:, 1] >= y0) & (p[:, 1] <= y1)
     return hidden | in_slab
+
+
+def hides_table(points_world: np.ndarray) -> np.ndarray:
+    """For each point (N x 3, world): True when it lies in, or hides from the camera, the
+    slab above the table where blocks stand (the table in front of the strip, grown by
+    TABLE_MARGIN_M)."""
+    p = np.asarray(points_world, dtype=float).reshape(-1, 3)
+    x = (world.TABLE_X_RANGE_M[0] - TABLE_MARGIN_M, world.TABLE_X_RANGE_M[1] + TABLE_MARGIN_M)
+    y = (_STRIP_FRONT_Y_M - TABLE_MARGIN_M, world.TABLE_Y_RANGE_M[1] + TABLE_MARGIN_M)
+    return hides_slab(p, x, y, (world.TABLE_TOP_Z_M, world.TABLE_TOP_Z_M + SLAB_HEIGHT_M), floor_z=-np.inf)
+
+
+def hides_strip(points_world: np.ndarray) -> np.ndarray:
+    """For each point (N x 3, world): True when it lies in, or hides from the camera, the slab
+    above the strip's top where placed blocks stand (grown by TABLE_MARGIN_M)."""
+    cx, cy, _ = world.STRIP_CENTRE_M
+    hx, hy = world.STRIP_SIZE_M[0] / 2 + TABLE_MARGIN_M, world.STRIP_SIZE_M[1] / 2 + TABLE_MARGIN_M
+    return hides_slab(points_world, (cx - hx, cx + hx), (cy - hy, cy + hy),
+                      (world.STRIP_TOP_Z_M, world.STRIP_TOP_Z_M + SLAB_HEIGHT_M))
 
 
 def arm_clear_of_view(q_arm, model=None) -> bool:
     """True when no part of the arm, gripper or a held block hides the table from the camera
     (conservative: a False may be a near miss, a True is clear by the margins above)."""
+    return not bool(np.any(hides_table(_test_points(q_arm, model))))
+
+
+def arm_clear_of_strip(q_arm, model=None) -> bool:
+    """True when no part of the arm, gripper or a held block hides the strip's slots from the
+    camera (as arm_clear_of_view for the table)."""
+    return not bool(np.any(hides_strip(_test_points(q_arm, model))))
+
+
+def _test_points(q_arm, model=None) -> np.ndarray:
     centres, radii = body_samples(q_arm, model)
     corners = (centres[:, None, :] + radii[:, None, None] * _SPHERE[None, :, :]).reshape(-1, 3)
-    return not bool(np.any(hides_table(np.vstack([centres, corners]))))
+    return np.vstack([centres, corners])
+
+
+#: A slot's region on the strip, for hidden_slots: its centre +- this along the strip (world x,
+#: half the widest block and a margin) and the strip's depth (m).
+SLOT_HALF_X_M: float = 0.04
+
+
+def hidden_slots(q_arm, model=None) -> set[int]:
+    """The strip's slots (class indices) that the arm, gripper or a held block hides from the
+    camera in this pose: a strip read then says nothing of them."""
+    from ur5_block_sorter import block_classes
+
+    pts = _test_points(q_arm, model)
+    cy, hy = world.STRIP_CENTRE_M[1], world.STRIP_SIZE_M[1] / 2
+    z = (world.STRIP_TOP_Z_M, world.STRIP_TOP_Z_M + SLAB_HEIGHT_M)
+    out = set()
+    for k in range(len(block_classes.CLASS_NAMES)):
+        x = (k + 0.5) / len(block_classes.CLASS_NAMES)
+        if np.any(hides_slab(pts, (x - SLOT_HALF_X_M, x + SLOT_HALF_X_M), (cy - hy, cy + hy), z)):
+            out.add(k)
+    return out

@@ -30,6 +30,17 @@ reject tray and is reported by name. Without plan_place it is left on the table 
 Look-again spots keep clear of everything vision saw (VisionAnswer.objects) and of each other;
 a reject spot takes one block.
 
+Checking its own work (given `strip()`, vision of the strip: client.strip_check): after a
+placement beside an occupied slot the client looks at the strip from where the arm stands
+(slots the arm hides are not judged) and, before the episode ends, at every slot it filled (out
+of the way of the camera first where the arm hides one). A block off its slot (over 1 cm or
+5 deg) is picked from the strip and set again, at most `max_sets_again` times a class; a filled
+class missing from the strip leaves its slot free, so that the block is placed again when a
+round finds it on the table, and is reported lost when the table is empty too. A block that
+vision returns of a filled class is checked on the strip the same way before it is left on the
+table as a second one. The episode ends when the table is empty and every filled slot is
+confirmed by the camera (or cannot be, which the result says per class).
+
 Looking ahead (CascadeConfig.vision_ahead, with a robot whose execute takes `on_view_clear`):
 the last block of a round calls vision as soon as its path has released the block and the arm
 stays clear of the camera's view for the rest of the path; the next round then uses that answer
@@ -47,8 +58,9 @@ from typing import Any, Callable, Protocol, Sequence
 
 from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.block_classes import block_class
-from ur5_block_sorter.client import places
+from ur5_block_sorter.client import places, strip_check
 from ur5_block_sorter.client.places import Obstacle, Place
+from ur5_block_sorter.client.strip_check import StripVerdict, StripView
 
 
 class VisionFailed(Exception):
@@ -122,6 +134,9 @@ class BlockRecord:
     motion_s: float = 0.0         # time the robot took (the robot's clock: simulation time)
     held_at_release: bool | None = None
     destination: str = "slot"     # "slot", "look_again" (a spot near the camera) or "reject"
+    set_again: bool = False       # a block picked from the strip, off its slot, to be set again
+    confirmed: bool | None = None  # the camera saw the block right in its slot at the end (the
+                                   # class's last placement only; None: not checked)
 
 
 @dataclass
@@ -131,6 +146,10 @@ class EpisodeResult:
     records: list[BlockRecord] = field(default_factory=list)
     blocks_left: list[str] = field(default_factory=list)
     reason: str = ""
+    confirmed: list[str] = field(default_factory=list)    # classes the camera saw right in their slot
+    unconfirmed: dict[str, str] = field(default_factory=dict)   # filled classes it could not confirm: why
+    lost: list[str] = field(default_factory=list)         # placed, then on neither the strip nor the table
+    strip_looks: int = 0                                  # strip reads made
 
     @property
     def placed(self) -> list[BlockRecord]:
@@ -165,6 +184,8 @@ class CascadeConfig:
     vision_retry_wait_s: float = 1.0  # wall seconds between vision attempts
     vision_ahead: bool = False        # ask vision while the round's last path leaves the view
     max_looks: int = 2                # looks again at a block before it goes to the reject tray
+    max_sets_again: int = 2           # a class's block picked off the strip and set again at most
+    max_final_checks: int = 4         # end-of-episode strip checks (each after some setting again)
     look_spots: tuple[tuple[float, float], ...] = places.LOOK_SPOTS_XY_M
     reject_spots: tuple[tuple[float, float], ...] = world.REJECT_SPOTS_XY_M
 
@@ -178,8 +199,10 @@ class Cascade:
                  log: Callable[[str], None] = print,
                  sleep: Callable[[float], None] = time.sleep,
                  plan_after: Callable[[DetectedBlock, Any], Any] | None = None,
-                 plan_place: Callable[[DetectedBlock, Place], Any] | None = None) -> None:
+                 plan_place: Callable[[DetectedBlock, Place], Any] | None = None,
+                 strip: Callable[[], StripView] | None = None) -> None:
         self._vision = vision
+        self._strip = strip
         self._plan = plan
         self._plan_after = plan_after
         self._plan_place = plan_place
@@ -192,6 +215,10 @@ class Cascade:
         self._at_look: dict[tuple[float, float], tuple[int, float]] = {}
         self._rejects_used: list[tuple[float, float]] = []
         self._moved_this_round: list[DetectedBlock] = []   # blocks moved since the last vision answer
+        self._confirmed: set[str] = set()       # filled classes the camera saw right since their last disturbance
+        self._sets_again: dict[str, int] = {}   # class -> times its block was set again
+        self._gone: set[str] = set()            # placed classes the strip no longer shows
+        self._unconfirmed: dict[str, str] = {}  # class -> why the last look could not confirm it
 
     def run(self) -> EpisodeResult:
         self._ahead = ThreadPoolExecutor(max_workers=1) if self._plan_after else None
@@ -206,7 +233,9 @@ class Cascade:
 
     def _run(self) -> EpisodeResult:
         result = EpisodeResult(finished=False, rounds=0)
+        self._result = result
         idle_rounds = 0
+        final_checks = 0
         last_seen: list[str] = []
         while result.rounds < self._config.max_rounds:
             result.rounds += 1
@@ -218,9 +247,12 @@ class Cascade:
                     self._log(f"[round {result.rounds}] could not clear the camera's view: {err}")
                 answer = self._ask_vision(result.rounds)
             if answer is not None and answer.finished:
-                result.finished = True
-                result.reason = "the table is empty"
                 self._log(f"[round {result.rounds}] vision: the table is empty")
+                if self._strip is not None and self._filled and final_checks < self._config.max_final_checks:
+                    final_checks += 1
+                    if self._final_check(result.rounds):
+                        continue      # blocks were set again (or left the strip): look again
+                self._finish(result)
                 return result
             placed_now = 0
             self._moved_this_round: list[DetectedBlock] = []
@@ -228,6 +260,7 @@ class Cascade:
                 last_seen = [b.class_name for b in answer.blocks]
                 self._log(f"[round {result.rounds}] vision: {len(answer.blocks)} block(s) "
                           f"well detected: {', '.join(last_seen) or 'none (held back)'}")
+                self._check_filled_seen_on_table(result.rounds, answer)
                 ahead: Future | None = None
                 for k, block in enumerate(answer.blocks):
                     following = answer.blocks[k + 1] if k + 1 < len(answer.blocks) else None
@@ -235,16 +268,167 @@ class Cascade:
                                                    last=following is None, answer=answer)
                     result.records.append(record)
                     placed_now += record.placed
+                    if record.placed and record.destination == "slot" and self._verify_after(result.rounds, record):
+                        ahead = None    # the arm set blocks again: the next is planned from where it stands
             idle_rounds = 0 if placed_now else idle_rounds + 1
             if idle_rounds >= self._config.max_rounds_without_progress:
                 result.blocks_left = last_seen or ["blocks on the table that vision did not return"]
                 result.reason = (f"{idle_rounds} rounds in a row without progress; blocks left: "
                                  f"{', '.join(result.blocks_left)}")
                 self._log(f"[round {result.rounds}] giving up: {result.reason}")
+                self._finish(result, finished=False)
                 return result
         result.blocks_left = last_seen
         result.reason = f"stopped after {result.rounds} rounds (max_rounds)"
+        self._finish(result, finished=False)
         return result
+
+    # ---- checking the strip (client.strip_check) ----------------------------------------
+
+    def _finish(self, result: EpisodeResult, finished: bool = True) -> None:
+        """Close the episode: what the camera confirmed, per class and on each class's last
+        placement record; what is lost."""
+        if finished:
+            result.finished = True
+            result.reason = result.reason or "the table is empty"
+        if self._strip is None:
+            return
+        result.confirmed = [n for n in block_classes.CLASS_NAMES if n in self._confirmed and n in self._filled]
+        result.lost = sorted(self._gone - set(self._filled), key=block_classes.CLASS_NAMES.index)
+        result.unconfirmed = {n: self._unconfirmed.get(n, "not looked at since it was placed")
+                              for n in self._filled if n not in self._confirmed}
+        for name in result.lost:
+            result.unconfirmed[name] = "placed, then on neither the strip nor the table: lost"
+        last: dict[str, BlockRecord] = {}
+        for r in result.records:
+            if r.placed and r.destination == "slot":
+                last[r.block.class_name] = r
+        for name, r in last.items():
+            r.confirmed = name in result.confirmed
+        if result.lost and finished:
+            result.reason += "; lost: " + ", ".join(result.lost)
+
+    def _look_at_strip(self, round_index: int, judged: set[str], clear_first: bool = False) -> StripVerdict | None:
+        """One strip read from where the arm stands (out of the camera's way first, with
+        clear_first, where it hides a judged slot) and its verdict on `judged`; None when vision
+        could not answer. Applies it: confirmed classes, classes gone from the strip."""
+        hidden = self._hidden_slots()
+        index = block_classes.CLASS_NAMES.index
+        if not clear_first and judged and all(index(n) in hidden for n in judged):
+            # The arm hides every slot to judge: a read would say nothing of them.
+            for name in judged:
+                self._unconfirmed[name] = "its slot was hidden by the arm at the last look"
+            return StripVerdict(not_seen=sorted(judged, key=index))
+        if clear_first and any(index(n) in hidden for n in judged):
+            clear = getattr(self._robot, "clear_strip_view", None)
+            if clear is not None:
+                try:
+                    clear()
+                except ExecutionFailed as err:
+                    self._log(f"[round {round_index}] could not clear the camera's view of the strip: {err}")
+                hidden = self._hidden_slots()
+        try:
+            view = self._strip()
+        except VisionFailed as err:
+            self._log(f"[round {round_index}] strip: vision failed: {err}")
+            return None
+        self._result.strip_looks += 1
+        verdict = strip_check.judge(view, set(self._filled), hidden, judged)
+        self._log(f"[round {round_index}] strip: {verdict.describe()}")
+        for name in verdict.confirmed:
+            self._confirmed.add(name)
+            self._unconfirmed.pop(name, None)
+        for name in verdict.not_seen:
+            self._unconfirmed[name] = "its slot was hidden by the arm at the last look"
+        for name in verdict.gone:
+            # Fell to the table (the next round finds it there) or off it: the slot is free.
+            self._filled.pop(name, None)
+            self._confirmed.discard(name)
+            self._gone.add(name)
+        for b in verdict.to_set_again:
+            self._confirmed.discard(b.class_name)
+        return verdict
+
+    def _hidden_slots(self) -> set[int]:
+        hidden = getattr(self._robot, "hidden_slots", None)
+        try:
+            return set(hidden()) if hidden is not None else set()
+        except ExecutionFailed:
+            return set(range(len(block_classes.CLASS_NAMES)))
+
+    def _verify_after(self, round_index: int, record: BlockRecord) -> bool:
+        """After a placement in a slot beside an occupied one: look at the strip and set again
+        what stands off its slot. True when the arm moved blocks (the next plan starts anew)."""
+        name = record.block.class_name
+        if self._strip is None or name not in self._filled:
+            return False
+        self._confirmed.discard(name)
+        neighbours = [n for n in strip_check.neighbour_slots(name) if n in self._filled]
+        if not neighbours:
+            return False
+        for n in neighbours:
+            self._confirmed.discard(n)
+        return self._check_and_set_again(round_index, {name, *neighbours}, clear_first=False)
+
+    def _check_and_set_again(self, round_index: int, judged: set[str], clear_first: bool) -> bool:
+        """Look, set again what stands off its slot, look at what was set again; True when the
+        arm moved blocks."""
+        moved = False
+        for _ in range(self._config.max_sets_again + 1):
+            verdict = self._look_at_strip(round_index, judged, clear_first=clear_first)
+            if verdict is None:
+                return moved
+            todo = []
+            for b in verdict.to_set_again:
+                if self._sets_again.get(b.class_name, 0) < self._config.max_sets_again:
+                    todo.append(b)
+                else:
+                    self._unconfirmed[b.class_name] = (f"still off its slot after being set again "
+                                                       f"{self._config.max_sets_again} times")
+            if not todo:
+                return moved
+            judged = set()
+            for b in todo:
+                moved = True
+                self._sets_again[b.class_name] = self._sets_again.get(b.class_name, 0) + 1
+                if self._set_again(round_index, b):
+                    judged |= {b.class_name, *(n for n in strip_check.neighbour_slots(b.class_name) if n in self._filled)}
+            judged &= set(self._filled)
+            if not judged:
+                return moved
+        return moved
+
+    def _set_again(self, round_index: int, block: DetectedBlock) -> bool:
+        """Pick a block off its slot from the strip and set it in its class's slot; True when it
+        was set (held at the release)."""
+        self._filled.pop(block.class_name, None)
+        record, _ = self._move_one(round_index, block, None, None)
+        record.set_again = True
+        record.message = (record.message + "; " if record.message else "") + "set again: it stood off its slot"
+        self._result.records.append(record)
+        if not record.placed:
+            self._drop_answer_asked_ahead()
+        return record.placed and record.held_at_release is not False
+
+    def _final_check(self, round_index: int) -> bool:
+        """Before the episode ends (the table is empty): look at every filled slot; set again
+        what stands off its slot. True when blocks were set again or left the strip (another
+        round looks at the table and the strip again)."""
+        gone_before = set(self._gone)
+        unconfirmed = set(self._filled) - self._confirmed
+        if not unconfirmed:
+            return False
+        moved = self._check_and_set_again(round_index, set(self._filled), clear_first=True)
+        return moved or bool(self._gone - gone_before)
+
+    def _check_filled_seen_on_table(self, round_index: int, answer: VisionAnswer) -> None:
+        """Vision returns, on the table, a block of a class whose slot the client filled: it may
+        have fallen off the strip. The strip tells (an empty slot frees it for this block)."""
+        if self._strip is None:
+            return
+        seen = {b.class_name for b in answer.blocks if b.sure and b.class_name in self._filled}
+        if seen:
+            self._look_at_strip(round_index, seen, clear_first=True)
 
     def _drop_answer_asked_ahead(self) -> None:
         """After a failed execution the arm may stand in the view: a frame asked for during it
@@ -427,6 +611,13 @@ def summary_lines(result: EpisodeResult) -> list[str]:
              f"  looked again:  {len(result.looks_again)}",
              f"  rejected:      {len(result.rejected)}"
              + (f"  ({', '.join(r.block.class_name for r in result.rejected)})" if result.rejected else "")]
+    if result.strip_looks:
+        filled = len(result.confirmed) + len(result.unconfirmed)
+        again = sum(r.set_again and r.placed for r in result.records)
+        lines.append(f"  confirmed:     {len(result.confirmed)} of {filled} placed blocks seen right in their slot "
+                     f"by the camera ({result.strip_looks} looks at the strip, {again} set again)")
+        for name, why in result.unconfirmed.items():
+            lines.append(f"  not confirmed: {name}: {why}")
     failed = [r for r in result.records if not r.placed]
     for r in failed:
         lines.append(f"  skipped in round {r.round_index}: {r.block.class_name}: {r.message}")

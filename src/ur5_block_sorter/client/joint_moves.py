@@ -80,6 +80,24 @@ def lifts_after_close(positions: np.ndarray, i: int, tol_m: float = 1e-4, tol_ra
     return j >= 1 and bool(np.mean(positions[j, 6:] - positions[j - 1, 6:]) < -tol_m)
 
 
+def lifts_after_open(positions: np.ndarray, i: int, tol_m: float = 1e-4, tol_rad: float = 1e-6) -> bool:
+    """True when row i of a path (N x 8) is the first whose arm moves after an opening of the
+    fingers (the rise from a release): the fingers still from row i-1 to i, the arm still from
+    the opening to row i-1. Before row i goes out the fingers must stand open: rising while a
+    pad still touches the block drags it off its slot."""
+    if i < 2:
+        return False
+    moves = lambda a, b, tol: bool(np.any(np.abs(a - b) > tol))  # noqa: E731
+    if not moves(positions[i, :6], positions[i - 1, :6], tol_rad) or moves(positions[i, 6:], positions[i - 1, 6:], tol_m):
+        return False
+    j = i - 1
+    while j >= 1 and not moves(positions[j, 6:], positions[j - 1, 6:], tol_m):
+        if moves(positions[j, :6], positions[j - 1, :6], tol_rad):
+            return False
+        j -= 1
+    return j >= 1 and bool(np.mean(positions[j, 6:] - positions[j - 1, 6:]) > tol_m)
+
+
 def grasp_lift_row(positions: np.ndarray) -> int | None:
     """The row of a path (N x 8) that lifts from its grasp: of the lifts after a close
     (lifts_after_close), the last one before the path's first release (an opening of the

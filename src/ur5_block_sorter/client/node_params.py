@@ -7,7 +7,9 @@ it stands in hides part of the table from the camera; ~max_rounds_without_progre
 ~max_rounds (60); ~vision_attempts (5); ~arrival_timeout_s (5.0, simulation seconds);
 ~result_path ("": none; else the episode as JSON); ~vision_ahead (true: ask vision while the
 round's last path leaves the camera's view, instead of after it); ~max_looks (2: looks again at
-a block before it is rejected, 0 .. MAX_LOOKS)."""
+a block before it is rejected, 0 .. MAX_LOOKS); ~verify_strip (true: check the placements on the
+strip by vision/strip, client.strip_check); ~max_sets_again (2: a class's block picked off the
+strip and set again at most, 0 .. MAX_SETS_AGAIN)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -21,6 +23,8 @@ from ur5_block_sorter.params import int_in, seconds_in, text
 
 #: ~max_looks at most: each look is a pick and place of its own.
 MAX_LOOKS = 5
+#: ~max_sets_again at most.
+MAX_SETS_AGAIN = 5
 
 
 @dataclass(frozen=True)
@@ -29,6 +33,7 @@ class ClientParams:
     arrival_timeout_s: float      # simulation seconds
     result_path: str
     config: CascadeConfig
+    verify_strip: bool = True
 
 
 def read_params(get: Callable[[str, Any], Any]) -> ClientParams:
@@ -43,6 +48,9 @@ def read_params(get: Callable[[str, Any], Any]) -> ClientParams:
     vision_ahead = get("~vision_ahead", True)
     if not isinstance(vision_ahead, bool):
         raise ValueError(f"~vision_ahead = {vision_ahead!r:.40} is not allowed; allowed: true or false")
+    verify_strip = get("~verify_strip", True)
+    if not isinstance(verify_strip, bool):
+        raise ValueError(f"~verify_strip = {verify_strip!r:.40} is not allowed; allowed: true or false")
     timeout = seconds_in(get, "~arrival_timeout_s", 5.0, 600.0)
     result_path = text(get, "~result_path", "")
     config = CascadeConfig(
@@ -50,5 +58,6 @@ def read_params(get: Callable[[str, Any], Any]) -> ClientParams:
         max_rounds=int_in(get, "~max_rounds", 60, 1, 100000),
         vision_attempts=int_in(get, "~vision_attempts", 5, 1, 1000),
         vision_ahead=vision_ahead,
-        max_looks=int_in(get, "~max_looks", 2, 0, MAX_LOOKS))
-    return ClientParams(np.r_[park, 0.0, 0.0], timeout, result_path, config)
+        max_looks=int_in(get, "~max_looks", 2, 0, MAX_LOOKS),
+        max_sets_again=int_in(get, "~max_sets_again", 2, 0, MAX_SETS_AGAIN))
+    return ClientParams(np.r_[park, 0.0, 0.0], timeout, result_path, config, verify_strip)

@@ -52,20 +52,25 @@ def block_target_from_world(position_world, quaternion_xyzw, class_name: str) ->
     """Validate a world pose and convert it to a BlockTarget.
 
     Raises ValueError, saying which, for: an unknown class, NaN or infinite numbers, a centre
-    off the table or not at the height of a resting block of its class (the field, the value
-    and the allowed range), a zero or non-unit quaternion, a block that is not upright. Every
+    off the table or not at the height of a block of its class resting on the table (or, over
+    the strip, on the strip) (the field, the value and the allowed range), a zero or non-unit quaternion, a block that is not upright. Every
     check comes before any planning, so no request can make the planner track a path to 1e6 m.
     """
     cls = block_classes.block_class(class_name)  # ValueError naming the known classes
     p, quat = _pose_arrays(position_world, quaternion_xyzw, "block")
-    z_rest = cls.rest_centre_z_m
-    for field, value, (lo, hi), what in (
-            ("x", p[0], TABLE_X_RANGE_M, "over the table"), ("y", p[1], TABLE_Y_RANGE_M, "over the table"),
-            ("z", p[2], (z_rest - REST_Z_TOL_M, z_rest + REST_Z_TOL_M),
-             f"the centre of a {cls.name} resting on the table")):
+    for field, value, (lo, hi) in (("x", p[0], TABLE_X_RANGE_M), ("y", p[1], TABLE_Y_RANGE_M)):
         if not lo <= value <= hi:
             raise ValueError(f"pose.position.{field} = {value:.6g} m is out of range: allowed "
-                             f"{lo:.4f} .. {hi:.4f} m ({what})")
+                             f"{lo:.4f} .. {hi:.4f} m (over the table)")
+    # Resting on the table, or on the strip (a client picks a block off its slot to set it again).
+    z_table = cls.rest_centre_z_m
+    z_strip = z_table + world.STRIP_TOP_Z_M - world.TABLE_TOP_Z_M
+    on_strip = world.over_strip(p[0], p[1])
+    if not (abs(p[2] - z_table) <= REST_Z_TOL_M or (on_strip and abs(p[2] - z_strip) <= REST_Z_TOL_M)):
+        strip = (f" or {z_strip - REST_Z_TOL_M:.4f} .. {z_strip + REST_Z_TOL_M:.4f} m (on the strip)"
+                 if on_strip else "")
+        raise ValueError(f"pose.position.z = {p[2]:.6g} m is out of range: allowed {z_table - REST_Z_TOL_M:.4f} .. "
+                         f"{z_table + REST_Z_TOL_M:.4f} m (the centre of a {cls.name} resting on the table){strip}")
     if not np.all(np.isfinite(quat)):
         raise ValueError(f"block orientation must be finite, got {quat.tolist()}")
     norm = float(np.linalg.norm(quat))

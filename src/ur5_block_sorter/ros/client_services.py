@@ -10,9 +10,10 @@ import rospy
 from ur5_block_sorter import frames
 from ur5_block_sorter.client import DetectedBlock, ExecutionFailed, PlanFailed, VisionAnswer, VisionFailed
 from ur5_block_sorter.client.places import Obstacle, Place
+from ur5_block_sorter.client.strip_check import StripBlockView, StripView
 from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.robot import path_arrays
-from ur5_block_sorter.srv import GetBlocks, MovementHandler, MovementHandlerFrom, MovementHandlerTo
+from ur5_block_sorter.srv import GetBlocks, GetStrip, MovementHandler, MovementHandlerFrom, MovementHandlerTo
 
 class PersistentService:
     """A service client that keeps its connection between calls: a new connection per call
@@ -55,6 +56,26 @@ def call_vision(proxy) -> VisionAnswer:
     objects = tuple(Obstacle((p.x, p.y), float(r))
                     for p, r in zip(getattr(res, "objects", []), getattr(res, "object_radii_m", [])))
     return VisionAnswer(tuple(blocks), bool(res.finished), objects)
+
+
+def _strip_block(msg) -> StripBlockView:
+    p, q = msg.pose.position, msg.pose.orientation
+    yaw = frames.quaternion_to_yaw(q.x, q.y, q.z, q.w) if (q.x, q.y, q.z, q.w) != (0, 0, 0, 0) else 0.0
+    block = DetectedBlock(msg.class_name, (p.x, p.y, p.z), yaw, tuple(msg.possible_classes))
+    return StripBlockView(block, int(msg.nearest_slot), float(msg.offset_m), float(msg.offset_deg))
+
+
+def call_strip(proxy) -> StripView:
+    """vision/strip -> a StripView (per slot the block on it or None, then the blocks on none)."""
+    started = rospy.get_rostime()
+    try:
+        res = proxy()
+    except (rospy.ServiceException, rospy.ROSException) as err:
+        raise VisionFailed(str(err)) from err
+    rospy.loginfo("client: %s answered in %.2f s", _name(proxy, names.VISION_STRIP),
+                  (rospy.get_rostime() - started).to_sec())
+    slots = tuple(_strip_block(s.block) if s.occupied else None for s in res.slots)
+    return StripView(slots, tuple(_strip_block(b) for b in res.off_slot))
 
 
 def call_movement(proxy, block: DetectedBlock):
@@ -116,8 +137,8 @@ def call_movement_from(proxy, block: DetectedBlock, after_path):
 class CascadeServices:
     """The services the cascade calls, connected (names: ros.names, relative): vision and
     movement_handler (waited for), movement_handler_from (plan the next block while the arm
-    moves) and movement_handler_to (set a block down elsewhere than its slot) where the movement
-    server offers them (None otherwise). Each attribute is the function the Cascade takes."""
+    moves), movement_handler_to (set a block down elsewhere than its slot) and vision/strip (the
+    client checks its work) where the servers offer them (None otherwise). Each attribute is the function the Cascade takes."""
 
     def __init__(self) -> None:
         vision = PersistentService(names.VISION, GetBlocks)
@@ -127,7 +148,12 @@ class CascadeServices:
             rospy.wait_for_service(service.name)
         self.vision = lambda: call_vision(vision)
         self.plan = lambda block: call_movement(movement, block)
-        self.plan_after = self.plan_place = None
+        self.plan_after = self.plan_place = self.strip = None
+        strip = PersistentService(names.VISION_STRIP, GetStrip)
+        if _offered(strip.name):
+            self.strip = lambda: call_strip(strip)
+        else:
+            rospy.logwarn("client: no %s: the client does not check the strip", strip.name)
         movement_from = PersistentService(names.MOVEMENT_HANDLER_FROM, MovementHandlerFrom)
         if _offered(movement_from.name):
             self.plan_after = lambda block, path: call_movement_from(movement_from, block, path)

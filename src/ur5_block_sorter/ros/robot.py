@@ -15,7 +15,7 @@ from std_msgs.msg import Float64MultiArray
 from ur5_block_sorter import gripper
 from ur5_block_sorter.client import Execution, ExecutionFailed, camera_view
 from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move, lifts_after_close,
-                                                 opens_fingers, starts_finger_move, view_clear_from)
+                                                 lifts_after_open, opens_fingers, starts_finger_move, view_clear_from)
 from ur5_block_sorter.client.rise import rise_path
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.ros import names
@@ -76,13 +76,16 @@ class RosRobot:
                 raise ExecutionFailed(f"nobody subscribes to {self._pub.resolved_name} after {timeout_s} s")
             time.sleep(0.01)
 
-    def clear_view(self) -> None:
-        """Leave the camera's view of the table clear: stay where the arm stands when it hides
-        nothing (camera_view), else move to the park configuration (the fingers stay as they
-        are). A path ends above the strip, which is clear most of the time."""
+    def clear_view(self, strip: bool = False) -> None:
+        """Leave the camera's view of the table (and, with `strip`, of the strip) clear: stay
+        where the arm stands when it hides nothing (camera_view), else move to the park
+        configuration (the fingers stay as they are). A path ends above the strip, which leaves
+        the table clear most of the time, the strip seldom."""
         start = self.current_q()
-        if camera_view.arm_clear_of_view(start[:6]):
-            rospy.loginfo("client: the arm stands clear of the camera's view: no park move")
+        clear = camera_view.arm_clear_of_view(start[:6]) and (not strip or camera_view.arm_clear_of_strip(start[:6]))
+        if clear:
+            rospy.loginfo("client: the arm stands clear of the camera's view%s: no park move",
+                          " (the strip too)" if strip else "")
             return
         goal = self._park_q.copy()
         goal[6:] = np.clip(start[6:], 0.0, gripper.FINGER_MAX_M)
@@ -92,6 +95,14 @@ class RosRobot:
         positions, times = joint_move(start, goal, speed_fraction=0.8)
         took, _ = self._stream(positions, times)
         rospy.loginfo("client: park move out of the camera's view: %.2f s", took)
+
+    def clear_strip_view(self) -> None:
+        """Leave the camera's view of the table and of the strip clear (see clear_view)."""
+        self.clear_view(strip=True)
+
+    def hidden_slots(self) -> set[int]:
+        """The strip's slots (class indices) the arm hides from the camera where it stands."""
+        return camera_view.hidden_slots(self.current_q()[:6])
 
     def execute(self, path, on_view_clear=None) -> Execution:
         """Follow the path; on_view_clear (optional) is called once the path has released its
@@ -177,6 +188,11 @@ class RosRobot:
                 # grasp, closed where they were sent, there is no block between the pads.
                 # Checked after the path's settle time, when the fingers have stopped: no wait added.
                 self._wait_grasp(positions[i - 1], must_hold=(i == grasp_lift))
+            if lifts_after_open(positions, i):
+                # A release: the fingers must stand open (measured) before the tool rises, or a
+                # pad still pressed on the block drags it up and off its slot. The path's pause
+                # after the opening covers this on time; on a late stream it waits here.
+                self._wait_arrival(positions[i - 1])
             if i > 0 and starts_finger_move(positions, i):
                 # Open or close only where the path puts it: the arm must stand at the point
                 # before (a release while the arm is still coming down drops the block off

@@ -217,14 +217,16 @@ class SimNode:
         return SimResetResponse(ok=True, message=msg)
 
     def _srv_ground_truth(self, _req) -> SimGroundTruthResponse:
-        states, grasped, stamp, broken = self._in_loop(
-            lambda: (self.world.ground_truth(), self.world.grasped_block(), self.world.time_s, self.broken))
+        states, grasped, stamp, broken, knocks = self._in_loop(
+            lambda: (self.world.ground_truth(), self.world.grasped_block(), self.world.time_s, self.broken,
+                     self.world.knocks))
         poses = [Pose(Point(*map(float, s.position_m)), Quaternion(*map(float, s.orientation_xyzw)))
                  for s in states]
         return SimGroundTruthResponse(class_names=[s.class_name for s in states], poses=poses,
                                       tilt_rad=[float(s.tilt_rad) for s in states],
                                       grasped_index=-1 if grasped is None else grasped, stamp=stamp,
-                                      states=[s.state for s in states], broken_reason=broken or "")
+                                      states=[s.state for s in states], broken_reason=broken or "",
+                                      knocks=[k.describe() for k in knocks])
 
     def _srv_push_block(self, req) -> SimPushBlockResponse:
         mode = req.mode or "velocity"

@@ -1,6 +1,8 @@
 """Configuration and result types of the simulated world."""
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -114,6 +116,28 @@ class BlockNews:
         x, y, z = self.position_m
         return f"block {self.index} ({self.class_name}) {what}: at ({x:.3f}, {y:.3f}, {z:.3f}) m, " \
                f"t = {self.time_s:.2f} s"
+
+
+@dataclass(frozen=True)
+class Knock:
+    """A block that stood in its class's slot (ground truth: within 1 cm and 5 deg, resting,
+    not held) and left it while nothing held it: its index and class, when (simulation time, s),
+    how far it then stood from where it had rested in the slot (m, rad), and what touched it
+    at that moment (names of the bodies or links)."""
+
+    index: int
+    class_name: str
+    time_s: float
+    moved_m: float
+    turned_rad: float
+    touching: tuple[str, ...]
+
+    def describe(self) -> str:
+        """E.g. "X2-Y2-Z2 left its slot at t = 34.20 s: 12.5 mm, 3.0 deg from where it stood;
+        touching: finger_left, X2-Y2-Z2-FILLET"."""
+        by = ", ".join(self.touching) or "nothing"
+        return (f"{self.class_name} left its slot at t = {self.time_s:.2f} s: {1e3 * self.moved_m:.1f} mm, "
+                f"{math.degrees(self.turned_rad):.1f} deg from where it stood; touching: {by}")
 
 
 @dataclass

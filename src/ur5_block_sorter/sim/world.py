@@ -24,14 +24,14 @@ import cv2
 import numpy as np
 import pybullet as pb
 
-from ur5_block_sorter import block_classes, frames, gripper, world
+from ur5_block_sorter import block_classes, evaluation, frames, gripper, world
 from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.sim import camera as cam
 from ur5_block_sorter import paths
 from ur5_block_sorter.sim import block_meshes, block_structure, spawner
 from ur5_block_sorter.sim.arm import CommandError, SimArm
 from ur5_block_sorter.sim.config import (IN_PLAY, LOST, OFF_TABLE, BlockNews, BlockState, CameraFrame,
-                                         SimConfig)
+                                         Knock, SimConfig)
 
 __all__ = ["SimWorld", "CommandError"]
 
@@ -57,6 +57,8 @@ ABSURD_DISTANCE_M = 100.0
 WATCH_PERIOD_S = 0.01
 #: The block news kept until take_block_news() (the oldest go first).
 MAX_BLOCK_NEWS = 64
+#: Knocks kept since the last reset (the oldest dropped beyond this).
+MAX_KNOCKS = 256
 #: PyBullet's collision filter of a dynamic body loaded from a URDF (group DefaultFilter, mask
 #: AllFilter), restored when a frozen block comes back.
 DYNAMIC_COLLISION_GROUP, DYNAMIC_COLLISION_MASK = 1, -1
@@ -85,6 +87,10 @@ class SimWorld:
         self._states: list[str] = []                 # BlockState.state of each block
         self._pins: dict[int, int] = {}              # block index -> constraint freezing it (LOST)
         self._news: collections.deque[BlockNews] = collections.deque(maxlen=MAX_BLOCK_NEWS)
+        # Ground truth of the episode's knocks (tests and benchmarks): per block the pose
+        # (position, yaw) it rests at in its slot, None while it is not there.
+        self._in_slot: list[tuple[np.ndarray, float] | None] = []
+        self._knocks: collections.deque[Knock] = collections.deque(maxlen=MAX_KNOCKS)
         self._watch_every = max(1, round(WATCH_PERIOD_S * self.cfg.physics_hz))   # steps
         self._seg_lut = np.full(1, -1, np.int32)
         self._steps = 0
@@ -201,6 +207,8 @@ class SimWorld:
             self._blocks.append((body, cls.name, p.colour_rgba))
         self._states = [IN_PLAY] * len(self._blocks)
         self._news.clear()
+        self._in_slot = [None] * len(self._blocks)
+        self._knocks.clear()
         # body id -> width (m) across the pads of a grasp, for the gripper's reading
         self._block_bodies = {b: block_classes.block_class(name).width_m for b, name, _ in self._blocks}
         # Segmentation look-up: body id -> block index; the last entry (-1) serves id -1.
@@ -240,14 +248,64 @@ class SimWorld:
         self._news.clear()
         return news
 
+    @property
+    def knocks(self) -> list[Knock]:
+        """The blocks that left their slot while nothing held them, since the last reset, oldest
+        first (at most MAX_KNOCKS)."""
+        return list(self._knocks)
+
+    def _watch_slot(self, i: int, body: int, name: str, pos, orn) -> None:
+        """Note when block i comes to rest in its slot, and a knock when it leaves it unheld."""
+        r = pb.getMatrixFromQuaternion(orn)
+        yaw = math.atan2(r[3], r[0])
+        held = self.arm is not None and self.arm.grasped_body == body
+        in_slot = evaluation.judge_block(evaluation.TruePose(name, tuple(pos), yaw)).success
+        rest = self._in_slot[i]
+        if in_slot and not held:
+            if rest is None:
+                lin, _ = pb.getBaseVelocity(body, physicsClientId=self.client)
+                if np.linalg.norm(lin) < 0.005:          # resting there, not passing through
+                    self._in_slot[i] = (np.array(pos), yaw)
+            return
+        if rest is None:
+            return
+        self._in_slot[i] = None
+        if held:
+            return            # picked up from its slot (a client setting it again): no knock
+        sym = block_classes.block_class(name).yaw_symmetry_rad
+        d = (yaw - rest[1]) % sym
+        self._knocks.append(Knock(i, name, self.time_s, float(np.linalg.norm(np.array(pos) - rest[0])),
+                                  min(d, sym - d), self._touching(body)))
+
+    def _touching(self, body: int) -> tuple[str, ...]:
+        """Names of what touches `body` now: arm links, blocks (their class), table, strip."""
+        names = []
+        for c in pb.getContactPoints(bodyA=body, physicsClientId=self.client):
+            other, link = c[2], c[4]
+            if other in self._block_bodies:
+                name = next(n for b, n, _ in self._blocks if b == other)
+            elif self.arm is not None and other == self.arm.body:
+                name = (pb.getBodyInfo(other, physicsClientId=self.client)[0].decode() if link < 0 else
+                        pb.getJointInfo(other, link, physicsClientId=self.client)[12].decode())
+            elif other == self.table:
+                name = "table" if link < 0 else pb.getJointInfo(other, link, physicsClientId=self.client)[12].decode()
+            else:
+                name = f"body {other}"
+            if name not in names:
+                names.append(name)
+        return tuple(names)
+
     # --- blocks off the table ------------------------------------------------------------------
     def _watch_blocks(self) -> None:
         """Note each block's state (BlockState.state) and every change of it; freeze a block
-        found past the floor. A non-finite pose is left to broken_reason."""
+        found past the floor; note knocks off the slots. A non-finite pose is left to
+        broken_reason."""
         for i, (body, name, _) in enumerate(self._blocks):
             if self._states[i] == LOST:
                 continue          # frozen: LOST until place_block or reset
-            pos, _ = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
+            if all(map(math.isfinite, pos)):
+                self._watch_slot(i, body, name, pos, orn)
             state = _where(pos)
             if state is None or state == self._states[i]:
                 continue
@@ -321,6 +379,7 @@ class SimWorld:
         if int(index) in self._pins:
             self._unfreeze(int(index))
         self._states[int(index)] = IN_PLAY      # every place is above the table top
+        self._in_slot[int(index)] = None        # moved by hand: not a knock
         cls = block_classes.block_class(self._blocks[index][1])
         z = cls.rest_centre_z_m + 1e-4 if z_m is None else float(z_m)
         pb.resetBasePositionAndOrientation(body, [float(x_m), float(y_m), z],

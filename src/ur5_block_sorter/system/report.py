@@ -30,6 +30,12 @@ def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequ
                  meta: dict[str, Any]) -> dict[str, Any]:
     """report.json content. `start` and `final` list the same bodies in the same order."""
     blocks = []
+    checked = bool(episode.get("strip_looks"))
+    confirmed = set(episode.get("confirmed", []))
+    set_again: dict[str, int] = {}
+    for r in episode.get("records", []):
+        if r.get("set_again") and r.get("placed"):
+            set_again[r["block"]["class_name"]] = set_again.get(r["block"]["class_name"], 0) + 1
     for before, after in zip(start, final):
         verdict = judge_block(after)
         rec = _nearest_detection(episode.get("records", []), before)
@@ -50,6 +56,10 @@ def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequ
             "vision_round": None if rec is None else rec["round_index"],
             "motion_s": None if rec is None else rec["motion_s"],
             "plan_wall_s": None if rec is None else rec["plan_wall_s"],
+            # the client's own check: the camera saw it right in its slot at the end (None: no
+            # strip check), and how often it was picked off the strip and set again
+            "camera_confirmed": (before.class_name in confirmed) if checked else None,
+            "set_again": set_again.get(before.class_name, 0),
         })
     n_ok = sum(b["success"] for b in blocks)
     return {
@@ -65,6 +75,9 @@ def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequ
         # the client's moves that were not to a slot: looked at again near the camera, rejected
         "looks_again": _moves(episode, "look_again"),
         "rejected": _moves(episode, "reject"),
+        "strip_looks": episode.get("strip_looks", 0),
+        "unconfirmed": episode.get("unconfirmed", {}),
+        "lost": episode.get("lost", []),
     }
 
 

@@ -234,13 +234,24 @@ def _nearest_slot(centre_xy: np.ndarray) -> int | None:
 
 def _class_of(pipe: pipeline.VisionPipeline, k: int, info: pipeline.ClusterInfo, link: fusion.Link,
               detections: Sequence) -> tuple[fusion.Candidate | None, tuple[str, ...], str]:
-    """(the candidate of the class read, or None; possible classes; rule), in this order: the
-    box's class when the points match it in full, or plausibly among the classes that fit
+    """(the candidate of the class read, or None; possible classes; rule), in this order: on a
+    slot, where the box says another class than the slot's, the slot's own class when its
+    rectangle explains the points ("slot_class", the box's class second among the possible);
+    the box's class when the points match it in full, or plausibly among the classes that fit
     ("box"); the only class that fits ("geometry"); the slot's own class when its rectangle
     explains the points (`_slot_class_fits`; "slot_class"); of several classes that fit, those
     that fit in full first, in class order ("unsure"); none ("unknown"). The possible classes
     hold the read class first, then every other class that fits."""
     cand = pipe.measure_cluster(k, info, link, detections)
+    slot = _nearest_slot(info.reference_xy)
+    if (slot is not None and cand.class_name is not None and cand.class_name != block_classes.CLASS_NAMES[slot]):
+        # A box of another class than the slot's: on the strip a larger rectangle holds the
+        # points of a smaller block whose far sides the camera does not see (an
+        # X1-Y2-Z2-CHAMFER turned with its slope away read as an X1-Y3-Z2-FILLET, its centre
+        # 16 mm off). Where the slot's own class explains the points in full, it is that class.
+        own = _slot_class_fits(info, slot)
+        if own is not None:
+            return own, (own.class_name, cand.class_name), "slot_class"
     if cand.class_name is not None and cand.centre_xy is not None and cand.sides_ok:
         return cand, (cand.class_name,), "box"
     fitting = pipe.classes_fitting(cand, info)
@@ -250,7 +261,6 @@ def _class_of(pipe: pipeline.VisionPipeline, k: int, info: pipeline.ClusterInfo,
     names = tuple(t.class_name for t in ranked)
     if boxed or len(ranked) == 1:
         return ranked[0], names, "box" if boxed else "geometry"
-    slot = _nearest_slot(info.reference_xy)
     own = None if slot is None else _slot_class_fits(info, slot)
     if own is not None:
         return own, (own.class_name,) + tuple(n for n in names if n != own.class_name), "slot_class"

@@ -1,0 +1,201 @@
+"""The client checks its own work on the strip (client.strip_check, Cascade with strip()):
+driven by a small model of a table and a strip in the test, where a placement can knock its
+neighbour off its slot, push it to the table, or off the table."""
+from __future__ import annotations
+
+import dataclasses
+
+from ur5_block_sorter import block_classes
+from ur5_block_sorter.client import Cascade, CascadeConfig, DetectedBlock, Execution, VisionAnswer
+from ur5_block_sorter.client.cascade import summary_lines
+from ur5_block_sorter.client.strip_check import StripBlockView, StripView, judge
+
+NAMES = list(block_classes.CLASS_NAMES)
+
+
+def on_strip(name: str, offset_m: float = 0.0, offset_deg: float = 0.0, slot: int | None = None,
+             possible=()) -> StripBlockView:
+    k = NAMES.index(name) if slot is None else slot
+    x, y, z = block_classes.block_class(NAMES[k]).slot_position_m()
+    block = DetectedBlock(name, (x + offset_m, y, z), 1.5708, tuple(possible))
+    return StripBlockView(block, k, offset_m, offset_deg)
+
+
+class StripWorld:
+    """Blocks on the table and on the strip. Placing `knocker` moves the block in the slot
+    beside it: `knock` = "off" (30 mm along the strip), "table" (to the table) or "lost"."""
+
+    def __init__(self, names, knocker=None, knock="off", knocks=1, hidden=()):
+        self.table = list(names)
+        self.strip: dict[str, StripBlockView] = {}   # class -> where it stands
+        self.lost: list[str] = []
+        self.knocker, self.knock, self.knocks_left = knocker, knock, knocks
+        self.hidden = set(hidden)
+        self.calls: list[str] = []
+
+    def vision(self) -> VisionAnswer:
+        self.calls.append("vision")
+        blocks = tuple(DetectedBlock(n, (0.3 + 0.05 * i, 0.5, 0.889), 0.1) for i, n in enumerate(self.table))
+        return VisionAnswer(blocks, finished=not self.table)
+
+    def strip_view(self) -> StripView:
+        self.calls.append("strip")
+        slots = [None] * len(NAMES)
+        off = []
+        for view in self.strip.values():
+            if view.offset_m < 0.03 and slots[view.nearest_slot] is None:
+                slots[view.nearest_slot] = view
+            else:
+                off.append(view)
+        return StripView(tuple(slots), tuple(off))
+
+    def plan(self, block):
+        self.calls.append(f"plan {block.class_name}")
+        return block
+
+    def clear_view(self):
+        self.calls.append("clear")
+
+    def clear_strip_view(self):
+        self.calls.append("clear strip")
+        self.hidden = set()
+
+    def hidden_slots(self):
+        return set(self.hidden)
+
+    def execute(self, block):
+        name = block.class_name
+        self.calls.append(f"execute {name}")
+        if name in self.table:
+            self.table.remove(name)
+        self.strip[name] = on_strip(name)
+        if name == self.knocker and self.knocks_left:
+            self.knocks_left -= 1
+            victim = NAMES[NAMES.index(name) + 1]
+            if victim in self.strip:
+                del self.strip[victim]
+                if self.knock == "off":
+                    self.strip[victim] = on_strip(victim, offset_m=0.03, offset_deg=12.0)
+                elif self.knock == "table":
+                    self.table.append(victim)
+                else:
+                    self.lost.append(victim)
+        return Execution(5.0, held_at_release=True)
+
+
+def run(model, **config):
+    lines: list[str] = []
+    cascade = Cascade(model.vision, model.plan, model, CascadeConfig(vision_retry_wait_s=0, **config),
+                      log=lines.append, sleep=lambda s: None, strip=model.strip_view)
+    return cascade.run(), lines
+
+
+def test_judge_confirms_sets_again_and_misses():
+    filled = {NAMES[0], NAMES[1], NAMES[2]}
+    view = StripView((on_strip(NAMES[0], 0.004, 2.0), None, on_strip(NAMES[2], 0.012)) + (None,) * 8)
+    v = judge(view, filled)
+    assert v.confirmed == [NAMES[0]]
+    assert [b.class_name for b in v.to_set_again] == [NAMES[2]]     # 12 mm off: over 1 cm
+    assert v.gone == [NAMES[1]]
+    turned = StripView((on_strip(NAMES[0], 0.0, 6.0),) + (None,) * 10)
+    assert [b.class_name for b in judge(turned, {NAMES[0]}).to_set_again] == [NAMES[0]]   # 6 deg off
+
+
+def test_judge_leaves_hidden_slots_alone():
+    view = StripView((None, on_strip(NAMES[1], 0.004)) + (None,) * 9)
+    v = judge(view, {NAMES[0], NAMES[1]}, hidden_slots={0})
+    assert v.not_seen == [NAMES[0]] and v.confirmed == [NAMES[1]] and v.to_set_again == []
+
+
+def test_an_unsure_reading_is_the_placed_class_it_may_be():
+    # the client placed class 2; vision, not sure between 3 and 2, sees a block 18 mm off slot 2
+    block = DetectedBlock(NAMES[3], (0.25, 0.075, 1.05), 1.5708, (NAMES[3], NAMES[2]))
+    view = StripView((None, None, StripBlockView(block, 2, 0.018, 1.0)) + (None,) * 8)
+    v = judge(view, {NAMES[2]})
+    assert [b.class_name for b in v.to_set_again] == [NAMES[2]] and v.to_set_again[0].sure
+    assert v.gone == []
+
+
+def test_a_reading_of_a_class_not_placed_is_noted_not_acted_on():
+    stray = on_strip(NAMES[4], slot=3, offset_m=0.005)        # a block read as class 4 on slot 3
+    view = StripView((None, None, None, stray) + (None,) * 7)
+    v = judge(view, {NAMES[3]})
+    assert v.to_set_again == [] and v.gone == [NAMES[3]] and "a class not placed" in v.unreadable[0]
+
+
+def test_every_slot_confirmed_before_the_episode_ends():
+    world = StripWorld(NAMES[:3])
+    result, lines = run(world)
+    assert result.finished
+    assert result.confirmed == NAMES[:3] and not result.unconfirmed and not result.lost
+    assert all(r.confirmed for r in result.placed)
+    assert "strip" in world.calls
+
+
+def test_a_knocked_neighbour_is_picked_from_the_strip_and_set_again():
+    # placing class 1 knocks class 2's block (placed before it) 30 mm along the strip
+    world = StripWorld([NAMES[2], NAMES[1]], knocker=NAMES[1], knock="off")
+    result, lines = run(world)
+    assert result.finished and result.confirmed == [NAMES[1], NAMES[2]]
+    again = [r for r in result.records if r.set_again]
+    assert [r.block.class_name for r in again] == [NAMES[2]] and again[0].placed
+    assert abs(again[0].block.position_m[0] - (block_classes.block_class(NAMES[2]).slot_position_m()[0] + 0.03)) < 1e-9
+    assert any("to set again" in line for line in lines)
+
+
+def test_a_neighbour_knocked_to_the_table_is_placed_again_from_there():
+    world = StripWorld([NAMES[2], NAMES[1]], knocker=NAMES[1], knock="table")
+    result, _ = run(world)
+    assert result.finished and sorted(result.confirmed) == sorted([NAMES[1], NAMES[2]])
+    assert [r.block.class_name for r in result.placed] == [NAMES[2], NAMES[1], NAMES[2]]
+
+
+def test_a_neighbour_knocked_off_the_table_is_reported_lost_by_name():
+    world = StripWorld([NAMES[2], NAMES[1]], knocker=NAMES[1], knock="lost")
+    result, _ = run(world)
+    assert result.finished and result.lost == [NAMES[2]]
+    assert result.confirmed == [NAMES[1]]
+    assert "lost" in result.unconfirmed[NAMES[2]]
+    assert any("lost" in line for line in summary_lines(result))
+
+
+def test_a_block_that_keeps_leaving_its_slot_is_set_again_a_bounded_number_of_times():
+    world = StripWorld([NAMES[2], NAMES[1]], knocker=NAMES[1], knock="off", knocks=1)
+    # every setting again of class 2 leaves it 20 mm off
+    real_execute = world.execute
+
+    def sloppy(block):
+        done = real_execute(block)
+        if block.class_name == NAMES[2] and len([c for c in world.calls if c == f"execute {NAMES[2]}"]) > 1:
+            world.strip[NAMES[2]] = on_strip(NAMES[2], offset_m=0.02)
+        return done
+    world.execute = sloppy
+    result, _ = run(world, max_sets_again=2)
+    assert result.finished
+    assert sum(r.set_again for r in result.records) == 2
+    assert NAMES[2] in result.unconfirmed and "set again 2 times" in result.unconfirmed[NAMES[2]]
+
+
+def test_the_final_look_moves_the_arm_out_of_the_way_where_it_hides_a_slot():
+    world = StripWorld(NAMES[:2], hidden={0})
+    result, _ = run(world)
+    assert "clear strip" in world.calls and result.confirmed == NAMES[:2]
+
+
+def test_without_a_strip_service_nothing_is_checked():
+    world = StripWorld(NAMES[:2])
+    lines: list[str] = []
+    result = Cascade(world.vision, world.plan, world, CascadeConfig(vision_retry_wait_s=0), log=lines.append).run()
+    assert result.finished and "strip" not in world.calls
+    assert all(r.confirmed is None for r in result.records)
+
+
+def test_records_say_which_placements_the_camera_confirmed():
+    world = StripWorld([NAMES[2], NAMES[1]], knocker=NAMES[1], knock="off")
+    result, _ = run(world)
+    by_class = {}
+    for r in result.records:
+        if r.placed:
+            by_class.setdefault(r.block.class_name, []).append(r)
+    assert by_class[NAMES[2]][0].confirmed is None and by_class[NAMES[2]][-1].confirmed is True
+    assert dataclasses.asdict(by_class[NAMES[1]][-1])["confirmed"] is True
