@@ -116,11 +116,17 @@ def test_an_unsure_reading_is_the_placed_class_it_may_be():
     assert v.gone == []
 
 
+def test_a_slot_holding_a_block_vision_cannot_read_as_its_class_is_unread_not_gone():
+    unknown = StripBlockView(DetectedBlock("", (0.045, 0.075, 1.05), 0.0), 0, 0.004, 0.0)
+    v = judge(StripView((unknown,) + (None,) * 10), {NAMES[0]})
+    assert v.unread == [NAMES[0]] and v.gone == [] and v.confirmed == []
+
+
 def test_a_reading_of_a_class_not_placed_is_noted_not_acted_on():
     stray = on_strip(NAMES[4], slot=3, offset_m=0.005)        # a block read as class 4 on slot 3
     view = StripView((None, None, None, stray) + (None,) * 7)
     v = judge(view, {NAMES[3]})
-    assert v.to_set_again == [] and v.gone == [NAMES[3]] and "a class not placed" in v.unreadable[0]
+    assert v.to_set_again == [] and v.unread == [NAMES[3]] and "a class not placed" in v.unreadable[0]
 
 
 def test_every_slot_confirmed_before_the_episode_ends():

@@ -340,6 +340,9 @@ class Cascade:
             self._unconfirmed.pop(name, None)
         for name in verdict.not_seen:
             self._unconfirmed[name] = "its slot was hidden by the arm at the last look"
+        for name in verdict.unread:
+            self._confirmed.discard(name)
+            self._unconfirmed[name] = "its slot holds a block vision does not read as its class"
         for name in verdict.gone:
             # Fell to the table (the next round finds it there) or off it: the slot is free.
             self._filled.pop(name, None)

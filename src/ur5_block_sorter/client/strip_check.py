@@ -9,7 +9,8 @@ on no slot) and judges each slot it has filled:
 - off its slot: the class's block stands on the strip, but further off (on its slot, on another
   slot or on none): it is picked from the strip and set again;
 - gone: the slot is empty and no block of its class is on the strip: it fell to the table,
-  where the next round finds it, or off the table (reported by name at the end).
+  where the next round finds it, or off the table (reported by name at the end);
+- unread: a block stands on its slot that vision does not read as the class: not confirmed.
 
 A slot the arm hides from the camera (camera_view.hidden_slots of the pose it stands in) is not
 judged. World frame, metres and radians; no ROS here.
@@ -68,6 +69,8 @@ class StripVerdict:
     gone: list[str] = field(default_factory=list)               # filled classes not on the strip
     unreadable: list[str] = field(default_factory=list)         # notes: blocks on the strip vision could not read
     not_seen: list[str] = field(default_factory=list)           # filled classes whose slot the arm hides
+    unread: list[str] = field(default_factory=list)             # filled classes whose slot holds a block
+                                                                # vision does not read as the class
 
     def describe(self) -> str:
         parts = [f"confirmed {len(self.confirmed)}"]
@@ -77,6 +80,8 @@ class StripVerdict:
             parts.append("not on the strip: " + ", ".join(self.gone))
         if self.not_seen:
             parts.append("hidden by the arm: " + ", ".join(self.not_seen))
+        if self.unread:
+            parts.append("not read as their class: " + ", ".join(self.unread))
         if self.unreadable:
             parts.append("unreadable: " + "; ".join(self.unreadable))
         return ", ".join(parts)
@@ -120,7 +125,12 @@ def judge(view: StripView, filled: set[str], hidden_slots: set[int] = frozenset(
         sure = [i for i in cands if readings[i].block.class_name == name and readings[i].block.sure]
         pool = sure or cands
         if not pool:
-            verdict.gone.append(name)
+            if view.slots[k] is not None:
+                # Something stands on its slot that vision does not read as the class: neither
+                # confirmed nor gone (set again, it would be picked as what it may not be).
+                verdict.unread.append(name)
+            else:
+                verdict.gone.append(name)
             continue
         best = min(pool, key=lambda i: (readings[i].nearest_slot != k, readings[i].offset_m))
         used.add(best)

@@ -15,7 +15,8 @@ frame (image + organised cloud) is read the way the table pipeline reads the tab
    table, and every height the table's functions measure from the table top (footprint_fit's
    side band, top_shape's stud level, pipeline.ClusterInfo's height check) reads it unchanged.
    The camera is lowered alike where the pose is refined along its rays.
-4. DBSCAN (the pipeline's object_clusters); each cluster measured by the pipeline
+4. DBSCAN (the pipeline's object_clusters), the pieces of one block on a slot joined
+   (merge_slot_fragments); each cluster measured by the pipeline
    (VisionPipeline.measure_cluster): the class of the detector's box whose quadrilateral, on the
    strip's slice plane, holds the cluster's centre, checked against the points (footprint,
    height, top), else every class whose footprint, height and top fit the points.
@@ -56,6 +57,9 @@ BACK_MARGIN_M: float = 0.01
 #: times the placement tolerance a client checks (1 cm), under half the slots' pitch (45 mm),
 #: so that a block half-way between two slots is on neither and is reported off the slots.
 SLOT_CAPTURE_M: float = 0.03
+#: Pieces of one block on a slot join when together they span at most this times the slot's
+#: class's length (a whole block's cloud, its lower sides and the noise, spans up to 1.3 times).
+FRAGMENT_SPAN: float = 1.4
 #: A strip is read only from a cloud that shows it: at least this share of the pixels that look
 #: at the strip's top must see it or something on it (cloud.table_seen_share of the strip).
 MIN_STRIP_SEEN_SHARE: float = 0.5
@@ -185,12 +189,41 @@ def cluster_infos(strip: StripPoints, cfg: pipeline.PipelineConfig) -> list[pipe
     over_tol = (pipeline.OVER_TOL_LOW_NOISE_M if strip.table_noise_m < cloud_mod.AUTO_MEDIAN_NOISE_M
                 else None)
     infos = []
-    for idx in clustering.cluster_xy(strip.points, cfg.object_clusters):
+    for idx in merge_slot_fragments(strip.points, clustering.cluster_xy(strip.points, cfg.object_clusters)):
         pts = strip.points[idx]
         spts = pts[strip.in_slice[idx]]
         infos.append(pipeline.ClusterInfo(pts, spts, pipeline.vertex_estimate(spts, cfg.line_tol_m),
                                           pts[:, :2].mean(axis=0), over_tol_m=over_tol))
     return infos
+
+
+def merge_slot_fragments(points: np.ndarray, clusters: list[np.ndarray]) -> list[np.ndarray]:
+    """Clusters (index arrays into points) with the pieces of one block joined: clusters whose
+    centres lie within half the slots' pitch of the same slot's centre and whose points
+    together span at most FRAGMENT_SPAN times that slot's class's length. A block's own studs
+    can hide the middle of its top from the camera (an X2-Y2-Z2-FILLET turned with its slope
+    away splits in two, their centres 25-30 mm from the slot's); two blocks cannot both stand
+    within half a pitch of one slot."""
+    half_pitch = 0.5 / len(block_classes.CLASS_NAMES)
+    by_slot: dict[int, list[int]] = {}
+    for i, idx in enumerate(clusters):
+        centre = points[idx, :2].mean(axis=0)
+        d = [float(np.hypot(*(centre - slot_centre_xy(k)))) for k in range(len(block_classes.CLASS_NAMES))]
+        k = int(np.argmin(d))
+        if d[k] <= half_pitch:
+            by_slot.setdefault(k, []).append(i)
+    merged, dropped = [], set()
+    for slot, members in by_slot.items():
+        if len(members) < 2:
+            continue
+        idx = np.concatenate([clusters[i] for i in members])
+        (_, _), (w, h), _ = cv2.minAreaRect(points[idx, :2].astype(np.float32))
+        if max(w, h) <= FRAGMENT_SPAN * block_classes.BLOCK_CLASSES[slot].length_m:
+            merged.append(idx)
+            dropped.update(members)
+    out = [c for i, c in enumerate(clusters) if i not in dropped] + merged
+    out.sort(key=lambda c: -c.size)
+    return out
 
 
 def _links(infos: Sequence[pipeline.ClusterInfo], detections: Sequence, points_cam: np.ndarray,
