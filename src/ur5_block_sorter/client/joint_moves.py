@@ -98,6 +98,15 @@ def lifts_after_open(positions: np.ndarray, i: int, tol_m: float = 1e-4, tol_rad
     return j >= 1 and bool(np.mean(positions[j, 6:] - positions[j - 1, 6:]) > tol_m)
 
 
+def segment_starts(positions: np.ndarray) -> list[int]:
+    """Where a path (N x 8) is cut into segments sent whole, with N last: 0 and every row before
+    which a check needs the measured state (the start of a finger move, the lift from a close,
+    the rise from an opening)."""
+    cuts = [i for i in range(1, len(positions))
+            if starts_finger_move(positions, i) or lifts_after_close(positions, i) or lifts_after_open(positions, i)]
+    return [0] + cuts + [len(positions)]
+
+
 def grasp_lift_row(positions: np.ndarray) -> int | None:
     """The row of a path (N x 8) that lifts from its grasp: of the lifts after a close
     (lifts_after_close), the last one before the path's first release (an opening of the

@@ -22,6 +22,8 @@ from __future__ import annotations
 JOINT_STATES = "ur5/joint_states"
 #: std_msgs/Float64MultiArray: position set-points, 6 arm joints (rad) then 2 fingers (m)
 JOINT_COMMAND = "ur5/joint_group_pos_controller/command"
+#: trajectory_msgs/JointTrajectory: a path for the arm to follow on its own clock (the joints by name)
+JOINT_TRAJECTORY = "ur5/pos_joint_traj_controller/command"
 #: sensor_msgs/Image (rgb8): the ZED's left camera image
 CAMERA_IMAGE = "ur5/zed_node/left/image_rect_color"
 #: sensor_msgs/CameraInfo: the pinhole model of CAMERA_IMAGE
@@ -69,7 +71,7 @@ ROSOUT_AGG = "/rosout_agg"
 GLOBAL_NAMES: tuple[str, ...] = (CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
 
 #: Every topic here, and every service (relative ones as written).
-TOPICS: tuple[str, ...] = (JOINT_STATES, JOINT_COMMAND, CAMERA_IMAGE, CAMERA_INFO, POINT_CLOUD,
+TOPICS: tuple[str, ...] = (JOINT_STATES, JOINT_COMMAND, JOINT_TRAJECTORY, CAMERA_IMAGE, CAMERA_INFO, POINT_CLOUD,
                            VISION_DEBUG_IMAGE, MOVEMENT_PATHS, CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
 SERVICES: tuple[str, ...] = (VISION, VISION_STRIP, MOVEMENT_HANDLER, MOVEMENT_HANDLER_FROM, MOVEMENT_HANDLER_TO,
                              SIM_RESET, SIM_GROUND_TRUTH, SIM_PUSH_BLOCK)

@@ -11,17 +11,20 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ur5_block_sorter import gripper
 from ur5_block_sorter.client import Execution, ExecutionFailed, camera_view
 from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move, lifts_after_close,
-                                                 lifts_after_open, opens_fingers, starts_finger_move, view_clear_from)
+                                                 lifts_after_open, opens_fingers, segment_starts, starts_finger_move,
+                                                 view_clear_from)
 from ur5_block_sorter.client.rise import rise_path
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.ros import names
 
 LATE_TOLERANCE = rospy.Duration(0.02)   # s of sim time a set-point may be late before the
                                         # rest of the schedule slides
+SEGMENT_POLL_S = 0.05                   # s of sim time: how often a segment's wait looks at the clock
 ARRIVAL_POLL_WALL_S = 0.05   # wall s: how often waits wake up when no joint state comes
 
 
@@ -37,6 +40,7 @@ class RosRobot:
         self._q: np.ndarray | None = None
         self._v = np.zeros(8)
         self._pub = rospy.Publisher(names.JOINT_COMMAND, Float64MultiArray, queue_size=50)
+        self._traj_pub = rospy.Publisher(names.JOINT_TRAJECTORY, JointTrajectory, queue_size=10)
         self._sub = rospy.Subscriber(names.JOINT_STATES, JointState, self._on_joint_states, queue_size=1)
 
     def _on_joint_states(self, msg: JointState) -> None:
@@ -168,10 +172,84 @@ class RosRobot:
         rospy.loginfo("client: after the failure the tool rose straight up: %.2f s", took)
 
     def _stream(self, positions: np.ndarray, times: np.ndarray) -> tuple[float, bool | None]:
-        """Publish each row at its time (simulation clock), then wait for arrival; return the
-        simulated seconds it took (logged with how late the stream slid and how long the
-        arrival took: the client's share of a block's time) and whether the fingers held a
-        block when the path's last release began (None: the path opens no closed fingers).
+        """Follow the path (N x 8 positions at N times, simulation clock); return the simulated
+        seconds it took and whether the fingers held a block when the path's last release began
+        (None: the path opens no closed fingers).
+
+        Where the robot takes joint trajectories (someone subscribes to JOINT_TRAJECTORY, as
+        sim_node does), the path goes out in segments, each a trajectory the robot follows on
+        its own clock, cut where a check needs the measured state first (before a finger move,
+        before the lift from a grasp, before the rise from a release): however late this
+        process runs, the arm moves as the path's times say, and a late check only lengthens
+        the pause where the arm stands still. Elsewhere each point is published at its time."""
+        if self._traj_pub.get_num_connections() > 0:
+            return self._stream_segments(positions, times)
+        return self._stream_rows(positions, times)
+
+    def _check_before(self, positions: np.ndarray, i: int, grasp_lift: int | None) -> bool | None:
+        """The checks before row i goes out; returns whether a block is held when row i opens
+        the fingers (a release), else None."""
+        held = None
+        if lifts_after_close(positions, i):
+            # The fingers must have closed as the block's class says before the arm lifts:
+            # stopped wider, the block is another class (or held across a corner), and carried
+            # off it would be released in the wrong slot or knock others; at the grasp, closed
+            # where they were sent, there is no block between the pads.
+            self._wait_grasp(positions[i - 1], must_hold=(i == grasp_lift))
+        if lifts_after_open(positions, i):
+            # A release: the fingers must stand open (measured) before the tool rises, or a pad
+            # still pressed on the block drags it up and off its slot.
+            self._wait_arrival(positions[i - 1])
+        if i > 0 and starts_finger_move(positions, i):
+            # Open or close only where the path puts it: the arm must stand at the point before
+            # (a release while the arm is still coming down drops the block off its slot).
+            self._wait_arrival(positions[i - 1])
+            if opens_fingers(positions, i):   # a release: is there a block between the pads?
+                fingers = self.current_q()[6:]
+                held = holds_block(fingers, positions[i - 1, 6:])
+                rospy.loginfo("client: release: fingers at %.1f / %.1f mm, sent to %.1f / %.1f mm: %s",
+                              *(1e3 * fingers), *(1e3 * positions[i - 1, 6:]),
+                              "a block is held" if held else "nothing is held")
+        return held
+
+    def _stream_segments(self, positions: np.ndarray, times: np.ndarray) -> tuple[float, bool | None]:
+        t0 = rospy.get_rostime()
+        held: bool | None = None
+        grasp_lift = grasp_lift_row(positions)
+        cuts = segment_starts(positions)
+        waited = rospy.Duration(0)
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            before = rospy.get_rostime()
+            h = self._check_before(positions, a, grasp_lift) if a > 0 else None
+            held = h if h is not None else held
+            waited += rospy.get_rostime() - before
+            base = float(times[a - 1]) if a > 0 else 0.0
+            start = rospy.get_rostime()
+            self._traj_pub.publish(trajectory_message(positions[a:b], times[a:b] - base))
+            # On the simulation's clock until the segment's end (the next checks then wait for
+            # the arm itself), telling on_view_clear when the arm passes its row.
+            while not rospy.is_shutdown():
+                elapsed = (rospy.get_rostime() - start).to_sec()
+                row = a + int(np.searchsorted(times[a:b] - base, elapsed, side="right")) - 1
+                self._maybe_view_clear(max(row, a - 1))
+                remaining = float(times[b - 1]) - base - elapsed
+                if remaining <= 0:
+                    break
+                rospy.sleep(min(remaining, SEGMENT_POLL_S))
+            if rospy.is_shutdown():
+                raise ExecutionFailed("shutting down")
+        self._maybe_view_clear(len(positions))
+        streamed = rospy.get_rostime()
+        self._wait_arrival(positions[-1])
+        end = rospy.get_rostime()
+        rospy.loginfo("client: path of %.2f s sent in %d trajectories, followed in %.2f s (%.2f s of checks "
+                      "between them), arrived %.2f s after its last point", float(times[-1]), len(cuts) - 1,
+                      (streamed - t0).to_sec(), waited.to_sec(), (end - streamed).to_sec())
+        return (end - t0).to_sec(), held
+
+    def _stream_rows(self, positions: np.ndarray, times: np.ndarray) -> tuple[float, bool | None]:
+        """Publish each row at its time (simulation clock), then wait for arrival (the logged
+        line tells how late the stream slid and how long the arrival took).
 
         When this process falls behind the clock (a busy CPU), the rest of the schedule slides
         later instead of catching up in a burst: a burst would make the arm skip the waits the
@@ -181,29 +259,8 @@ class RosRobot:
         held: bool | None = None
         grasp_lift = grasp_lift_row(positions)
         for i, (row, t) in enumerate(zip(positions, times)):
-            if lifts_after_close(positions, i):
-                # The fingers must have closed as the block's class says before the arm lifts:
-                # stopped wider, the block is another class (or held across a corner), and
-                # carried off it would be released in the wrong slot or knock others; at the
-                # grasp, closed where they were sent, there is no block between the pads.
-                # Checked after the path's settle time, when the fingers have stopped: no wait added.
-                self._wait_grasp(positions[i - 1], must_hold=(i == grasp_lift))
-            if lifts_after_open(positions, i):
-                # A release: the fingers must stand open (measured) before the tool rises, or a
-                # pad still pressed on the block drags it up and off its slot. The path's pause
-                # after the opening covers this on time; on a late stream it waits here.
-                self._wait_arrival(positions[i - 1])
-            if i > 0 and starts_finger_move(positions, i):
-                # Open or close only where the path puts it: the arm must stand at the point
-                # before (a release while the arm is still coming down drops the block off
-                # its slot). A wait past the row's time slides the rest of the schedule (below).
-                self._wait_arrival(positions[i - 1])
-                if opens_fingers(positions, i):   # a release: is there a block between the pads?
-                    fingers = self.current_q()[6:]
-                    held = holds_block(fingers, positions[i - 1, 6:])
-                    rospy.loginfo("client: release: fingers at %.1f / %.1f mm, sent to %.1f / %.1f mm: %s",
-                                  *(1e3 * fingers), *(1e3 * positions[i - 1, 6:]),
-                                  "a block is held" if held else "nothing is held")
+            h = self._check_before(positions, i, grasp_lift)
+            held = h if h is not None else held
             due = t0 + rospy.Duration(float(t)) + slide
             now = rospy.get_rostime()
             if due > now:
@@ -275,6 +332,14 @@ class RosRobot:
                     return False
                 self._cond.wait(ARRIVAL_POLL_WALL_S)
         return False
+
+
+def trajectory_message(positions: np.ndarray, times: np.ndarray) -> JointTrajectory:
+    """A JointTrajectory of rows (N x 8, JOINT_NAMES order) at times (N,) from its start (s)."""
+    msg = JointTrajectory(joint_names=list(JOINT_NAMES))
+    msg.points = [JointTrajectoryPoint(positions=[float(v) for v in row], time_from_start=rospy.Duration(float(t)))
+                  for row, t in zip(positions, times)]
+    return msg
 
 
 def path_arrays(path) -> tuple[np.ndarray, np.ndarray]:

@@ -24,6 +24,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState, PointCloud2, PointFie
 from std_msgs.msg import Float64MultiArray
 
 from tf2_msgs.msg import TFMessage
+from trajectory_msgs.msg import JointTrajectory
 
 from ur5_block_sorter import frames
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
@@ -33,6 +34,7 @@ from ur5_block_sorter.ros.messages import (CAMERA_FRAME_ID, WORLD_FRAME_ID, came
 from ur5_block_sorter.ros_array_msgs import array_cloud, array_image
 from ur5_block_sorter.sim import CommandError, SimConfig, SimWorld
 from ur5_block_sorter.sim.pacing import CameraSchedule, Pacer, RestTracker
+from ur5_block_sorter.sim.trajectory import MAX_POINTS as MAX_TRAJECTORY_POINTS, make_trajectory
 from ur5_block_sorter.sim.ros_convert import CLOUD_FIELDS, CLOUD_POINT_STEP
 from ur5_block_sorter.srv import (SimGroundTruth, SimGroundTruthResponse, SimPushBlock,
                                   SimPushBlockResponse, SimReset, SimResetResponse)
@@ -147,6 +149,7 @@ class SimNode:
         self.tf_static_pub = rospy.Publisher(names.TF_STATIC, TFMessage, queue_size=1, latch=True)
         self._publish_static_frames()
         rospy.Subscriber(names.JOINT_COMMAND, Float64MultiArray, self._on_command, queue_size=10)
+        rospy.Subscriber(names.JOINT_TRAJECTORY, JointTrajectory, self._on_trajectory, queue_size=10)
         rospy.Service(names.SIM_GROUND_TRUTH, SimGroundTruth, self._srv_ground_truth)
         rospy.Service(names.SIM_PUSH_BLOCK, SimPushBlock, self._srv_push_block)
         rospy.Service(names.SIM_RESET, SimReset, self._srv_reset)
@@ -185,6 +188,40 @@ class SimNode:
             rospy.logwarn("sim_node: refused command: %s", exc)
             return
         self._jobs.put(lambda: self._command(target))
+
+    def _on_trajectory(self, msg) -> None:
+        """A trajectory_msgs/JointTrajectory: its points, reordered from its joint names to
+        JOINT_NAMES, followed from when the main loop takes it (the arm starts from its present
+        target). Refused, with a warning saying why, when the simulation is broken, a joint is
+        missing or a point is bad (sim.trajectory)."""
+        if self.broken is not None:
+            rospy.logwarn_throttle(5.0, "sim_node: refused trajectory: the simulation is broken (%s)", self.broken)
+            return
+        names_in = list(msg.joint_names)
+        missing = [n for n in JOINT_NAMES if n not in names_in]
+        if missing:
+            rospy.logwarn("sim_node: refused trajectory: joint_names lack %s", missing)
+            return
+        order = [names_in.index(n) for n in JOINT_NAMES]
+        try:
+            if len(msg.points) > MAX_TRAJECTORY_POINTS:
+                raise ValueError(f"{len(msg.points)} points is out of range: allowed 1 .. {MAX_TRAJECTORY_POINTS}")
+            if any(len(p.positions) != len(names_in) for p in msg.points):
+                raise ValueError(f"a point does not have {len(names_in)} positions (one per joint name)")
+            positions = np.array([[p.positions[i] for i in order] for p in msg.points], dtype=float).reshape(-1, 8)
+            times = np.array([p.time_from_start.to_sec() for p in msg.points], dtype=float)
+            # checked here, in this thread, before the loop takes it (pure numpy)
+            make_trajectory(np.zeros(8), positions, times,
+                            lambda row: self.world.arm.validate(row[:6], row[6:]))
+        except ValueError as exc:
+            rospy.logwarn("sim_node: refused trajectory: %s", exc)
+            return
+        self._jobs.put(lambda: self._follow(positions, times))
+
+    def _follow(self, positions: np.ndarray, times: np.ndarray) -> None:
+        """Main loop: the arm follows the trajectory from now on; the full publishing rate is back."""
+        self.world.set_arm_trajectory(positions, times)
+        self.rest.command(self.world.time_s)
 
     def _command(self, target: np.ndarray) -> None:
         """Main loop: the arm follows a new set-point; the full publishing rate is back."""

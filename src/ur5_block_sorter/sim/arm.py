@@ -23,6 +23,7 @@ import pybullet as pb
 
 from ur5_block_sorter import frames, gripper, paths, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
+from ur5_block_sorter.sim.trajectory import make_trajectory
 
 ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits (stiff tracking)
 #: Each finger's force limit. A hollow block's wall is 1.2 mm thick: 25 N drove a pad 2-5 mm into
@@ -111,8 +112,23 @@ class SimArm:
         return target
 
     def command(self, q_arm: Sequence[float], fingers: Sequence[float]) -> None:
-        """Set position targets (validated first; a bad command changes nothing)."""
+        """Set position targets (validated first; a bad command changes nothing). A trajectory
+        being followed stops: the latest command wins."""
         self.target = self.validate(q_arm, fingers)
+        self._trajectory = None
+
+    def follow(self, positions, times, now_s: float) -> float:
+        """Follow a trajectory (sim.trajectory) from now_s on, starting from the present target;
+        TrajectoryError (a ValueError) for one it cannot follow (nothing changes then). Returns
+        its duration (s)."""
+        traj = make_trajectory(self.target, positions, times, lambda row: self.validate(row[:6], row[6:]))
+        self._trajectory = (traj, float(now_s))
+        return traj.end_s
+
+    @property
+    def following(self) -> bool:
+        """True while a trajectory is being followed."""
+        return self._trajectory is not None
 
     def reset(self, q_arm: np.ndarray, fingers: np.ndarray) -> None:
         """Teleport the arm and fingers (no motion), targets = that configuration."""
@@ -123,6 +139,7 @@ class SimArm:
         self.target = q.copy()
         self.setpoint = q.copy()
         self.setpoint_vel = np.zeros(8)
+        self._trajectory = None
 
     # --- per step ---------------------------------------------------------------------------
     def _goal(self) -> np.ndarray:
@@ -136,8 +153,15 @@ class SimArm:
         goal[6:] = np.maximum(goal[6:], self._grasp_fingers)
         return goal
 
-    def before_step(self) -> None:
-        """Advance the set-point within the speed limits and send it to the joint motors."""
+    def before_step(self, now_s: float | None = None) -> None:
+        """Advance the set-point within the speed limits and send it to the joint motors; while
+        a trajectory is followed (and now_s, the simulation time, given) its point for now_s is
+        the target."""
+        if self._trajectory is not None and now_s is not None:
+            traj, start = self._trajectory
+            self.target = traj.at(now_s - start)
+            if now_s - start >= traj.end_s:
+                self._trajectory = None
         err = self._goal() - self.setpoint
         vel = np.zeros(8)
         arm_err = err[:6]
@@ -259,8 +283,8 @@ class SimArm:
         return np.array([s[1] for s in states])
 
     def moving(self) -> bool:
-        """True while a set-point still travels towards its target."""
-        return bool(np.any(np.abs(self._goal() - self.setpoint) > 1e-9))
+        """True while a set-point still travels towards its target or a trajectory is followed."""
+        return self._trajectory is not None or bool(np.any(np.abs(self._goal() - self.setpoint) > 1e-9))
 
     def link_transforms(self) -> list[tuple[str, str, np.ndarray]]:
         """(parent link, child link, 4 x 4 parent_T_child) of every joint of the robot model,

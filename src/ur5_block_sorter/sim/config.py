@@ -120,10 +120,12 @@ class BlockNews:
 
 @dataclass(frozen=True)
 class Knock:
-    """A block that stood in its class's slot (ground truth: within 1 cm and 5 deg, resting,
-    not held) and left it while nothing held it: its index and class, when (simulation time, s),
-    how far it then stood from where it had rested in the slot (m, rad), and what touched it
-    at that moment (names of the bodies or links)."""
+    """A block moved where nothing should move it (ground truth, tests and benchmarks): kind
+    "left its slot" (it stood in its class's slot, within 1 cm and 5 deg, resting, not held, and
+    left it while nothing held it) or "moved after its release" (it moved over RELEASE_MOVE_M
+    in the RELEASE_WATCH_S after the gripper let go of it: dragged by a pad, tipped off an
+    edge). Its index and class, when (simulation time, s), how far it then stood from where it
+    had been (m, rad), and what touched it (names of the bodies or links)."""
 
     index: int
     class_name: str
@@ -131,13 +133,15 @@ class Knock:
     moved_m: float
     turned_rad: float
     touching: tuple[str, ...]
+    kind: str = "left its slot"
 
     def describe(self) -> str:
         """E.g. "X2-Y2-Z2 left its slot at t = 34.20 s: 12.5 mm, 3.0 deg from where it stood;
         touching: finger_left, X2-Y2-Z2-FILLET"."""
         by = ", ".join(self.touching) or "nothing"
-        return (f"{self.class_name} left its slot at t = {self.time_s:.2f} s: {1e3 * self.moved_m:.1f} mm, "
-                f"{math.degrees(self.turned_rad):.1f} deg from where it stood; touching: {by}")
+        where = "from where it stood" if self.kind == "left its slot" else "from where it was let go"
+        return (f"{self.class_name} {self.kind} at t = {self.time_s:.2f} s: {1e3 * self.moved_m:.1f} mm, "
+                f"{math.degrees(self.turned_rad):.1f} deg {where}; touching: {by}")
 
 
 @dataclass

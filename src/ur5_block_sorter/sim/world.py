@@ -59,6 +59,11 @@ WATCH_PERIOD_S = 0.01
 MAX_BLOCK_NEWS = 64
 #: Knocks kept since the last reset (the oldest dropped beyond this).
 MAX_KNOCKS = 256
+#: A block let go of is watched this long (s) ...
+RELEASE_WATCH_S = 1.0
+#: ... and moving more than this (m, world xy, from where it was let go) is a knock "after its
+#: release".
+RELEASE_MOVE_M = 0.005
 #: PyBullet's collision filter of a dynamic body loaded from a URDF (group DefaultFilter, mask
 #: AllFilter), restored when a frozen block comes back.
 DYNAMIC_COLLISION_GROUP, DYNAMIC_COLLISION_MASK = 1, -1
@@ -91,6 +96,9 @@ class SimWorld:
         # (position, yaw) it rests at in its slot, None while it is not there.
         self._in_slot: list[tuple[np.ndarray, float] | None] = []
         self._knocks: collections.deque[Knock] = collections.deque(maxlen=MAX_KNOCKS)
+        self._held_index: int | None = None
+        # block index -> (position, yaw, time let go, names touching since) while watched
+        self._released: dict[int, tuple[np.ndarray, float, float, list[str]]] = {}
         self._watch_every = max(1, round(WATCH_PERIOD_S * self.cfg.physics_hz))   # steps
         self._seg_lut = np.full(1, -1, np.int32)
         self._steps = 0
@@ -209,6 +217,8 @@ class SimWorld:
         self._news.clear()
         self._in_slot = [None] * len(self._blocks)
         self._knocks.clear()
+        self._held_index = None
+        self._released.clear()
         # body id -> width (m) across the pads of a grasp, for the gripper's reading
         self._block_bodies = {b: block_classes.block_class(name).width_m for b, name, _ in self._blocks}
         # Segmentation look-up: body id -> block index; the last entry (-1) serves id -1.
@@ -254,11 +264,38 @@ class SimWorld:
         first (at most MAX_KNOCKS)."""
         return list(self._knocks)
 
+    def _watch_release(self, i: int, body: int, name: str, pos, yaw: float, held: bool) -> None:
+        """Watch block i for RELEASE_WATCH_S after the gripper lets go of it; a knock when it
+        moved over RELEASE_MOVE_M meanwhile."""
+        if held:
+            self._held_index = i
+            self._released.pop(i, None)
+            return
+        if self._held_index == i:
+            self._held_index = None
+            self._released[i] = (np.array(pos), yaw, self.time_s, [])
+        watch = self._released.get(i)
+        if watch is None:
+            return
+        start, yaw0, t0, touching = watch
+        for n in self._touching(body):
+            if n not in touching:
+                touching.append(n)
+        if self.time_s - t0 < RELEASE_WATCH_S:
+            return
+        del self._released[i]
+        moved = float(np.linalg.norm(np.array(pos)[:2] - start[:2]))     # (it drops onto its place)
+        if moved > RELEASE_MOVE_M:
+            sym = block_classes.block_class(name).yaw_symmetry_rad
+            d = (yaw - yaw0) % sym
+            self._knocks.append(Knock(i, name, t0, moved, min(d, sym - d), tuple(touching), "moved after its release"))
+
     def _watch_slot(self, i: int, body: int, name: str, pos, orn) -> None:
         """Note when block i comes to rest in its slot, and a knock when it leaves it unheld."""
         r = pb.getMatrixFromQuaternion(orn)
         yaw = math.atan2(r[3], r[0])
         held = self.arm is not None and self.arm.grasped_body == body
+        self._watch_release(i, body, name, pos, yaw, held)
         in_slot = evaluation.judge_block(evaluation.TruePose(name, tuple(pos), yaw)).success
         rest = self._in_slot[i]
         if in_slot and not held:
@@ -409,7 +446,7 @@ class SimWorld:
         arm = self.arm
         for _ in range(int(n)):
             if arm is not None:
-                arm.before_step()
+                arm.before_step(self._steps * self.dt)
             pb.stepSimulation(physicsClientId=c)
             self._steps += 1
             if arm is not None:
@@ -423,6 +460,13 @@ class SimWorld:
         face to tool axis). Followed within the joint speed limits. CommandError (a ValueError)
         for a wrong length, NaN or a value beyond the limits; the arm then keeps its target."""
         self._require_arm().command(q_arm6, fingers2)
+
+    def set_arm_trajectory(self, positions, times_s) -> float:
+        """Follow a joint trajectory from now on (sim.trajectory: rows of 6 arm joints (rad) and 2
+        fingers (m) at times from now (s), strictly increasing), interpolated on the simulation's
+        clock; a later command or trajectory replaces it. TrajectoryError (a ValueError) for one
+        it cannot follow. Returns its duration (s)."""
+        return self._require_arm().follow(positions, times_s, self.time_s)
 
     def arm_state(self) -> tuple[np.ndarray, np.ndarray]:
         """(q_arm (6,) rad, fingers (2,) m) measured now."""

@@ -1,0 +1,73 @@
+"""A joint trajectory the simulated arm follows on its own clock (as a ros_control joint
+trajectory controller does): positions at times from its start, interpolated linearly each
+physics step. A client that sends a path this way cannot bend its motion by sending late: the
+arm moves as the path's times say, in simulated time, however busy the machine is.
+
+Positions: 6 arm joints (rad) then 2 fingers (m), the order of motion.joint_state.JOINT_NAMES;
+times in seconds from the trajectory's start. No ROS here (ros.sim_server converts the message).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+#: At most this many points in one trajectory (a planned path has a few hundred) ...
+MAX_POINTS: int = 20000
+#: ... and at most this long (s).
+MAX_DURATION_S: float = 600.0
+
+
+class TrajectoryError(ValueError):
+    """A trajectory the arm cannot follow (bad shape, times or values), saying why."""
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """positions (N, 8) at times (N,) s from the start, strictly increasing, the first > 0 or
+    == 0; the arm starts from where it is commanded to be (start_positions) at time 0."""
+
+    start_positions: np.ndarray
+    positions: np.ndarray
+    times: np.ndarray
+
+    @property
+    def end_s(self) -> float:
+        return float(self.times[-1])
+
+    def at(self, t_s: float) -> np.ndarray:
+        """Positions (8,) at t_s seconds from the start (the last point after the end)."""
+        if t_s >= self.times[-1]:
+            return self.positions[-1].copy()
+        times = np.concatenate([[0.0], self.times]) if self.times[0] > 0 else self.times
+        rows = np.vstack([self.start_positions, self.positions]) if self.times[0] > 0 else self.positions
+        k = int(np.searchsorted(times, t_s, side="right")) - 1
+        k = min(max(k, 0), len(times) - 2)
+        s = (t_s - times[k]) / (times[k + 1] - times[k])
+        return rows[k] + min(max(s, 0.0), 1.0) * (rows[k + 1] - rows[k])
+
+
+def make_trajectory(start_positions: np.ndarray, positions, times,
+                    validate: Callable[[np.ndarray], np.ndarray]) -> JointTrajectory:
+    """A checked JointTrajectory; TrajectoryError (naming the point) for: no points, more than
+    MAX_POINTS, a row that is not 8 values, times not finite, negative, not increasing or past
+    MAX_DURATION_S, a row `validate` refuses (its ValueError's words)."""
+    p = np.asarray(positions, dtype=float)
+    t = np.asarray(times, dtype=float).reshape(-1)
+    if p.ndim != 2 or p.shape[0] == 0 or p.shape[1] != 8:
+        raise TrajectoryError(f"expected points of 8 positions (6 arm joints, 2 fingers), got shape {p.shape}")
+    if p.shape[0] > MAX_POINTS:
+        raise TrajectoryError(f"{p.shape[0]} points is out of range: allowed 1 .. {MAX_POINTS}")
+    if t.shape[0] != p.shape[0]:
+        raise TrajectoryError(f"{t.shape[0]} times for {p.shape[0]} points")
+    if not np.all(np.isfinite(t)) or t[0] < 0 or np.any(np.diff(t) <= 0):
+        raise TrajectoryError("time_from_start must be finite, start at >= 0 and increase strictly")
+    if t[-1] > MAX_DURATION_S:
+        raise TrajectoryError(f"duration {t[-1]:.4g} s is out of range: allowed 0 .. {MAX_DURATION_S:g} s")
+    for k, row in enumerate(p):
+        try:
+            validate(row)
+        except ValueError as err:
+            raise TrajectoryError(f"point {k}: {err}") from None
+    return JointTrajectory(np.asarray(start_positions, dtype=float).copy(), p, t)
