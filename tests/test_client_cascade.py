@@ -392,3 +392,15 @@ def test_the_row_from_which_the_arm_leaves_the_view_follows_the_release():
     no_release = rows.copy()
     no_release[5:, 6:] = 0.012
     assert view_clear_from(no_release, lambda q: True) is None
+
+
+def test_an_object_vision_holds_back_round_after_round_is_named_by_where_it_is():
+    from ur5_block_sorter.client.places import Obstacle
+
+    class HeldBack(TableModel):
+        def vision(self):
+            self.calls.append("vision")
+            return VisionAnswer((), finished=False, objects=(Obstacle((0.4, 0.5), 0.03),))
+    result, _ = run(HeldBack([]), max_rounds_without_progress=3)
+    assert not result.finished and result.rounds == 3
+    assert result.blocks_left == ["an object at (0.400, 0.500) vision did not return"]

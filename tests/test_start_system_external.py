@@ -29,7 +29,7 @@ def test_an_episode_on_an_external_robot_is_sorted_and_recorded(private_master, 
         assert robot.running()                          # start_system leaves what it did not start
         info = subprocess.run(["rosbag", "info", "--yaml", str(bag)], capture_output=True, text=True, timeout=60)
         assert info.returncode == 0, info.stderr
-        for topic in ("/ur5/joint_states", "/ur5/joint_group_pos_controller/command", "/clock",
+        for topic in ("/ur5/joint_states", "/ur5/pos_joint_traj_controller/command", "/clock",
                       "/movement/paths", "/vision/debug_image", "/rosout"):
             assert f"topic: {topic}" in info.stdout, f"{topic} not in the bag"
     finally:

@@ -4,6 +4,7 @@ the gripper; start_system stops what it started and listens on loopback only."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -16,6 +17,7 @@ import pytest
 import rosgraph
 
 from ros_harness import REPO_ROOT, NodeProcess, RosMaster, python_node, script
+from ur5_block_sorter import block_classes
 from ur5_block_sorter.evaluation import TruePose, judge_block, true_poses
 
 pytestmark = pytest.mark.timeout(600)
@@ -160,6 +162,56 @@ def test_a_block_knocked_out_of_the_gripper_is_placed_in_a_later_round(rospy_nod
     attempts = [r for r in result["records"] if r["placed"]]
     assert len(attempts) >= 2, "the knocked block must be moved again in a later round"
     assert attempts[-1]["round_index"] > attempts[0]["round_index"]
+    assert_all_in_slots(rospy_node, client)
+
+
+def test_a_placed_block_knocked_off_its_slot_is_seen_on_the_strip_and_set_again(rospy_node, system, tmp_path):
+    """The client checks its work: a block pushed along the strip after its placement is found
+    off its slot by the camera (at the neighbour's placement or at the end) and set again."""
+    from ur5_block_sorter.srv import SimGroundTruth, SimPushBlock, SimReset
+    truth = rospy_node.ServiceProxy("/sim/ground_truth", SimGroundTruth)
+    push = rospy_node.ServiceProxy("/sim/push_block", SimPushBlock)
+    names = ["X1-Y4-Z2", "X2-Y2-Z2"]                       # neighbouring slots 8 and 9
+    res = rospy_node.ServiceProxy("/sim/reset", SimReset)(seed=104, n_blocks=2, classes=names)
+    assert res.ok, res.message
+    client, result_path = start_client(system, tmp_path)
+    deadline = time.monotonic() + EPISODE_TIMEOUT_S
+    pushed = None
+    while pushed is None:          # the first block in its slot, the other still to place
+        assert client.running(), client.log()
+        assert time.monotonic() < deadline, "no block reached its slot"
+        state = truth()
+        poses = true_poses(state.class_names, state.poses)
+        placed = [i for i, p in enumerate(poses) if judge_block(p).success and i != state.grasped_index]
+        if len(placed) == 1:
+            pushed = placed[0]
+        time.sleep(0.05)
+    away = -1.0 if state.class_names[pushed] == names[0] else 1.0     # along the strip, from the other
+    x, y, _ = block_classes.block_class(state.class_names[pushed]).slot_position_m()
+    res = push(index=pushed, mode="place", x=x + 0.02 * away, y=y, yaw=math.pi / 2)   # 2 cm off its slot
+    assert res.ok, res.message
+    assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
+    result = json.loads(result_path.read_text())
+    again = [r for r in result["records"] if r.get("set_again") and r["placed"]]
+    assert [r["block"]["class_name"] for r in again][:1] == [state.class_names[pushed]], client.log()
+    assert sorted(result["confirmed"]) == sorted(names), client.log()
+    assert_all_in_slots(rospy_node, client)
+
+
+def test_a_loaded_machine_gives_the_same_outcome(rospy_node, system, tmp_path):
+    """Two processes keep both cores of a small machine busy: the paths, sent as trajectories
+    followed on the simulation's clock, still stand every block in its slot."""
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        reset_scene(rospy_node, seed=105, n_blocks=3)
+        client, result_path = start_client(system, tmp_path)
+        assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
+    finally:
+        for proc in busy:
+            proc.kill()
+            proc.wait()
+    result = json.loads(result_path.read_text())
+    assert result["finished"] and len(result["confirmed"]) == 3, client.log()
     assert_all_in_slots(rospy_node, client)
 
 

@@ -272,10 +272,13 @@ class Cascade:
                         ahead = None    # the arm set blocks again: the next is planned from where it stands
             idle_rounds = 0 if placed_now else idle_rounds + 1
             if idle_rounds >= self._config.max_rounds_without_progress:
-                result.blocks_left = last_seen or ["blocks on the table that vision did not return"]
+                held_back = _held_back(answer) if answer is not None else []
+                result.blocks_left = (last_seen + held_back) or ["blocks on the table that vision did not return"]
                 result.reason = (f"{idle_rounds} rounds in a row without progress; blocks left: "
                                  f"{', '.join(result.blocks_left)}")
                 self._log(f"[round {result.rounds}] giving up: {result.reason}")
+                if self._strip is not None and self._filled:
+                    self._check_and_set_again(result.rounds, set(self._filled), clear_first=True)
                 self._finish(result, finished=False)
                 return result
         result.blocks_left = last_seen
@@ -580,6 +583,13 @@ class Cascade:
         fell = "  (nothing held at the release: it fell on the way)" if done.held_at_release is False else ""
         self._log(f"[round {round_index}] {line}  {record.motion_s:5.2f} s{extra}{fell}")
         return record, next_plan
+
+
+def _held_back(answer: VisionAnswer) -> list[str]:
+    """What vision saw on the table and did not return (its objects holding no returned block),
+    each as 'an object at (x, y) vision did not return' (world, m)."""
+    return [f"an object at ({o.centre_xy_m[0]:.3f}, {o.centre_xy_m[1]:.3f}) vision did not return"
+            for o in answer.objects if not any(_holds(o, b) for b in answer.blocks)]
 
 
 def _holds(obstacle: Obstacle, block: DetectedBlock) -> bool:

@@ -399,7 +399,7 @@ class SimWorld:
     def place_block(self, index: int, x_m: float, y_m: float, yaw_rad: float = 0.0,
                     z_m: float | None = None) -> bool:
         """Teleport block `index` upright to world (x, y[, z]) at yaw (out of the grasp if held);
-        z defaults to resting on the table top. True when it was taken out of the grasp. A block
+        z defaults to resting on the table top, or on the strip's where (x, y) is over it. True when it was taken out of the grasp. A block
         off the table or lost is in play again (a lost one unfrozen)."""
         body = self._block_body(index)
         vals = [x_m, y_m, yaw_rad] + ([] if z_m is None else [z_m])
@@ -418,7 +418,8 @@ class SimWorld:
         self._states[int(index)] = IN_PLAY      # every place is above the table top
         self._in_slot[int(index)] = None        # moved by hand: not a knock
         cls = block_classes.block_class(self._blocks[index][1])
-        z = cls.rest_centre_z_m + 1e-4 if z_m is None else float(z_m)
+        lift = world.STRIP_TOP_Z_M - world.TABLE_TOP_Z_M if world.over_strip(float(x_m), float(y_m)) else 0.0
+        z = cls.rest_centre_z_m + lift + 1e-4 if z_m is None else float(z_m)
         pb.resetBasePositionAndOrientation(body, [float(x_m), float(y_m), z],
                                            frames.yaw_to_quaternion(float(yaw_rad)),
                                            physicsClientId=self.client)
