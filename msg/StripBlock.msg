@@ -9,3 +9,5 @@ string rule                # box, geometry, slot_class, unsure or unknown (docs/
 int8 nearest_slot          # the slot (0-based class index) nearest its centre
 float64 offset_m           # distance (world xy) of its centre from that slot's centre
 float64 offset_deg         # its yaw from the slot's (pi/2), modulo its class's symmetry (degrees)
+bool fits_slot             # nearest_slot's class is among possible_classes and the points lie within its
+                           # footprint at the slot's pose grown by 9 mm: nothing seen puts it off its slot

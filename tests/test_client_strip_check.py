@@ -101,6 +101,13 @@ def test_judge_confirms_sets_again_and_misses():
     assert [b.class_name for b in judge(turned, {NAMES[0]}).to_set_again] == [NAMES[0]]   # 6 deg off
 
 
+def test_a_block_whose_points_fit_its_slot_is_confirmed_though_its_fit_reads_further_off():
+    fits = StripBlockView(on_strip(NAMES[6], 0.016).block, 6, 0.016, 0.0, fits_slot=True)
+    assert judge(StripView((None,) * 6 + (fits,) + (None,) * 4), {NAMES[6]}).confirmed == [NAMES[6]]
+    turned = StripBlockView(fits.block, 6, 0.004, 8.0, fits_slot=True)      # but not turned 8 deg
+    assert judge(StripView((None,) * 6 + (turned,) + (None,) * 4), {NAMES[6]}).confirmed == []
+
+
 def test_judge_leaves_hidden_slots_alone():
     view = StripView((None, on_strip(NAMES[1], 0.004)) + (None,) * 9)
     v = judge(view, {NAMES[0], NAMES[1]}, hidden_slots={0})

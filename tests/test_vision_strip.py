@@ -130,3 +130,29 @@ def test_a_box_of_a_longer_class_on_a_slot_is_read_as_the_slot_class_that_explai
     assert len(block.possible_classes) == 2         # the class the box led to is kept second
     c, y = _errors(block, truth)
     assert c <= tol_m and y <= tol_deg
+
+
+def test_blocks_standing_on_their_slots_fit_them_the_moved_one_does_not(scene):
+    frame, truth, _ = scene
+    result = _read(frame, SegmentationOracle(frame.segmentation, [t[0] for t in truth]))
+    by_class = {b.class_name: b for b in list(result.slots) + list(result.off_slot) if b is not None}
+    assert not by_class[MOVED].fits_slot                  # 2 cm off its slot: its points say so
+    assert not by_class[BETWEEN].fits_slot                # 35 mm off, on no slot
+    fitting = [name for name, b in by_class.items() if b.fits_slot]
+    assert len(fitting) >= 7, fitting                     # of the 8 that stand on their slots
+
+
+def test_fits_slot_reads_the_points_against_the_slots_footprint():
+    k = block_classes.block_class("X1-Y3-Z2-FILLET").index
+    cls = block_classes.BLOCK_CLASSES[k]
+    centre = strip.slot_centre_xy(k)
+    rng = np.random.default_rng(0)
+    # points over the block's footprint standing in its slot (long side along world y)
+    pts = np.column_stack([centre[0] + rng.uniform(-cls.width_m / 2, cls.width_m / 2, 2000),
+                           centre[1] + rng.uniform(-cls.length_m / 2, cls.length_m / 2, 2000),
+                           np.zeros(2000)])
+    assert strip.fits_slot(pts, k)
+    assert strip.fits_slot(pts + [0.0, 0.006, 0.0], k)        # 6 mm off: within the tolerance
+    assert not strip.fits_slot(pts + [0.0, 0.016, 0.0], k)    # 16 mm along its length
+    assert not strip.fits_slot(pts + [0.015, 0.0, 0.0], k)    # 15 mm along the strip
+    assert not strip.fits_slot(pts[:, :][np.abs(pts[:, 1] - centre[1]) < 0.01], k)   # a fragment

@@ -38,14 +38,16 @@ NEAR_SLOTS: int = 2
 
 @dataclass(frozen=True)
 class StripBlockView:
-    """A block vision sees on the strip: the block (class, centre on the strip, yaw) and its
-    offset from the nearest slot (m, degrees modulo the class's symmetry); class_name "" when
-    vision could not read it."""
+    """A block vision sees on the strip: the block (class, centre on the strip, yaw), its offset
+    from the nearest slot (m, degrees modulo the class's symmetry), and whether its points lie
+    within the slot class's footprint at the slot's pose (vision.strip.fits_slot); class_name ""
+    when vision could not read it."""
 
     block: DetectedBlock
     nearest_slot: int
     offset_m: float
     offset_deg: float
+    fits_slot: bool = False      # its points lie within its class's footprint at the slot's pose
 
 
 @dataclass(frozen=True)
@@ -88,8 +90,11 @@ class StripVerdict:
 
 
 def in_place(view: StripBlockView, slot_index: int) -> bool:
-    """True when the block stands on slot `slot_index` within the tolerances."""
-    return (view.nearest_slot == slot_index and view.offset_m <= SLOT_TOLERANCE_M
+    """True when the block stands on slot `slot_index` within the tolerances: its fitted centre
+    within SLOT_TOLERANCE_M of the slot's, or its points within the slot's footprint (a fit can
+    slide into a part of the block the camera does not see; setting such a block again would
+    grasp it off its centre and leave it off its slot), and its yaw within SLOT_TOLERANCE_DEG."""
+    return (view.nearest_slot == slot_index and (view.offset_m <= SLOT_TOLERANCE_M or view.fits_slot)
             and abs(view.offset_deg) <= SLOT_TOLERANCE_DEG)
 
 

@@ -62,7 +62,8 @@ def _strip_block(msg) -> StripBlockView:
     p, q = msg.pose.position, msg.pose.orientation
     yaw = frames.quaternion_to_yaw(q.x, q.y, q.z, q.w) if (q.x, q.y, q.z, q.w) != (0, 0, 0, 0) else 0.0
     block = DetectedBlock(msg.class_name, (p.x, p.y, p.z), yaw, tuple(msg.possible_classes))
-    return StripBlockView(block, int(msg.nearest_slot), float(msg.offset_m), float(msg.offset_deg))
+    return StripBlockView(block, int(msg.nearest_slot), float(msg.offset_m), float(msg.offset_deg),
+                          bool(getattr(msg, "fits_slot", False)))
 
 
 def call_strip(proxy) -> StripView:

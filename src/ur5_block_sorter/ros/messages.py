@@ -123,7 +123,8 @@ def strip_block_message(block) -> StripBlock:
     return StripBlock(class_name=block.class_name, possible_classes=list(block.possible_classes),
                       pose=_pose(block.position_m, block.yaw_rad), fit_residual_m=float(block.fit_rms_m),
                       confidence=float(block.confidence), rule=block.rule, nearest_slot=int(block.nearest_slot),
-                      offset_m=float(block.offset_m), offset_deg=float(np.degrees(block.offset_rad)))
+                      offset_m=float(block.offset_m), offset_deg=float(np.degrees(block.offset_rad)),
+                      fits_slot=bool(block.fits_slot))
 
 
 def strip_response(result):

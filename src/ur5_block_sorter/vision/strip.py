@@ -57,6 +57,10 @@ BACK_MARGIN_M: float = 0.01
 #: times the placement tolerance a client checks (1 cm), under half the slots' pitch (45 mm),
 #: so that a block half-way between two slots is on neither and is reported off the slots.
 SLOT_CAPTURE_M: float = 0.03
+#: fits_slot: the share of a block's points that must lie within its footprint at the slot's
+#: pose grown by FITS_SLOT_GROWTH_M (m; under the 1 cm placement tolerance, for the cloud's noise).
+FITS_SLOT_SHARE: float = 0.98
+FITS_SLOT_GROWTH_M: float = 0.009
 #: Pieces of one block on a slot join when together they span at most this times the slot's
 #: class's length (a whole block's cloud, its lower sides and the noise, spans up to 1.3 times).
 FRAGMENT_SPAN: float = 1.4
@@ -86,7 +90,9 @@ class StripBlock:
     "geometry" (the only class that fits), "slot_class" (the slot's own class explains the
     points: see strip._class_of), "unsure" (several fit), "unknown" (none);
     nearest_slot: the slot (class index) nearest the centre; offset_m / offset_rad: from that
-    slot's centre (xy) and yaw (modulo the class's symmetry; pi without a class)."""
+    slot's centre (xy) and yaw (modulo the class's symmetry; pi without a class); fits_slot:
+    the slot's class is among the possible ones and the points lie within its footprint at the
+    slot's pose (fits_slot()): the camera sees nothing that puts the block off its slot."""
 
     class_name: str
     possible_classes: tuple[str, ...]
@@ -98,6 +104,7 @@ class StripBlock:
     nearest_slot: int
     offset_m: float
     offset_rad: float
+    fits_slot: bool = False
 
 
 @dataclass
@@ -332,6 +339,26 @@ def _offsets(centre_xy: np.ndarray, yaw_rad: float, symmetry_rad: float) -> tupl
     return k, d[k], block_classes.yaw_error_rad(yaw_rad, SLOT_YAW_RAD, symmetry_rad)
 
 
+def fits_slot(points: np.ndarray, slot: int) -> bool:
+    """True when the points (N, 3: world x, y first) could all belong to slot `slot`'s class
+    standing in the slot within the placement tolerance: FITS_SLOT_SHARE of them inside its
+    footprint at the slot's centre and yaw grown by FITS_SLOT_GROWTH_M, and spanning at least
+    half its length and width (a fragment says nothing). A footprint fit of a block whose far
+    end the camera does not see (the rounded end of an X1-Y3-Z2-FILLET facing it, the slice
+    cutting under the slope) slides its rectangle into the unseen part and reads 16 mm off;
+    its points alone put it in its slot."""
+    cls = block_classes.BLOCK_CLASSES[slot]
+    d = np.asarray(points, float)[:, :2] - slot_centre_xy(slot)
+    if len(d) == 0:
+        return False
+    along = d @ np.array([math.cos(SLOT_YAW_RAD), math.sin(SLOT_YAW_RAD)])
+    across = d @ np.array([-math.sin(SLOT_YAW_RAD), math.cos(SLOT_YAW_RAD)])
+    inside = ((np.abs(along) <= cls.length_m / 2 + FITS_SLOT_GROWTH_M)
+              & (np.abs(across) <= cls.width_m / 2 + FITS_SLOT_GROWTH_M))
+    spans = (np.ptp(along) >= 0.5 * cls.length_m) and (np.ptp(across) >= 0.5 * cls.width_m)
+    return bool(spans and inside.mean() >= FITS_SLOT_SHARE)
+
+
 def read_block(pipe: pipeline.VisionPipeline, k: int, info: pipeline.ClusterInfo, link: fusion.Link,
                detections: Sequence) -> StripBlock:
     """One cluster of the strip as a StripBlock (its class, pose and offsets)."""
@@ -346,9 +373,10 @@ def read_block(pipe: pipeline.VisionPipeline, k: int, info: pipeline.ClusterInfo
     centre, yaw, rms = _pose(pipe, info, cls, cand)
     slot, off_m, off_rad = _offsets(centre, yaw, cls.yaw_symmetry_rad)
     confidence = float(cand.confidence) if rule == "box" else 0.0   # else named by the cloud alone
+    fits = block_classes.CLASS_NAMES[slot] in names and fits_slot(info.points, slot)
     # z: the class's body centre resting on the strip's top
     return StripBlock(cls.name, names, (float(centre[0]), float(centre[1]), world.STRIP_TOP_Z_M + cls.height_m / 2),
-                      yaw, rms, confidence, rule, slot, off_m, off_rad)
+                      yaw, rms, confidence, rule, slot, off_m, off_rad, fits)
 
 
 def assign_slots(blocks: Sequence[StripBlock]) -> tuple[list[StripBlock | None], list[StripBlock]]:
