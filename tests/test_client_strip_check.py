@@ -212,3 +212,48 @@ def test_records_say_which_placements_the_camera_confirmed():
             by_class.setdefault(r.block.class_name, []).append(r)
     assert by_class[NAMES[2]][0].confirmed is None and by_class[NAMES[2]][-1].confirmed is True
     assert dataclasses.asdict(by_class[NAMES[1]][-1])["confirmed"] is True
+
+
+class MisreadWorld(StripWorld):
+    """Vision on the table reads the X1-Y3-Z2 as an X1-Y2-Z2 until it has been looked at again
+    (the client sets it in the X1-Y2-Z2 slot); on the strip vision reads it right, not sure of
+    X1-Y3-Z2 or X1-Y4-Z2."""
+
+    def __init__(self):
+        super().__init__(["X1-Y3-Z2"])
+        self.looked_again = False
+
+    def vision(self):
+        answer = super().vision()
+        if self.looked_again:
+            return answer
+        return VisionAnswer(tuple(dataclasses.replace(b, class_name="X1-Y2-Z2") for b in answer.blocks),
+                            answer.finished)
+
+    def execute(self, block):
+        self.calls.append(f"execute {block.class_name}")
+        if block.class_name == "X1-Y2-Z2" and "X1-Y3-Z2" in self.table:    # set in the wrong slot
+            self.table.remove("X1-Y3-Z2")
+            k = NAMES.index("X1-Y2-Z2")
+            seen = DetectedBlock("X1-Y3-Z2", block_classes.block_class("X1-Y2-Z2").slot_position_m(), 1.5708,
+                                 ("X1-Y3-Z2", "X1-Y4-Z2"))
+            self.strip["X1-Y3-Z2"] = StripBlockView(seen, k, 0.002, 0.0)
+        elif not block.sure:                                                # to a look-again spot
+            del self.strip["X1-Y3-Z2"]
+            self.table.append("X1-Y3-Z2")
+            self.looked_again = True
+        else:
+            return super().execute(block)
+        return Execution(5.0, held_at_release=True)
+
+
+def test_a_block_set_in_another_class_slot_is_taken_off_and_looked_at_again():
+    world = MisreadWorld()
+    lines: list[str] = []
+    result = Cascade(world.vision, world.plan, world, CascadeConfig(vision_retry_wait_s=0), log=lines.append,
+                     sleep=lambda s: None, strip=world.strip_view,
+                     plan_place=lambda block, place: block).run()
+    assert result.finished, lines
+    assert result.confirmed == ["X1-Y3-Z2"], lines
+    assert [r.destination for r in result.placed] == ["slot", "look_again", "slot"]
+    assert "X1-Y2-Z2" not in result.confirmed

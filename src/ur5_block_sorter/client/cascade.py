@@ -391,6 +391,12 @@ class Cascade:
                 else:
                     self._unconfirmed[b.class_name] = (f"still off its slot after being set again "
                                                        f"{self._config.max_sets_again} times")
+            for slot_class, b in verdict.misplaced:
+                if self._sets_again.get(slot_class, 0) >= self._config.max_sets_again:
+                    continue
+                self._sets_again[slot_class] = self._sets_again.get(slot_class, 0) + 1
+                moved = True
+                self._take_off_slot(round_index, slot_class, b)
             if not todo:
                 return moved
             judged = set()
@@ -415,6 +421,25 @@ class Cascade:
         if not record.placed:
             self._drop_answer_asked_ahead()
         return record.placed and record.held_at_release is not False
+
+    def _take_off_slot(self, round_index: int, slot_class: str, block: DetectedBlock) -> bool:
+        """A block that vision rules out of the class of the slot it stands on (misread on the
+        table): the slot is free again; the block goes to its own slot when vision is sure of
+        its class and that slot is free, else to a look-again spot. True when it was moved."""
+        self._filled.pop(slot_class, None)
+        self._confirmed.discard(slot_class)
+        self._unconfirmed[slot_class] = "the block set in its slot was another class; taken off"
+        if not (block.sure and block.class_name not in self._filled):
+            block = dataclasses.replace(block, possible_classes=tuple(dict.fromkeys(
+                (block.possible_classes or (block.class_name,)) + (slot_class,))))
+        record, _ = self._move_one(round_index, block, None, None)
+        record.set_again = True
+        record.message = (record.message + "; " if record.message else "") + \
+            f"taken off the {slot_class} slot: vision rules that class out"
+        self._result.records.append(record)
+        if not record.placed:
+            self._drop_answer_asked_ahead()
+        return record.placed
 
     def _final_check(self, round_index: int) -> bool:
         """Before the episode ends (the table is empty): look at every filled slot; set again

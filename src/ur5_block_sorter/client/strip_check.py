@@ -10,7 +10,10 @@ on no slot) and judges each slot it has filled:
   slot or on none): it is picked from the strip and set again;
 - gone: the slot is empty and no block of its class is on the strip: it fell to the table,
   where the next round finds it, or off the table (reported by name at the end);
-- unread: a block stands on its slot that vision does not read as the class: not confirmed.
+- unread: a block stands on its slot that vision does not read as the class: not confirmed;
+  misplaced when vision rules the class out (the block was misread on the table): the client
+  takes it off the slot, to its own free slot when vision is sure of its class, else to a
+  look-again spot on the table.
 
 A slot the arm hides from the camera (camera_view.hidden_slots of the pose it stands in) is not
 judged. World frame, metres and radians; no ROS here.
@@ -73,6 +76,8 @@ class StripVerdict:
     not_seen: list[str] = field(default_factory=list)           # filled classes whose slot the arm hides
     unread: list[str] = field(default_factory=list)             # filled classes whose slot holds a block
                                                                 # vision does not read as the class
+    misplaced: list[tuple[str, DetectedBlock]] = field(default_factory=list)   # (slot's class, the block
+                                                                # on it that vision rules out of that class)
 
     def describe(self) -> str:
         parts = [f"confirmed {len(self.confirmed)}"]
@@ -130,10 +135,15 @@ def judge(view: StripView, filled: set[str], hidden_slots: set[int] = frozenset(
         sure = [i for i in cands if readings[i].block.class_name == name and readings[i].block.sure]
         pool = sure or cands
         if not pool:
-            if view.slots[k] is not None:
+            on_slot = view.slots[k]
+            if on_slot is not None:
                 # Something stands on its slot that vision does not read as the class: neither
-                # confirmed nor gone (set again, it would be picked as what it may not be).
+                # confirmed nor gone. Read as other classes only (the class ruled out), it is a
+                # block the client misread on the table and set in the wrong slot.
                 verdict.unread.append(name)
+                b = on_slot.block
+                if b.class_name and name not in (b.possible_classes or (b.class_name,)):
+                    verdict.misplaced.append((name, b))
             else:
                 verdict.gone.append(name)
             continue
