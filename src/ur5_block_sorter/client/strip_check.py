@@ -154,9 +154,12 @@ def judge(view: StripView, filled: set[str], hidden_slots: set[int] = frozenset(
         else:
             b = readings[best].block
             verdict.to_set_again.append(dataclasses.replace(b, class_name=name, possible_classes=()))
+    judged_slots = [index[n] for n in judged]
     for i, b in enumerate(readings):
         if i in used or b.block.class_name in filled and b.block.sure:
             continue
+        if not judged_slots or min(abs(b.nearest_slot - k) for k in judged_slots) > 1:
+            continue          # beside no slot judged now: it says nothing of them
         x, y, _ = b.block.position_m
         if not b.block.class_name:
             why = "vision cannot read it (tilted, or touching another)"
