@@ -219,16 +219,16 @@ class MisreadWorld(StripWorld):
     (the client sets it in the X1-Y2-Z2 slot); on the strip vision reads it right, not sure of
     X1-Y3-Z2 or X1-Y4-Z2."""
 
-    def __init__(self):
-        super().__init__(["X1-Y3-Z2"])
+    def __init__(self, others=()):
+        super().__init__(list(others) + ["X1-Y3-Z2"])
         self.looked_again = False
 
     def vision(self):
         answer = super().vision()
         if self.looked_again:
             return answer
-        return VisionAnswer(tuple(dataclasses.replace(b, class_name="X1-Y2-Z2") for b in answer.blocks),
-                            answer.finished)
+        return VisionAnswer(tuple(dataclasses.replace(b, class_name="X1-Y2-Z2") if b.class_name == "X1-Y3-Z2" else b
+                                  for b in answer.blocks), answer.finished)
 
     def execute(self, block):
         self.calls.append(f"execute {block.class_name}")
@@ -257,3 +257,26 @@ def test_a_block_set_in_another_class_slot_is_taken_off_and_looked_at_again():
     assert result.confirmed == ["X1-Y3-Z2"], lines
     assert [r.destination for r in result.placed] == ["slot", "look_again", "slot"]
     assert "X1-Y2-Z2" not in result.confirmed
+
+
+
+class MisreadAheadWorld(MisreadWorld):
+    """MisreadWorld whose robot asks vision as each path leaves the camera's view."""
+
+    def execute(self, block, on_view_clear=None):
+        done = super().execute(block)
+        if on_view_clear is not None:
+            on_view_clear()
+        return done
+
+
+def test_a_view_of_the_table_asked_ahead_is_dropped_once_a_block_is_taken_off_the_strip():
+    """Vision asked while the last path left the view says the table is empty; the block then
+    taken off the wrong slot to a look-again spot must still be found there."""
+    world = MisreadAheadWorld(others=["X1-Y2-Z1"])      # placed first, beside the X1-Y2-Z2 slot
+    lines: list[str] = []
+    result = Cascade(world.vision, world.plan, world, CascadeConfig(vision_retry_wait_s=0, vision_ahead=True),
+                     log=lines.append, sleep=lambda s: None, strip=world.strip_view,
+                     plan_place=lambda block, place: block).run()
+    assert result.finished and sorted(result.confirmed) == ["X1-Y2-Z1", "X1-Y3-Z2"], lines
+    assert not world.table

@@ -437,8 +437,8 @@ class Cascade:
         record.message = (record.message + "; " if record.message else "") + \
             f"taken off the {slot_class} slot: vision rules that class out"
         self._result.records.append(record)
-        if not record.placed:
-            self._drop_answer_asked_ahead()
+        # A view of the table asked before this move does not show the block where it is now.
+        self._drop_answer_asked_ahead()
         return record.placed
 
     def _final_check(self, round_index: int) -> bool:
