@@ -62,40 +62,37 @@ def starts_finger_move(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bo
     return changes and was_still
 
 
-def lifts_after_close(positions: np.ndarray, i: int, tol_m: float = 1e-4, tol_rad: float = 1e-6) -> bool:
+def _first_arm_move_after_fingers(positions: np.ndarray, i: int, opening: bool, tol_m: float = 1e-4,
+                                  tol_rad: float = 1e-6) -> bool:
+    """True when row i of a path (N x 8) is the first whose arm moves after a finger move that
+    opened (opening) or closed the fingers: the fingers still from row i-1 to i, the arm still
+    from the finger move to row i-1."""
+    if i < 2:
+        return False
+    moves = lambda a, b, tol: bool(np.any(np.abs(a - b) > tol))  # noqa: E731
+    if not moves(positions[i, :6], positions[i - 1, :6], tol_rad) or moves(positions[i, 6:], positions[i - 1, 6:], tol_m):
+        return False
+    j = i - 1
+    while j >= 1 and not moves(positions[j, 6:], positions[j - 1, 6:], tol_m):
+        if moves(positions[j, :6], positions[j - 1, :6], tol_rad):
+            return False          # the arm moved after the last finger move: not the first move after it
+        j -= 1
+    change = float(np.mean(positions[j, 6:] - positions[j - 1, 6:])) if j >= 1 else 0.0
+    return j >= 1 and (change > tol_m if opening else change < -tol_m)
+
+
+def lifts_after_close(positions: np.ndarray, i: int) -> bool:
     """True when row i of a path (N x 8) is the first whose arm moves after a close of the
-    fingers (the lift from a grasp, once the path's settle time after the close is over): the
-    fingers still from row i-1 to i, the arm still from the close to row i-1. Before row i goes
-    out, the fingers must have closed on the block as its class says."""
-    if i < 2:
-        return False
-    moves = lambda a, b, tol: bool(np.any(np.abs(a - b) > tol))  # noqa: E731
-    if not moves(positions[i, :6], positions[i - 1, :6], tol_rad) or moves(positions[i, 6:], positions[i - 1, 6:], tol_m):
-        return False
-    j = i - 1
-    while j >= 1 and not moves(positions[j, 6:], positions[j - 1, 6:], tol_m):
-        if moves(positions[j, :6], positions[j - 1, :6], tol_rad):
-            return False          # the arm moved after the last finger move: not the lift from it
-        j -= 1
-    return j >= 1 and bool(np.mean(positions[j, 6:] - positions[j - 1, 6:]) < -tol_m)
+    fingers (the lift from a grasp, once the path's settle time after the close is over).
+    Before row i goes out, the fingers must have closed on the block as its class says."""
+    return _first_arm_move_after_fingers(positions, i, opening=False)
 
 
-def lifts_after_open(positions: np.ndarray, i: int, tol_m: float = 1e-4, tol_rad: float = 1e-6) -> bool:
+def lifts_after_open(positions: np.ndarray, i: int) -> bool:
     """True when row i of a path (N x 8) is the first whose arm moves after an opening of the
-    fingers (the rise from a release): the fingers still from row i-1 to i, the arm still from
-    the opening to row i-1. Before row i goes out the fingers must stand open: rising while a
-    pad still touches the block drags it off its slot."""
-    if i < 2:
-        return False
-    moves = lambda a, b, tol: bool(np.any(np.abs(a - b) > tol))  # noqa: E731
-    if not moves(positions[i, :6], positions[i - 1, :6], tol_rad) or moves(positions[i, 6:], positions[i - 1, 6:], tol_m):
-        return False
-    j = i - 1
-    while j >= 1 and not moves(positions[j, 6:], positions[j - 1, 6:], tol_m):
-        if moves(positions[j, :6], positions[j - 1, :6], tol_rad):
-            return False
-        j -= 1
-    return j >= 1 and bool(np.mean(positions[j, 6:] - positions[j - 1, 6:]) > tol_m)
+    fingers (the rise from a release). Before row i goes out the fingers must stand open:
+    rising while a pad still touches the block drags it off its slot."""
+    return _first_arm_move_after_fingers(positions, i, opening=True)
 
 
 def segment_starts(positions: np.ndarray) -> list[int]:
