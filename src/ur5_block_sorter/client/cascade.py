@@ -410,14 +410,20 @@ class Cascade:
                 return moved
         return moved
 
+    def _move_off_strip(self, round_index: int, block: DetectedBlock, note: str) -> BlockRecord:
+        """Move a block that stands on the strip to where _move_one sends it; the record (set
+        again, with `note`) joins the episode's."""
+        record, _ = self._move_one(round_index, block, None, None)
+        record.set_again = True
+        record.message = (record.message + "; " if record.message else "") + note
+        self._result.records.append(record)
+        return record
+
     def _set_again(self, round_index: int, block: DetectedBlock) -> bool:
         """Pick a block off its slot from the strip and set it in its class's slot; True when it
         was set (held at the release)."""
         self._filled.pop(block.class_name, None)
-        record, _ = self._move_one(round_index, block, None, None)
-        record.set_again = True
-        record.message = (record.message + "; " if record.message else "") + "set again: it stood off its slot"
-        self._result.records.append(record)
+        record = self._move_off_strip(round_index, block, "set again: it stood off its slot")
         if not record.placed:
             self._drop_answer_asked_ahead()
         return record.placed and record.held_at_release is not False
@@ -432,11 +438,7 @@ class Cascade:
         if not (block.sure and block.class_name not in self._filled):
             block = dataclasses.replace(block, possible_classes=tuple(dict.fromkeys(
                 (block.possible_classes or (block.class_name,)) + (slot_class,))))
-        record, _ = self._move_one(round_index, block, None, None)
-        record.set_again = True
-        record.message = (record.message + "; " if record.message else "") + \
-            f"taken off the {slot_class} slot: vision rules that class out"
-        self._result.records.append(record)
+        record = self._move_off_strip(round_index, block, f"taken off the {slot_class} slot: vision rules that class out")
         # A view of the table asked before this move does not show the block where it is now.
         self._drop_answer_asked_ahead()
         return record.placed

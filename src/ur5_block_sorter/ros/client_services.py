@@ -37,14 +37,20 @@ class PersistentService:
             raise
 
 
-def call_vision(proxy) -> VisionAnswer:
+def _ask_vision(proxy, default_name: str):
+    """The response of a vision service call (logged with its simulated time); VisionFailed."""
     started = rospy.get_rostime()
     try:
         res = proxy()
     except (rospy.ServiceException, rospy.ROSException) as err:
         raise VisionFailed(str(err)) from err
-    rospy.loginfo("client: %s answered in %.2f s", _name(proxy, names.VISION),
+    rospy.loginfo("client: %s answered in %.2f s", _name(proxy, default_name),
                   (rospy.get_rostime() - started).to_sec())
+    return res
+
+
+def call_vision(proxy) -> VisionAnswer:
+    res = _ask_vision(proxy, names.VISION)
     blocks = []
     # the fields after the report's may be absent (another vision server) or shorter
     possible = list(getattr(res, "possible_classes", []))
@@ -68,13 +74,7 @@ def _strip_block(msg) -> StripBlockView:
 
 def call_strip(proxy) -> StripView:
     """vision/strip -> a StripView (per slot the block on it or None, then the blocks on none)."""
-    started = rospy.get_rostime()
-    try:
-        res = proxy()
-    except (rospy.ServiceException, rospy.ROSException) as err:
-        raise VisionFailed(str(err)) from err
-    rospy.loginfo("client: %s answered in %.2f s", _name(proxy, names.VISION_STRIP),
-                  (rospy.get_rostime() - started).to_sec())
+    res = _ask_vision(proxy, names.VISION_STRIP)
     slots = tuple(_strip_block(s.block) if s.occupied else None for s in res.slots)
     return StripView(slots, tuple(_strip_block(b) for b in res.off_slot))
 
