@@ -404,3 +404,21 @@ def test_an_object_vision_holds_back_round_after_round_is_named_by_where_it_is()
     result, _ = run(HeldBack([]), max_rounds_without_progress=3)
     assert not result.finished and result.rounds == 3
     assert result.blocks_left == ["an object at (0.400, 0.500) vision did not return"]
+
+
+def test_camera_view_slots_clear_from_finds_where_a_path_leaves_slots_in_view_long_enough():
+    from ur5_block_sorter import world
+    from ur5_block_sorter.client import camera_view
+    from ur5_block_sorter.motion import planning
+    path = planning.plan_for_world_pose(np.array(world.HOME_Q_RAD), np.array([0.03, 0.03]),
+                                        (0.3, 0.5, 0.889), (0, 0, 0, 1), "X1-Y1-Z2")
+    end = np.asarray(path.positions)[-1, :6]                        # above slot 0: hides slot 10
+    home = np.array(world.HOME_Q_RAD)
+    rows = np.array([end] * 20 + [home] * 30)                       # 1 s above the strip, then home
+    times = 0.05 * np.arange(len(rows))
+    row, hidden = camera_view.slots_clear_from(rows, times, {10}, hold_s=0.5)
+    assert row == 20 and hidden == set()
+    assert camera_view.slots_clear_from(rows, times, {10}, hold_s=2.0) is None      # home for 1.45 s only
+    # slots the pose above slot 0 does not hide are in view from the start, the others it hides noted
+    row, hidden = camera_view.slots_clear_from(rows, times, {0}, hold_s=0.5)
+    assert row == 0 and 10 in hidden and 0 not in hidden

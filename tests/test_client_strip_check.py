@@ -4,6 +4,7 @@ neighbour off its slot, push it to the table, or off the table."""
 from __future__ import annotations
 
 import dataclasses
+import threading
 
 from ur5_block_sorter import block_classes
 from ur5_block_sorter.client import Cascade, CascadeConfig, DetectedBlock, Execution, VisionAnswer
@@ -280,3 +281,55 @@ def test_a_view_of_the_table_asked_ahead_is_dropped_once_a_block_is_taken_off_th
                      plan_place=lambda block, place: block).run()
     assert result.finished and sorted(result.confirmed) == ["X1-Y2-Z1", "X1-Y3-Z2"], lines
     assert not world.table
+
+
+class LookingWhileMovingWorld(StripWorld):
+    """StripWorld whose robot asks for the strip during each path (on_slots_clear), before
+    that path's own placement, as the arm leaves the strip for the table."""
+
+    def __init__(self, *args, hides_during_path=(), **kwargs):
+        super().__init__(*args, **kwargs)
+        self.hides_during_path = set(hides_during_path)
+        self.read = threading.Event()
+
+    def strip_view(self):
+        view = super().strip_view()
+        self.read.set()
+        return view
+
+    def execute(self, block, on_slots_clear=None):
+        if on_slots_clear is not None:
+            self.calls.append(f"leave the strip for {block.class_name}")
+            self.read.clear()
+            on_slots_clear[1](set(self.hides_during_path))
+            assert self.read.wait(5.0), "the strip was not read during the path"
+        return super().execute(block)
+
+
+def test_the_look_after_a_placement_is_made_during_the_next_path():
+    world = LookingWhileMovingWorld([NAMES[2], NAMES[1], NAMES[5]])
+    result, _ = run(world)
+    assert result.finished and result.confirmed == sorted([NAMES[1], NAMES[2], NAMES[5]], key=NAMES.index)
+    calls = world.calls
+    placed, leaves = calls.index(f"execute {NAMES[1]}"), calls.index(f"leave the strip for {NAMES[5]}")
+    # no read between the placement beside an occupied slot and the next path's start: one in it
+    assert "strip" not in calls[placed:leaves] and calls[leaves + 1] == "strip"
+
+
+def test_a_neighbour_knocked_is_set_again_after_the_path_that_looked():
+    world = LookingWhileMovingWorld([NAMES[2], NAMES[1], NAMES[5]], knocker=NAMES[1], knock="off")
+    result, lines = run(world)
+    assert result.finished and NAMES[2] in result.confirmed, lines
+    again = [r for r in result.records if r.set_again]
+    assert [r.block.class_name for r in again] == [NAMES[2]] and again[0].placed
+    # set again once the path that saw it (NAMES[5]'s) was done
+    assert world.calls.index(f"execute {NAMES[5]}") < len(world.calls) - 1 - world.calls[::-1].index(f"execute {NAMES[2]}")
+
+
+def test_a_slot_hidden_during_the_path_is_judged_at_the_end():
+    # the arm hides the slots of classes 1 and 2 when the read is made: neither is judged then
+    world = LookingWhileMovingWorld([NAMES[2], NAMES[1], NAMES[5]], knocker=NAMES[1], knock="off",
+                                    hides_during_path={1, 2})
+    result, lines = run(world)
+    assert result.finished and sorted(result.confirmed, key=NAMES.index) == [NAMES[1], NAMES[2], NAMES[5]], lines
+    assert [r.block.class_name for r in result.records if r.set_again] == [NAMES[2]]

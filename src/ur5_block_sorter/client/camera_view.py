@@ -163,3 +163,31 @@ def hidden_slots(q_arm, model=None) -> set[int]:
         if np.any(hides_slab(pts, (x - SLOT_HALF_X_M, x + SLOT_HALF_X_M), (cy - hy, cy + hy), z)):
             out.add(k)
     return out
+
+
+#: Path time between the poses slots_clear_from tests (s): a path is some 4 s, a test ~2 ms.
+SLOTS_CLEAR_STEP_S: float = 0.05
+
+
+def slots_clear_from(arm_q_rows: np.ndarray, times_s: np.ndarray, slots: set[int], hold_s: float,
+                     model=None) -> tuple[int, set[int]] | None:
+    """The first row of a path (arm joints, N x 6, at times_s) from which the arm hides none of
+    `slots` (class indices) for hold_s of the path's time, and every slot it hides meanwhile:
+    a strip read asked there sees those slots. None when the path never leaves them so long."""
+    times_s = np.asarray(times_s, float)
+    rows = [0]
+    for i in range(1, len(times_s)):
+        if times_s[i] - times_s[rows[-1]] >= SLOTS_CLEAR_STEP_S - 1e-9 or i == len(times_s) - 1:
+            rows.append(i)
+    start, hidden = None, set()
+    for i in rows:
+        h = hidden_slots(arm_q_rows[i], model)
+        if h & set(slots):
+            start, hidden = None, set()
+            continue
+        if start is None:
+            start = i
+        hidden |= h
+        if times_s[i] - times_s[start] >= hold_s:
+            return start, hidden
+    return None

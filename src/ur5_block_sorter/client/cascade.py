@@ -41,6 +41,11 @@ vision returns of a filled class is checked on the strip the same way before it 
 table as a second one. The episode ends when the table is empty and every filled slot is
 confirmed by the camera (or cannot be, which the result says per class).
 
+With a robot whose execute takes `on_slots_clear`, the look after a placement is made while the
+next path runs: once the arm leaves the slots to judge in the camera's view, vision is asked for
+the strip beside the motion, and its verdict is acted on when that path is done (a look that
+could not be made there is made from where the arm then stands). The arm does not stop to look.
+
 Looking ahead (CascadeConfig.vision_ahead, with a robot whose execute takes `on_view_clear`):
 the last block of a round calls vision as soon as its path has released the block and the arm
 stays clear of the camera's view for the rest of the path; the next round then uses that answer
@@ -50,6 +55,7 @@ dropped and the round asks as usual.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 import time
 from concurrent.futures import Future, ThreadPoolExecutor, wait
@@ -166,6 +172,18 @@ class EpisodeResult:
         return [r for r in self.records if r.placed and r.destination == "reject"]
 
 
+@dataclass
+class _OwedLook:
+    """A strip check owed after a placement beside an occupied slot, to be made during the next
+    path: the classes to judge, whether a path was run to make it, the strip read asked there
+    and the slots the arm hid meanwhile."""
+
+    judged: set[str]
+    tried: bool = False
+    future: Future | None = None
+    hidden: set[int] = field(default_factory=set)
+
+
 class Robot(Protocol):
     def clear_view(self) -> None:
         """Move the arm where it leaves the camera's view of the table clear."""
@@ -173,7 +191,9 @@ class Robot(Protocol):
     def execute(self, path: Any) -> Execution:
         """Follow `path` until the arm has arrived. Raises ExecutionFailed. A robot that can
         also takes `on_view_clear`, called (once, from the executing thread) when the path has
-        released its block and the arm stays clear of the camera's view to its end."""
+        released its block and the arm stays clear of the camera's view to its end, and
+        `on_slots_clear` = (slot indices, callback(hidden slots)), called once the arm leaves
+        those slots of the strip in the camera's view."""
 
 
 @dataclass(frozen=True)
@@ -219,10 +239,13 @@ class Cascade:
         self._sets_again: dict[str, int] = {}   # class -> times its block was set again
         self._gone: set[str] = set()            # placed classes the strip no longer shows
         self._unconfirmed: dict[str, str] = {}  # class -> why the last look could not confirm it
+        self._owed: _OwedLook | None = None     # the strip check the next path makes
+        self._looks_during_paths = strip is not None and "on_slots_clear" in _parameters(robot.execute)
 
     def run(self) -> EpisodeResult:
         self._ahead = ThreadPoolExecutor(max_workers=1) if self._plan_after else None
-        self._looker = ThreadPoolExecutor(max_workers=1) if self._config.vision_ahead else None
+        self._looker = (ThreadPoolExecutor(max_workers=1)
+                        if self._config.vision_ahead or self._looks_during_paths else None)
         self._next_answer: Future | None = None   # vision asked while the last path ran
         try:
             return self._run()
@@ -248,6 +271,7 @@ class Cascade:
                 answer = self._ask_vision(result.rounds)
             if answer is not None and answer.finished:
                 self._log(f"[round {result.rounds}] vision: the table is empty")
+                self._owed = None     # the final check looks at every filled slot
                 if self._strip is not None and self._filled and final_checks < self._config.max_final_checks:
                     final_checks += 1
                     if self._final_check(result.rounds):
@@ -265,11 +289,13 @@ class Cascade:
                 for k, block in enumerate(answer.blocks):
                     following = answer.blocks[k + 1] if k + 1 < len(answer.blocks) else None
                     record, ahead = self._move_one(result.rounds, block, ahead, following,
-                                                   last=following is None, answer=answer)
+                                                   last=following is None, answer=answer, owed=True)
                     result.records.append(record)
                     placed_now += record.placed
-                    if record.placed and record.destination == "slot" and self._verify_after(result.rounds, record):
+                    if self._owed is not None and self._owed.tried and self._settle_owed_look(result.rounds):
                         ahead = None    # the arm set blocks again: the next is planned from where it stands
+                    if record.placed and record.destination == "slot" and self._verify_after(result.rounds, record):
+                        ahead = None
             idle_rounds = 0 if placed_now else idle_rounds + 1
             if idle_rounds >= self._config.max_rounds_without_progress:
                 held_back = _held_back(answer) if answer is not None else []
@@ -277,6 +303,7 @@ class Cascade:
                 result.reason = (f"{idle_rounds} rounds in a row without progress; blocks left: "
                                  f"{', '.join(result.blocks_left)}")
                 self._log(f"[round {result.rounds}] giving up: {result.reason}")
+                self._owed = None
                 if self._strip is not None and self._filled:
                     self._check_and_set_again(result.rounds, set(self._filled), clear_first=True)
                 self._finish(result, finished=False)
@@ -335,6 +362,12 @@ class Cascade:
         except VisionFailed as err:
             self._log(f"[round {round_index}] strip: vision failed: {err}")
             return None
+        return self._apply_strip_view(round_index, view, hidden, judged)
+
+    def _apply_strip_view(self, round_index: int, view: StripView, hidden: set[int],
+                          judged: set[str]) -> StripVerdict:
+        """The verdict of one strip read on `judged`, applied: confirmed classes, classes gone
+        from the strip."""
         self._result.strip_looks += 1
         verdict = strip_check.judge(view, set(self._filled), hidden, judged)
         self._log(f"[round {round_index}] strip: {verdict.describe()}")
@@ -374,14 +407,40 @@ class Cascade:
             return False
         for n in neighbours:
             self._confirmed.discard(n)
+        if self._looks_during_paths:
+            self._owed = _OwedLook({name, *neighbours})    # made during the next path
+            return False
         return self._check_and_set_again(round_index, {name, *neighbours}, clear_first=False)
 
-    def _check_and_set_again(self, round_index: int, judged: set[str], clear_first: bool) -> bool:
-        """Look, set again what stands off its slot, look at what was set again; True when the
-        arm moved blocks."""
+    def _ask_strip_during_path(self, hidden: set[int]) -> None:
+        """on_slots_clear's callback (the robot's thread): ask for the strip beside the motion."""
+        owed = self._owed
+        if owed is not None and owed.future is None and self._looker is not None:
+            owed.hidden = set(hidden)
+            owed.future = self._looker.submit(self._strip)
+
+    def _settle_owed_look(self, round_index: int) -> bool:
+        """Act on the strip read made during the path just run (or look now, from where the arm
+        stands, when the path gave no chance); True when the arm moved blocks."""
+        owed, self._owed = self._owed, None
+        if owed.future is None:
+            return self._check_and_set_again(round_index, owed.judged, clear_first=False)
+        try:
+            view = owed.future.result()
+        except VisionFailed as err:
+            self._log(f"[round {round_index}] strip (asked during the path): vision failed: {err}")
+            return self._check_and_set_again(round_index, owed.judged, clear_first=False)
+        verdict = self._apply_strip_view(round_index, view, owed.hidden, owed.judged & set(self._filled))
+        return self._check_and_set_again(round_index, owed.judged, clear_first=False, first=verdict)
+
+    def _check_and_set_again(self, round_index: int, judged: set[str], clear_first: bool,
+                             first: StripVerdict | None = None) -> bool:
+        """Look (or take `first`, a read already made), set again what stands off its slot,
+        look at what was set again; True when the arm moved blocks."""
         moved = False
         for _ in range(self._config.max_sets_again + 1):
-            verdict = self._look_at_strip(round_index, judged, clear_first=clear_first)
+            verdict, first = (first, None) if first is not None else (
+                self._look_at_strip(round_index, judged, clear_first=clear_first), None)
             if verdict is None:
                 return moved
             todo = []
@@ -551,9 +610,10 @@ class Cascade:
 
     def _move_one(self, round_index: int, block: DetectedBlock, ahead: Future | None,
                   following: DetectedBlock | None, last: bool = False,
-                  answer: VisionAnswer | None = None) -> tuple[BlockRecord, Future | None]:
-        """Plan (or take the plan made ahead), execute; returns the record and the plan of
-        `following` started while this block's path ran (None when there is none to use)."""
+                  answer: VisionAnswer | None = None, owed: bool = False) -> tuple[BlockRecord, Future | None]:
+        """Plan (or take the plan made ahead), execute (with `owed`, making the owed strip look
+        during the path); returns the record and the plan of `following` started while this
+        block's path ran (None when there is none to use)."""
         destination, place, note, spot_now = self._destination(block, answer)
         slot = _slot_of(block.class_name) if place is None else place.position_m
         record = BlockRecord(round_index, block, slot, placed=False,
@@ -582,11 +642,15 @@ class Cascade:
         if (self._ahead and following is not None and following.sure
                 and following.class_name not in self._filled):
             next_plan = self._ahead.submit(self._plan_after, following, path)
+        calls: dict[str, Any] = {}
+        if last and self._config.vision_ahead and self._looker is not None:
+            calls["on_view_clear"] = self._look_ahead
+        if owed and self._owed is not None and self._looks_during_paths:
+            self._owed.tried = True
+            index = block_classes.CLASS_NAMES.index
+            calls["on_slots_clear"] = ({index(n) for n in self._owed.judged}, self._ask_strip_during_path)
         try:
-            if last and self._looker is not None:
-                done = self._robot.execute(path, on_view_clear=self._look_ahead)
-            else:
-                done = self._robot.execute(path)
+            done = self._robot.execute(path, **calls)
         except ExecutionFailed as err:
             record.message = f"execution failed: {err}"
             self._log(f"[round {round_index}] {line}  FAILED ({record.message})")
@@ -610,6 +674,13 @@ class Cascade:
         fell = "  (nothing held at the release: it fell on the way)" if done.held_at_release is False else ""
         self._log(f"[round {round_index}] {line}  {record.motion_s:5.2f} s{extra}{fell}")
         return record, next_plan
+
+
+def _parameters(fn: Callable) -> set[str]:
+    try:
+        return set(inspect.signature(fn).parameters)
+    except (TypeError, ValueError):
+        return set()
 
 
 def _held_back(answer: VisionAnswer) -> list[str]:

@@ -26,6 +26,8 @@ LATE_TOLERANCE = rospy.Duration(0.02)   # s of sim time a set-point may be late 
                                         # rest of the schedule slides
 SEGMENT_POLL_S = 0.05                   # s of sim time: how often a segment's wait looks at the clock
 ARRIVAL_POLL_WALL_S = 0.05   # wall s: how often waits wake up when no joint state comes
+STRIP_LOOK_HOLD_S = 0.5      # s of path time the arm must leave the slots to judge in view after a
+                             # strip read is asked (the frame comes after the request)
 
 
 class RosRobot:
@@ -37,6 +39,8 @@ class RosRobot:
         self._cond = threading.Condition()
         self._view_clear_row: int | None = None   # see execute(on_view_clear)
         self._on_view_clear = None
+        self._slots_clear: tuple[int, set[int]] | None = None   # see execute(on_slots_clear)
+        self._on_slots_clear = None
         self._q: np.ndarray | None = None
         self._v = np.zeros(8)
         self._pub = rospy.Publisher(names.JOINT_COMMAND, Float64MultiArray, queue_size=50)
@@ -108,12 +112,16 @@ class RosRobot:
         """The strip's slots (class indices) the arm hides from the camera where it stands."""
         return camera_view.hidden_slots(self.current_q()[:6])
 
-    def execute(self, path, on_view_clear=None) -> Execution:
+    def execute(self, path, on_view_clear=None, on_slots_clear=None) -> Execution:
         """Follow the path; on_view_clear (optional) is called once the path has released its
         block and the arm stays clear of the camera's view to its end (the row from which that
-        holds is found in a thread beside the stream: some 2 ms of wall time a pose)."""
+        holds is found in a thread beside the stream: some 2 ms of wall time a pose).
+        on_slots_clear (optional: (slot indices, callback)) calls callback(hidden slots) once
+        the arm leaves those slots of the strip in the camera's view for STRIP_LOOK_HOLD_S, with
+        every slot it hides meanwhile or where it stands (camera_view.slots_clear_from)."""
         positions, times = path_arrays(path)
         self._view_clear_row = None
+        self._slots_clear = None
         if on_view_clear is not None:
             def find() -> None:
                 row = view_clear_from(positions, camera_view.arm_clear_of_view)
@@ -121,7 +129,15 @@ class RosRobot:
                 rospy.logdebug("client: the arm stays clear of the camera's view from point %s of %d",
                                row, len(positions))
             threading.Thread(target=find, daemon=True).start()
+        if on_slots_clear is not None:
+            slots = set(on_slots_clear[0])
+
+            def find_slots() -> None:
+                found = camera_view.slots_clear_from(positions[:, :6], times, slots, STRIP_LOOK_HOLD_S)
+                self._slots_clear = (-1, set()) if found is None else found
+            threading.Thread(target=find_slots, daemon=True).start()
         self._on_view_clear = on_view_clear
+        self._on_slots_clear = on_slots_clear[1] if on_slots_clear is not None else None
         try:
             took, held = self._stream(positions, times)
         except ExecutionFailed:
@@ -130,6 +146,7 @@ class RosRobot:
             raise
         finally:
             self._on_view_clear = None
+            self._on_slots_clear = None
         return Execution(took, held)
 
     def _let_go(self) -> None:
@@ -232,6 +249,7 @@ class RosRobot:
                 elapsed = (rospy.get_rostime() - start).to_sec()
                 row = a + int(np.searchsorted(times[a:b] - base, elapsed, side="right")) - 1
                 self._maybe_view_clear(max(row, a - 1))
+                self._maybe_slots_clear(max(row, a - 1))
                 remaining = float(times[b - 1]) - base - elapsed
                 if remaining <= 0:
                     break
@@ -271,6 +289,7 @@ class RosRobot:
                 raise ExecutionFailed("shutting down")
             self._pub.publish(Float64MultiArray(data=[float(v) for v in row]))
             self._maybe_view_clear(i)
+            self._maybe_slots_clear(i)
         self._maybe_view_clear(len(positions))
         streamed = rospy.get_rostime()
         self._wait_arrival(positions[-1])
@@ -290,6 +309,18 @@ class RosRobot:
         rospy.loginfo("client: the arm stays clear of the camera's view from point %d on (now at %d): "
                       "asking vision ahead", row, i)
         callback()
+
+    def _maybe_slots_clear(self, i: int) -> None:
+        """Call on_slots_clear's callback once row i (just sent) is at or past the first row from
+        which the arm leaves its slots in view (known once the finder thread is done)."""
+        found, callback = self._slots_clear, self._on_slots_clear
+        if callback is None or found is None or found[0] < 0 or i < found[0]:
+            return
+        self._on_slots_clear = None
+        hidden = set(found[1]) | camera_view.hidden_slots(self.current_q()[:6])
+        rospy.loginfo("client: the arm leaves the slots to check in the camera's view from point %d on "
+                      "(now at %d): asking for the strip", found[0], i)
+        callback(hidden)
 
     def _wait_grasp(self, closed: np.ndarray, must_hold: bool) -> None:
         """Wait until the fingers stand closed at `closed` (8,: the path's row of the close),
