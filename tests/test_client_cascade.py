@@ -394,16 +394,20 @@ def test_the_row_from_which_the_arm_leaves_the_view_follows_the_release():
     assert view_clear_from(no_release, lambda q: True) is None
 
 
-def test_an_object_vision_holds_back_round_after_round_is_named_by_where_it_is():
+def test_an_object_vision_holds_back_round_after_round_is_named_by_where_it_is_and_why():
     from ur5_block_sorter.client.places import Obstacle
 
     class HeldBack(TableModel):
         def vision(self):
             self.calls.append("vision")
-            return VisionAnswer((), finished=False, objects=(Obstacle((0.4, 0.5), 0.03),))
+            return VisionAnswer((), finished=False, objects=(
+                Obstacle((0.4, 0.5), 0.03, "its top stands at no class's height"), Obstacle((0.6, 0.5), 0.03)))
     result, _ = run(HeldBack([]), max_rounds_without_progress=3)
     assert not result.finished and result.rounds == 3
-    assert result.blocks_left == ["an object at (0.400, 0.500) vision did not return"]
+    assert result.blocks_left == ["an object at (0.400, 0.500) vision did not return: its top stands at no "
+                                  "class's height", "an object at (0.600, 0.500) vision did not return"]
+    assert result.reason.startswith("left on the table, 3 rounds in a row, what vision does not return: "
+                                    "an object at (0.400, 0.500)")
 
 
 def test_camera_view_slots_clear_from_finds_where_a_path_leaves_slots_in_view_long_enough():

@@ -191,6 +191,11 @@ def test_node_keeps_serving_a_good_frame_after_bad_calls(rospy_node, camera_and_
         d = [np.hypot(o.x - b.x_m, o.y - b.y_m) for o in res.objects]
         k = int(np.argmin(d))
         assert d[k] < 0.5 * res.object_radii_m[k] and 0.01 < res.object_radii_m[k] < 0.09   # its circle holds it
+    # per object why it was not returned: nothing for the objects that are the returned blocks
+    assert len(res.object_notes) == len(res.objects)
+    for pose in res.poses:
+        k = int(np.argmin([np.hypot(o.x - pose.position.x, o.y - pose.position.y) for o in res.objects]))
+        assert res.object_notes[k] == ""
     deadline = time.monotonic() + 20.0  # the debug pictures are drawn after the answer
     while not any(p.name.endswith("_slice.png") for p in (log_dir / "debug").iterdir()):
         assert time.monotonic() < deadline, "no slice plot saved in ~debug_dir"

@@ -300,8 +300,13 @@ class Cascade:
             if idle_rounds >= self._config.max_rounds_without_progress:
                 held_back = _held_back(answer) if answer is not None else []
                 result.blocks_left = (last_seen + held_back) or ["blocks on the table that vision did not return"]
-                result.reason = (f"{idle_rounds} rounds in a row without progress; blocks left: "
-                                 f"{', '.join(result.blocks_left)}")
+                if answer is not None and not answer.blocks and held_back:
+                    # Nothing vision returns is left: what stays is said with vision's reasons.
+                    result.reason = (f"left on the table, {idle_rounds} rounds in a row, what vision does not "
+                                     f"return: {'; '.join(result.blocks_left)}")
+                else:
+                    result.reason = (f"{idle_rounds} rounds in a row without progress; blocks left: "
+                                     f"{', '.join(result.blocks_left)}")
                 self._log(f"[round {result.rounds}] giving up: {result.reason}")
                 self._owed = None
                 if self._strip is not None and self._filled:
@@ -685,8 +690,9 @@ def _parameters(fn: Callable) -> set[str]:
 
 def _held_back(answer: VisionAnswer) -> list[str]:
     """What vision saw on the table and did not return (its objects holding no returned block),
-    each as 'an object at (x, y) vision did not return' (world, m)."""
+    each as 'an object at (x, y) vision did not return: why' (world, m; why as vision says)."""
     return [f"an object at ({o.centre_xy_m[0]:.3f}, {o.centre_xy_m[1]:.3f}) vision did not return"
+            + (f": {o.note}" if o.note else "")
             for o in answer.objects if not any(_holds(o, b) for b in answer.blocks)]
 
 

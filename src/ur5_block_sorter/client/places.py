@@ -41,10 +41,12 @@ class Place:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """Something on the table to keep clear of: centre (world x, y) and radius, metres."""
+    """Something on the table to keep clear of: centre (world x, y) and radius, metres, and
+    why vision did not return it ("" when it did, or when vision does not say)."""
 
     centre_xy_m: tuple[float, float]
     radius_m: float
+    note: str = ""
 
 
 def block_radius_m(returned: str, possible: Sequence[str]) -> float:

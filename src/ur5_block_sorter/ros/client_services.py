@@ -59,8 +59,11 @@ def call_vision(proxy) -> VisionAnswer:
         classes = tuple(possible[k].names) if k < len(possible) else ()
         blocks.append(DetectedBlock(name, (pose.position.x, pose.position.y, pose.position.z),
                                     frames.quaternion_to_yaw(q.x, q.y, q.z, q.w), classes))
-    objects = tuple(Obstacle((p.x, p.y), float(r))
-                    for p, r in zip(getattr(res, "objects", []), getattr(res, "object_radii_m", [])))
+    radii = list(getattr(res, "object_radii_m", []))
+    notes = list(getattr(res, "object_notes", []))
+    notes += [""] * (len(radii) - len(notes))          # a vision node that gives no notes
+    objects = tuple(Obstacle((p.x, p.y), float(r), str(n))
+                    for p, r, n in zip(getattr(res, "objects", []), radii, notes))
     return VisionAnswer(tuple(blocks), bool(res.finished), objects)
 
 

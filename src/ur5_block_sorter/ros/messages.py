@@ -106,6 +106,7 @@ def blocks_response(result):
     for obj in result.objects():
         response.objects.append(Point(*obj.centre_m))
         response.object_radii_m.append(obj.radius_m)
+        response.object_notes.append(obj.note)
     return response
 
 

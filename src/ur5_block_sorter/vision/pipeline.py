@@ -28,7 +28,7 @@ import numpy as np
 from ur5_block_sorter import block_classes, frames, world
 from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.vision import cloud as cloud_mod
-from ur5_block_sorter.vision import clustering, footprint_fit, fusion, possible_classes, top_shape, vertices
+from ur5_block_sorter.vision import clustering, footprint_fit, fusion, held_back, possible_classes, top_shape, vertices
 
 METHODS: tuple[str, ...] = ("fit", "report")
 #: The 95th percentile of a cluster's z minus (table + the class's top of studs) must lie in this
@@ -165,27 +165,32 @@ class VisionResult:
     quads: list[np.ndarray | None] = field(default_factory=list)  # None: box above the horizon
     timings_ms: dict[str, float] = field(default_factory=dict)
     prepared: cloud_mod.PreparedCloud | None = None
+    notes: list[str] = field(default_factory=list)   # per cluster: why it was not returned
+    #                                                  ("" when it was; vision.held_back)
 
     def objects(self) -> list[TableObject]:
         """Everything the cloud shows on the table, returned or not: one per cluster."""
         out = []
-        for info in self.clusters:
+        for k, info in enumerate(self.clusters):
             pts = info.points if len(info.points) else info.slice_points
             if not len(pts):
                 continue
             centre = pts[:, :2].mean(axis=0)
             radius = float(np.max(np.linalg.norm(pts[:, :2] - centre, axis=1)))
-            out.append(TableObject((float(centre[0]), float(centre[1]), float(pts[:, 2].max())), radius))
+            note = self.notes[k] if k < len(self.notes) else ""
+            out.append(TableObject((float(centre[0]), float(centre[1]), float(pts[:, 2].max())), radius, note))
         return out
 
 
 @dataclass(frozen=True)
 class TableObject:
     """Something on the table: the centre of its points (world x, y; z = its highest point) and
-    the radius around it (xy) that holds them, metres. A client keeps clear of it."""
+    the radius around it (xy) that holds them, metres, and why vision did not return it. A
+    client keeps clear of it."""
 
     centre_m: tuple[float, float, float]
     radius_m: float
+    note: str = ""        # why vision did not return it ("" when it did; vision.held_back)
 
 
 def _merged(possible: Sequence[str], alternatives: Sequence[str]) -> tuple[str, ...]:
@@ -366,8 +371,11 @@ class VisionPipeline:
         # CPU time of this thread alone (the cloud and the fusion, not the detector): far below
         # total_ms when other processes or the detector's thread hold the cores.
         timings["cloud_cpu_ms"] = 1e3 * (time.thread_time() - cpu0)
+        returned = {cand.cluster_index for cand in chosen}
+        notes = [held_back.reason(info, k in returned, cfg.fusion.confidence_threshold)
+                 for k, info in enumerate(infos)]
         return VisionResult(blocks, finished=not cluster_idx, rule=rule, detections=detections,
-                            clusters=infos, quads=quads, timings_ms=timings, prepared=prepared)
+                            clusters=infos, quads=quads, timings_ms=timings, prepared=prepared, notes=notes)
 
     def measure_cluster(self, k: int, info: ClusterInfo, link: fusion.Link, detections: Sequence
                         ) -> fusion.Candidate:
