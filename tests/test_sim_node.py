@@ -328,6 +328,20 @@ def test_a_new_listener_of_image_and_cloud_gets_a_frame_at_once(rospy_node, star
         clock.close()
 
 
+def test_a_subscriber_of_camera_info_alone_gets_it(rospy_node, start_node):
+    """As from a ZED driver: camera_info comes to its own subscribers, with no image or cloud
+    subscribed (the intrinsics need no rendered frame)."""
+    from sensor_msgs.msg import CameraInfo
+    node = _start_sim(start_node, "_seed:=2", "_blocks:=1")
+    node.wait_for_topic("/ur5/zed_node/left/camera_info")
+    info_sub = Latest(rospy_node, "/ur5/zed_node/left/camera_info", CameraInfo, keep=2)
+    try:
+        info = info_sub.wait(timeout_s=20)
+        assert (info.width, info.height) == (1280, 720) and info.K[0] > 0
+    finally:
+        info_sub.close()
+
+
 def test_node_publishes_the_camera_info_and_the_tf_frames_of_spec(rospy_node, start_node):
     rospy = rospy_node
     import tf2_ros

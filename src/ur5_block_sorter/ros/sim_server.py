@@ -333,6 +333,10 @@ class SimNode:
     def _publish_frame(self) -> None:
         if self.image_pub.get_num_connections() + self.cloud_pub.get_num_connections() == 0:
             self.camera.skipped(self.world.time_s)
+            if self.info_pub.get_num_connections():
+                # As a ZED driver does, camera_info goes to its own subscribers at the camera's
+                # rate; the intrinsics need no rendered frame.
+                self.info_pub.publish(camera_info(self.world.intrinsics, rospy.Time.from_sec(self.world.time_s)))
             return
         frame = self.world.capture(segmentation=False)
         self.camera.sent(frame.stamp_s, time.perf_counter())
