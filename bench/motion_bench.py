@@ -3,12 +3,7 @@
 (x in [0.05, 0.95], y in [0.2, 0.75], outside 0.1 m of the base axis at (0.5, 0.35); random class
 and yaw), starting from world.HOME_Q_RAD and chaining each plan from the last one's end.
 
-Measures the C++ planner called from Python (plan_ms_median), the plain-numpy reference
-implementation of the same algorithm (bench/numpy_reference_planner.py) on every
---numpy-stride-th target, side by side (numpy_plan_ms_median, speedup_vs_numpy = ratio of the
-medians over those same targets, numpy_max_abs_diff = largest difference of their outputs; the
-reference is the planner as it was before the level-finger lean and the time-optimal timing,
-so the two no longer give the same paths and the speed-up compares it with today's plan), the
+Measures the C++ planner called from Python (plan_ms_median), the
 cost of one differential-kinematics step (step_us), the worst tracking errors (desired Cartesian
 path vs direct kinematics of the output joints), the highest joint speed between consecutive
 points and the highest joint acceleration at a point (the change of speed over the mean of the
@@ -28,17 +23,12 @@ import json
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import numpy_reference_planner as reference  # noqa: E402
-
-from ur5_block_sorter import block_classes, frames, ur5_motion, world  # noqa: E402
-from ur5_block_sorter.motion import planning  # noqa: E402
-from ur5_block_sorter.motion.request import block_target_from_world  # noqa: E402
+from ur5_block_sorter import block_classes, frames, ur5_motion, world
+from ur5_block_sorter.motion import planning
+from ur5_block_sorter.motion.request import block_target_from_world
 
 
 def random_poses(n: int, rng: np.random.Generator):
@@ -111,19 +101,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n", type=int, default=100, help="number of block poses (>= 100 for the figures)")
-    ap.add_argument("--numpy-stride", type=int, default=4,
-                    help="run the numpy reference on every k-th pose (1 = all)")
     args = ap.parse_args()
 
     rng = np.random.default_rng(args.seed)
     poses = random_poses(args.n, rng)
     q, fingers = np.array(world.HOME_Q_RAD), np.zeros(2)
-    ref = reference.Planner()
-    plan_ms, numpy_ms, paired_cpp_ms, durations = [], [], [], []
-    max_pos = max_rot = max_speed = max_diff = 0.0
+    plan_ms, durations = [], []
+    max_pos = max_rot = max_speed = 0.0
     max_accel = np.zeros(6)
     failures = []
-    numpy_refused = 0
     for i, (position, yaw, name) in enumerate(poses):
         target = block_target_from_world(position, frames.yaw_to_quaternion(yaw), name)
         t0 = time.perf_counter()
@@ -140,22 +126,6 @@ def main() -> None:
         max_speed = max(max_speed, metrics.max_joint_speed)
         max_accel = np.maximum(max_accel, metrics.max_joint_accel_by_joint)
         durations.append(metrics.duration_s)
-        if i % args.numpy_stride == 0:
-            t0 = time.perf_counter()
-            try:
-                _, positions, times = ref.plan(q, fingers, target.position_base, target.yaw_base, name)
-            except reference.PlanningError:   # the older planner refuses some plans today's makes
-                numpy_refused += 1
-                positions = times = None
-            numpy_ms.append((time.perf_counter() - t0) * 1e3)
-            paired_cpp_ms.append(ms)
-            if positions is None:
-                pass
-            elif positions.shape == path.positions.shape:
-                max_diff = max(max_diff, float(np.abs(positions - path.positions).max()),
-                               float(np.abs(times - path.times).max()))
-            else:
-                max_diff = math.inf
         q, fingers = path.positions[-1, :6], path.positions[-1, 6:]
 
     for line in failures:
@@ -180,11 +150,6 @@ def main() -> None:
         "seed": args.seed,
         "n_poses": len(poses),
         "plan_ms_median": round(float(np.median(plan_ms)), 3),
-        "numpy_plan_ms_median": round(float(np.median(numpy_ms)), 1),
-        "numpy_plans": len(numpy_ms),
-        "speedup_vs_numpy": round(float(np.median(numpy_ms) / np.median(paired_cpp_ms)), 1),
-        "numpy_max_abs_diff": max_diff,
-        "numpy_refused": numpy_refused,
         "step_us": round(step_cost_us(), 3),
         "max_pos_err_mm": round(max_pos * 1e3, 4),
         "max_rot_err_deg": round(math.degrees(max_rot), 4),
