@@ -2,11 +2,11 @@
 """Hostile-input benchmark: over a thousand malformed or hostile requests to a running system.
 
 Starts a private roscore (use_sim_time), sim_node, movement_node and vision_node, then sends,
-in phases, the requests of ur5_block_sorter.system.hostile (seeded by --seed):
+in phases, the requests of ur5_block_sorter.testing.hostile (seeded by --seed):
 /movement_handler (--movement), /sim/reset (--resets), /sim/push_block (--pushes), bad joint
 commands on the command topic (--commands), and a burst of --burst concurrent /movement_handler
 calls (half valid). After every phase the system must serve a valid plan, hold a sane world and
-not say `finished` while blocks lie on the table (tests/hostile_driver.check_health).
+not say `finished` while blocks lie on the table (ur5_block_sorter.testing.hostile_driver.check_health).
 
 Last line, JSON: requests, answered, refused, served, hung, bad_accepted, valid_refused,
 node_deaths, unhealthy_phases (with their problems), burst_lost, p99_answer_s, max_rss_mb and
@@ -26,9 +26,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 
-from ur5_block_sorter.system import hostile  # noqa: E402
+from ur5_block_sorter.testing import hostile  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -42,8 +41,8 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
 
     import rosgraph
-    from hostile_driver import Tally, burst, check_health, publish_commands, rss_mb, run_requests
-    from ros_harness import NodeProcess, RosMaster, python_node, script
+    from ur5_block_sorter.testing.hostile_driver import Tally, burst, check_health, publish_commands, rss_mb, run_requests
+    from ur5_block_sorter.testing.ros_harness import NodeProcess, RosMaster, python_node, script
 
     master = RosMaster(ros_home=Path(tempfile.mkdtemp(prefix="fuzz_bench_"))).start()
     os.environ.update(ROS_MASTER_URI=master.uri, ROS_HOME=str(master.ros_home), ROS_HOSTNAME="localhost")

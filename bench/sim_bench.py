@@ -29,7 +29,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 
 PATH_A = [0.3, -1.2, -2.0, -1.5, -1.57, 2.9]
 PATH_B = [-0.9, -0.8, -2.5, -1.4, -1.57, 3.9]
@@ -81,7 +80,7 @@ def bench_camera(seed: int, frames: int, meshes: str | None) -> tuple[float, flo
 
 
 def bench_node(seed: int, duration_s: float, meshes: str | None) -> dict:
-    from ros_harness import NodeProcess, RosMaster, python_node, script
+    from ur5_block_sorter.testing.ros_harness import NodeProcess, RosMaster, python_node, script
     import os
     import tempfile
     master = RosMaster(ros_home=Path(tempfile.mkdtemp(prefix="sim_bench_"))).start()

@@ -40,7 +40,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
 
 from ur5_block_sorter import block_classes  # noqa: E402
 
@@ -131,7 +130,7 @@ class Scores:
 def run_node_method(method: str, args, master, sim_env) -> Scores:
     """One vision_node with ~method against the running sim_node, over the scenes."""
     import rospy
-    from ros_harness import NodeProcess, python_node, script
+    from ur5_block_sorter.testing.ros_harness import NodeProcess, python_node, script
     from ur5_block_sorter.srv import GetBlocks, SimGroundTruth, SimReset
 
     scores = Scores()
@@ -184,7 +183,7 @@ def run_oracle_method(method: str, args) -> Scores:
     """The pipeline in-process on SimWorld frames with the segmentation oracle as detector."""
     from ur5_block_sorter.sim import SimConfig, SimWorld
     from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
-    from ur5_block_sorter.vision.synthetic import SegmentationOracle
+    from ur5_block_sorter.testing.synthetic import SegmentationOracle
 
     scores = Scores()
     world = SimWorld(SimConfig(depth_noise_sigma_m=args.noise, with_arm=False,
@@ -236,7 +235,7 @@ def main() -> None:
     methods: dict[str, dict] = {}
     if not args.no_node:
         import rosgraph
-        from ros_harness import NodeProcess, RosMaster, python_node, script
+        from ur5_block_sorter.testing.ros_harness import NodeProcess, RosMaster, python_node, script
         master = RosMaster(ros_home=args.out / "ros_home").start()
         import os
         os.environ.update(ROS_MASTER_URI=master.uri, ROS_HOME=str(master.ros_home), ROS_HOSTNAME="localhost")

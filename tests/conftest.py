@@ -11,7 +11,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from ros_harness import NodeProcess, RosMaster  # noqa: E402
+from ur5_block_sorter.testing.ros_harness import NodeProcess, RosMaster  # noqa: E402
 
 
 @pytest.fixture

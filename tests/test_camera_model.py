@@ -9,7 +9,7 @@ import pytest
 
 from ur5_block_sorter import frames
 from ur5_block_sorter.camera_model import MAX_SIZE_PX, Intrinsics, intrinsics_for_image
-from ur5_block_sorter.vision import synthetic
+from ur5_block_sorter.testing import synthetic
 
 
 def test_zed_left_is_specs_camera_with_pixel_centres_at_integer_indices():

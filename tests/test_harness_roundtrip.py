@@ -5,7 +5,7 @@ import yaml
 import pytest
 import rosgraph
 
-from ros_harness import REPO_ROOT, python_node, rosservice_call
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT, python_node, rosservice_call
 
 ECHO_NODE = REPO_ROOT / "tests" / "nodes" / "echo_services_node.py"
 

@@ -1,5 +1,5 @@
 """A bounded hostile-input suite on a real roscore: a few hundred malformed or hostile requests
-(ur5_block_sorter.system.hostile) to every service and the command topic of the running nodes.
+(ur5_block_sorter.testing.hostile) to every service and the command topic of the running nodes.
 None may go unanswered, kill a node, be served when it is bad, or leave the simulation broken;
 after every phase a valid plan is served and /vision tells the truth about the table."""
 from __future__ import annotations
@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hostile_driver import Tally, burst, check_health, publish_commands, rss_mb, run_requests
-from ros_harness import NodeProcess, python_node, script
-from ur5_block_sorter.system import hostile
+from ur5_block_sorter.testing.hostile_driver import Tally, burst, check_health, publish_commands, rss_mb, run_requests
+from ur5_block_sorter.testing.ros_harness import NodeProcess, python_node, script
+from ur5_block_sorter.testing import hostile
 
 pytestmark = pytest.mark.timeout(600)
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from ros_harness import REPO_ROOT, RosMaster, rosservice_call
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT, RosMaster, rosservice_call
 from ur5_block_sorter.system.processes import ManagedProcess, service_is_up
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import rosgraph
 import yaml
 
-from ros_harness import rosservice_call
+from ur5_block_sorter.testing.ros_harness import rosservice_call
 from ur5_block_sorter.system.processes import ManagedProcess, service_is_up
 
 SERVICES = ("/sim/reset", "/movement_handler", "/movement_handler_to", "/vision")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from ros_harness import REPO_ROOT, NodeProcess, python_node, rosservice_call, script
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT, NodeProcess, python_node, rosservice_call, script
 
 from ur5_block_sorter import block_classes, frames, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES

@@ -7,7 +7,7 @@ import re
 
 from catkin_pkg.package import parse_package
 
-from ros_harness import REPO_ROOT
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT
 
 #: pip name -> rosdep key (rosdistro's python.yaml).
 ROSDEP_KEYS = {"numpy": "python3-numpy", "scipy": "python3-scipy", "scikit-learn": "python3-sklearn",

@@ -9,7 +9,7 @@ import re
 import pytest
 import rosgraph.names
 
-from ros_harness import REPO_ROOT
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT
 
 from ur5_block_sorter.ros import names
 

@@ -10,7 +10,7 @@ import pytest
 import rosgraph
 import yaml
 
-from ros_harness import REPO_ROOT, NodeProcess, python_node, rosservice_call, script
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT, NodeProcess, python_node, rosservice_call, script
 
 from ur5_block_sorter import world
 from ur5_block_sorter.ros import names

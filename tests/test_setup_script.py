@@ -5,7 +5,7 @@ import os
 import subprocess
 from pathlib import Path
 
-from ros_harness import REPO_ROOT
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT
 
 
 def _fake_tool(folder: Path, name: str, body: str) -> None:

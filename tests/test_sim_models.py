@@ -148,7 +148,7 @@ def test_urdf_joints_have_the_spec_names_limits_and_speeds():
 
 def test_finger_pads_stand_at_their_joint_positions_around_the_tcp():
     import pybullet as pb
-    from ur5_block_sorter.sim import oracle
+    from ur5_block_sorter.testing import oracle
     sim = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
     try:
         sim.reset(seed=0, n_blocks=0)

@@ -12,7 +12,7 @@ import pytest
 from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.sim import SimConfig, SimWorld
 
-from ros_harness import REPO_ROOT
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT
 
 pytestmark = pytest.mark.timeout(600)
 

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from ros_harness import RosoutWatch, python_node, script
+from ur5_block_sorter.testing.ros_harness import RosoutWatch, python_node, script
 
 from ur5_block_sorter import block_classes, block_shapes, frames, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES

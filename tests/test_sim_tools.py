@@ -7,7 +7,7 @@ import sys
 import numpy as np
 from PIL import Image
 
-from ros_harness import python_node, script
+from ur5_block_sorter.testing.ros_harness import python_node, script
 
 
 def test_save_camera_view_renders_a_fresh_scene_without_ros(tmp_path):

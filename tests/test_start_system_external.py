@@ -8,7 +8,7 @@ import subprocess
 import sys
 
 
-from ros_harness import python_node, script
+from ur5_block_sorter.testing.ros_harness import python_node, script
 from ur5_block_sorter.system.processes import ManagedProcess, service_is_up
 
 

@@ -7,7 +7,7 @@ import importlib.machinery
 import importlib.util
 import types
 
-from ros_harness import script
+from ur5_block_sorter.testing.ros_harness import script
 
 
 def _start_system():

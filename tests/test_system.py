@@ -16,7 +16,7 @@ import psutil
 import pytest
 import rosgraph
 
-from ros_harness import REPO_ROOT, NodeProcess, RosMaster, python_node, script
+from ur5_block_sorter.testing.ros_harness import REPO_ROOT, NodeProcess, RosMaster, python_node, script
 from ur5_block_sorter import block_classes
 from ur5_block_sorter.evaluation import TruePose, judge_block, true_poses
 

@@ -10,7 +10,7 @@ import pytest
 
 from ur5_block_sorter import block_classes
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
-from ur5_block_sorter.vision.synthetic import OracleDetector, SynthBlock, render
+from ur5_block_sorter.testing.synthetic import OracleDetector, SynthBlock, render
 
 pytestmark = pytest.mark.timeout(120)
 

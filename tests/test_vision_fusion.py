@@ -12,7 +12,7 @@ from ur5_block_sorter import block_classes
 from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.vision import fusion
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
-from ur5_block_sorter.vision.synthetic import (OracleDetector, SynthBlock, SynthDetection,
+from ur5_block_sorter.testing.synthetic import (OracleDetector, SynthBlock, SynthDetection,
                                                box_of_block, render)
 
 pytestmark = pytest.mark.timeout(120)

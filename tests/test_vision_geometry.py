@@ -11,7 +11,7 @@ import pytest
 
 from ur5_block_sorter import block_classes, frames, world
 from ur5_block_sorter.vision import cloud, clustering, footprint_fit, vertices
-from ur5_block_sorter.vision.synthetic import SynthBlock, render
+from ur5_block_sorter.testing.synthetic import SynthBlock, render
 
 pytestmark = pytest.mark.timeout(120)
 

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import rosgraph
 
-from ros_harness import RosoutWatch, python_node, rosservice_call, script
+from ur5_block_sorter.testing.ros_harness import RosoutWatch, python_node, rosservice_call, script
 from ur5_block_sorter.camera_model import Intrinsics
-from ur5_block_sorter.vision.synthetic import SynthBlock, render
+from ur5_block_sorter.testing.synthetic import SynthBlock, render
 
 pytestmark = pytest.mark.timeout(180)
 
@@ -110,7 +110,7 @@ def cloud_msg(points: np.ndarray, fields=("x", "y", "z"), organised: bool = True
 @pytest.fixture(scope="module")
 def camera_and_node(ros_master, rospy_node, tmp_path_factory):
     rosgraph.Master("/pytest_vision", master_uri=ros_master.uri).setParam("/use_sim_time", True)
-    from ros_harness import NodeProcess
+    from ur5_block_sorter.testing.ros_harness import NodeProcess
     camera = FakeCamera(rospy_node)
     log_dir = tmp_path_factory.mktemp("vision_node_logs")
     # Its own node name, so that its private parameters (kept by the master) reach no other test.
@@ -328,7 +328,7 @@ def test_a_camera_info_of_the_images_size_is_used(ros_master, rospy_node, camera
     ("_confidence_threshold:=2", "~confidence_threshold = 2 is not allowed; allowed: a number 0 .. 1"),
 ])
 def test_a_bad_parameter_stops_the_node_with_the_reason(ros_master, tmp_path, param, reason):
-    from ros_harness import NodeProcess
+    from ur5_block_sorter.testing.ros_harness import NodeProcess
     node = NodeProcess(python_node(script("vision_node"), "__name:=vision_node_bad_param", param),
                        ros_master.env, tmp_path / "bad.log", name="vision_node_bad").start()
     try:

@@ -1,4 +1,4 @@
-"""vision.possible_classes on ray-cast frames (vision.synthetic): what the cloud can and cannot
+"""vision.possible_classes on ray-cast frames (testing.synthetic): what the cloud can and cannot
 rule out, from the camera's geometry alone."""
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from ur5_block_sorter import frames
 from ur5_block_sorter.block_classes import CLASS_NAMES
 from ur5_block_sorter.vision import possible_classes as pc
-from ur5_block_sorter.vision import synthetic
+from ur5_block_sorter.testing import synthetic
 from ur5_block_sorter.vision.pipeline import VisionPipeline
 
 LOOK_XY = (0.2, 0.55)

@@ -10,7 +10,7 @@ import pytest
 
 from ur5_block_sorter import block_classes
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
-from ur5_block_sorter.vision.synthetic import SegmentationOracle
+from ur5_block_sorter.testing.synthetic import SegmentationOracle
 
 pytestmark = pytest.mark.timeout(240)
 
@@ -127,7 +127,7 @@ def _weights_available() -> bool:
 @pytest.fixture(scope="module")
 def sim_and_vision(ros_master, rospy_node, tmp_path_factory):
     import rosgraph
-    from ros_harness import NodeProcess, python_node, script
+    from ur5_block_sorter.testing.ros_harness import NodeProcess, python_node, script
     rosgraph.Master("/pytest_vision_sim", master_uri=ros_master.uri).setParam("/use_sim_time", True)
     log_dir = tmp_path_factory.mktemp("vision_sim_logs")
     nodes = []
@@ -175,7 +175,7 @@ def test_node_answers_from_simulated_frames_from_rospy(rospy_node, sim_and_visio
 
 
 def test_node_serves_the_simulations_frames_with_the_simulations_camera_info(ros_master, rospy_node, sim_and_vision):
-    from ros_harness import RosoutWatch
+    from ur5_block_sorter.testing.ros_harness import RosoutWatch
     from ur5_block_sorter.srv import GetBlocks
     if not _weights_available():
         pytest.skip("no detector weights: a call fails before the intrinsics are chosen")
@@ -193,7 +193,7 @@ def test_node_serves_the_simulations_frames_with_the_simulations_camera_info(ros
 
 
 def test_node_answers_from_the_shell(ros_master, sim_and_vision):
-    from ros_harness import rosservice_call
+    from ur5_block_sorter.testing.ros_harness import rosservice_call
     out = rosservice_call("/vision", "", ros_master.env, timeout_s=60)
     if not _weights_available():
         assert out.returncode != 0 and "detector not available" in out.stdout + out.stderr

@@ -14,7 +14,7 @@ from strip_scene import BETWEEN, BETWEEN_DX_M, MOVED, MOVED_DX_M, TURNED, TURNED
 from ur5_block_sorter import block_classes, world
 from ur5_block_sorter.vision import strip
 from ur5_block_sorter.vision.pipeline import VisionPipeline
-from ur5_block_sorter.vision.synthetic import SegmentationOracle
+from ur5_block_sorter.testing.synthetic import SegmentationOracle
 
 pytestmark = pytest.mark.timeout(240)
 

@@ -9,7 +9,7 @@ import pytest
 
 from ur5_block_sorter import block_classes
 from ur5_block_sorter.vision import cloud, clustering, top_shape
-from ur5_block_sorter.vision.synthetic import SynthBlock, render
+from ur5_block_sorter.testing.synthetic import SynthBlock, render
 
 FAMILY_CLASSES = [c.name for c in block_classes.BLOCK_CLASSES if top_shape.shape_tells_apart(c)]
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ur5_block_sorter.vision.pipeline import UntrustedFrame, VisionPipeline
-from ur5_block_sorter.vision.synthetic import OracleDetector, SynthBlock, render
+from ur5_block_sorter.testing.synthetic import OracleDetector, SynthBlock, render
 
 
 def _process(frame, rgb=None, points=None):

@@ -1,7 +1,7 @@
 """The shape of each block class: the profile of its top along the long side and its studs.
 
 One definition for the simulation's meshes (sim.block_models), the synthetic ray caster of the
-tests (vision.synthetic) and whoever reasons about tops (vision.top_shape). The shapes are the
+tests (testing.synthetic) and whoever reasons about tops (vision.top_shape). The shapes are the
 course's own block models (locosim's Gazebo meshes), as measured in docs/blocks.md. Block frame
 as in block_classes: origin at the body centre, x along the long side, y along the short side,
 z up; metres. (The course's mesh files put the origin at the centre of the bottom face and the

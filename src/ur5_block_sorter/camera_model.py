@@ -34,7 +34,7 @@ class Intrinsics:
 
     - the simulation (sim.camera, `zed_left`) and sensor_msgs/CameraInfo (ROS, OpenCV) put a
       pixel's centre at its integer index: cx = W/2 - 1/2 for a centred principal point;
-    - the synthetic ray caster (vision.synthetic) puts it at index + 1/2: cx = W/2.
+    - the synthetic ray caster (testing.synthetic) puts it at index + 1/2: cx = W/2.
 
     The consumers (fusion, possible_classes, debug_draw) use the formula as it is, so a frame
     and its intrinsics must come from the same producer.

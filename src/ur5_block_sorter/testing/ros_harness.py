@@ -17,10 +17,11 @@ import time
 from pathlib import Path
 from typing import Mapping, Sequence
 
+from ur5_block_sorter import paths
 from ur5_block_sorter.system.processes import (ManagedProcess, RosCore, free_port, master_is_up,
                                                service_is_up, start_roscore, topic_is_published)
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = paths.repo_root()
 
 
 class RosMaster:

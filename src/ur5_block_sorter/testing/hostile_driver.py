@@ -1,4 +1,4 @@
-"""Sends ur5_block_sorter.system.hostile's requests to a running system and scores the answers.
+"""Sends ur5_block_sorter.testing.hostile's requests to a running system and scores the answers.
 
 Used by tests/test_hostile_input.py (a few hundred requests) and bench/fuzz_bench.py (1000+).
 A request is answered when its call returns or raises within HANG_S; it is served when it
@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import psutil
 
-from ur5_block_sorter.system.hostile import HostileRequest
+from ur5_block_sorter.testing.hostile import HostileRequest
 
 HANG_S = 10.0
 #: A refusal says why in a sentence or two; it never echoes a megabyte of request back.

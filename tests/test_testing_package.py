@@ -1,0 +1,40 @@
+"""ur5_block_sorter.testing holds what only tests and benchmarks use: nothing else in the package
+(nor a node script) imports it, and the benchmarks reach it through the package, not tests/."""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+from ur5_block_sorter import paths
+
+ROOT = paths.repo_root()
+
+
+def _imported_modules(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(), str(path))
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            out.add(node.module)
+            out |= {f"{node.module}.{a.name}" for a in node.names}
+        elif isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+    return out
+
+
+def _python_files(folder: Path) -> list[Path]:
+    return [p for p in folder.rglob("*") if p.is_file() and (p.suffix == ".py" or (
+        not p.suffix and p.read_text(errors="ignore").startswith("#!/usr/bin/env python")))]
+
+
+def test_nothing_outside_testing_imports_it():
+    package = ROOT / "src" / "ur5_block_sorter"
+    offenders = [str(p.relative_to(ROOT)) for p in _python_files(package) + _python_files(ROOT / "scripts")
+                 if "testing" not in p.relative_to(package if package in p.parents else ROOT).parts
+                 and any(m.startswith("ur5_block_sorter.testing") for m in _imported_modules(p))]
+    assert offenders == []
+
+
+def test_the_benchmarks_do_not_reach_into_tests():
+    for p in _python_files(ROOT / "bench"):
+        assert '"tests"' not in p.read_text(), f"{p.name} puts tests/ on its path"
