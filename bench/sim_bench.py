@@ -52,7 +52,7 @@ def bench_step(seed: int, meshes: str | None, n_steps: int = 2400) -> float:
 def bench_camera(seed: int, frames: int, meshes: str | None) -> tuple[float, float, str]:
     from sensor_msgs.msg import Image, PointCloud2, PointField
     from ur5_block_sorter.sim import SimConfig, SimWorld
-    from ur5_block_sorter.sim.ros_convert import CLOUD_FIELDS
+    from ur5_block_sorter.ros.cloud_layout import CLOUD_FIELDS
     times, static = [], []
     with SimWorld(SimConfig(block_meshes=meshes)) as world:
         world.reset(seed=seed, n_blocks=8)

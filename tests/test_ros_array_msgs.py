@@ -8,7 +8,7 @@ import pytest
 
 sensor_msgs = pytest.importorskip("sensor_msgs.msg")
 
-from ur5_block_sorter.ros_array_msgs import array_cloud, array_image  # noqa: E402
+from ur5_block_sorter.ros.array_msgs import array_cloud, array_image  # noqa: E402
 
 
 def _bytes(msg) -> bytes:

@@ -12,7 +12,7 @@ from ur5_block_sorter.testing.ros_harness import RosoutWatch, python_node, scrip
 
 from ur5_block_sorter import block_classes, block_shapes, frames, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
-from ur5_block_sorter.sim.ros_convert import cloud_from_bytes
+from ur5_block_sorter.ros.cloud_layout import cloud_from_bytes
 
 TOPICS = ("/clock", "/ur5/joint_states", "/ur5/zed_node/left/image_rect_color",
           "/ur5/zed_node/point_cloud/cloud_registered")

@@ -31,11 +31,11 @@ from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.ros import names
 from ur5_block_sorter.ros.messages import (CAMERA_FRAME_ID, WORLD_FRAME_ID, camera_info, transform_stamped,
                                            world_t_camera)
-from ur5_block_sorter.ros_array_msgs import array_cloud, array_image
+from ur5_block_sorter.ros.array_msgs import array_cloud, array_image
 from ur5_block_sorter.sim import CommandError, SimConfig, SimWorld
 from ur5_block_sorter.sim.pacing import CameraSchedule, Pacer, RestTracker
 from ur5_block_sorter.sim.trajectory import MAX_POINTS as MAX_TRAJECTORY_POINTS, make_trajectory
-from ur5_block_sorter.sim.ros_convert import CLOUD_FIELDS, CLOUD_POINT_STEP
+from ur5_block_sorter.ros.cloud_layout import CLOUD_FIELDS, CLOUD_POINT_STEP
 from ur5_block_sorter.srv import (SimGroundTruth, SimGroundTruthResponse, SimPushBlock,
                                   SimPushBlockResponse, SimReset, SimResetResponse)
 
@@ -343,7 +343,7 @@ class SimNode:
         stamp = rospy.Time.from_sec(frame.stamp_s)
         h, w, _ = frame.rgb.shape
         # The Array* messages write the arrays straight into the serialized message (standard
-        # types on the wire; ros_array_msgs), some 40 ms less of this loop per 1280 x 720 frame.
+        # types on the wire; ros.array_msgs), some 40 ms less of this loop per 1280 x 720 frame.
         img = array_image(frame.rgb, height=h, width=w, encoding="rgb8", is_bigendian=0, step=3 * w)
         img.header.stamp = stamp
         img.header.frame_id = CAMERA_FRAME_ID

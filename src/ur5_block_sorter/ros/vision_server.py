@@ -18,11 +18,11 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
 from ur5_block_sorter import params
 from ur5_block_sorter.camera_model import Intrinsics, intrinsics_for_image
-from ur5_block_sorter.ros import names
+from ur5_block_sorter.ros import frame_decode, names
 from ur5_block_sorter.ros.messages import blocks_response, intrinsics_from_camera_info, strip_response
 from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse, GetStrip, GetStripResponse
 from ur5_block_sorter.vision import cloud as cloud_mod
-from ur5_block_sorter.vision import debug_draw, fusion, messages, strip
+from ur5_block_sorter.vision import debug_draw, fusion, strip
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 
 RECV_BUFFER_BYTES = 2 ** 20
@@ -248,7 +248,7 @@ class VisionServer:
             # The image comes some 50 ms before the cloud (a fifth of its size): the detector
             # starts on it while the cloud is still on its way.
             early = self.buffer.wait_image_after(requested, deadline)
-            job = self.pipeline.start_detection(messages.image_to_rgb(early)) if early is not None else None
+            job = self.pipeline.start_detection(frame_decode.image_to_rgb(early)) if early is not None else None
             image_msg, cloud_msg = self.buffer.wait_after(requested, deadline)
         except ValueError as exc:
             raise self._bad_camera_data(exc) from None
@@ -258,8 +258,8 @@ class VisionServer:
         if image_msg is not early:   # the cloud belongs to a later image
             job = None
         try:
-            rgb = job.image_rgb if job is not None else messages.image_to_rgb(image_msg)
-            points = messages.cloud_to_xyz(cloud_msg)
+            rgb = job.image_rgb if job is not None else frame_decode.image_to_rgb(image_msg)
+            points = frame_decode.cloud_to_xyz(cloud_msg)
             cloud_mod.check_cloud(points, rgb.shape[1], rgb.shape[0])
         except ValueError as exc:
             raise self._bad_camera_data(exc) from None

@@ -18,9 +18,9 @@ physics itself broke (non-finite or absurd), which only reset() mends.
 
 Modules: config (SimConfig, BlockState, BlockNews, CameraFrame), world (SimWorld), arm (servo,
 grasp constraint, CommandError), camera (pinhole <-> PyBullet matrices, renderer choice), spawner
-(seeded scenes), block_models / ur5_urdf / table_model (generators of models/), oracle
-(ground-truth pick-and-place for tests and benchmarks only), ros_convert (cloud byte layout).
-No rospy here; scripts/sim_node wraps it.
+(seeded scenes), block_models / ur5_urdf / table_model (generators of models/). The ground-truth
+pick-and-place of the tests is ur5_block_sorter.testing.oracle; the cloud's byte layout on the
+wire is ros.cloud_layout. No rospy here; scripts/sim_node wraps it.
 """
 from ur5_block_sorter.sim.arm import CommandError
 from ur5_block_sorter.sim.config import BlockState, CameraFrame, SimConfig

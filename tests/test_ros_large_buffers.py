@@ -4,14 +4,14 @@ from __future__ import annotations
 import subprocess
 import sys
 
-from ur5_block_sorter import large_buffers
+from ur5_block_sorter.ros import large_buffers
 
 # What rospy does with a 15 MB message: a connection thread reads it in 1 MB pieces into a
 # BytesIO, copies the message out and empties the buffer. Counted: the page faults of five
 # such frames after a first one, each in a new thread (a lazy subscriber's connections are new).
 _PROBE = r"""
 import io, resource, sys, threading
-from ur5_block_sorter.large_buffers import keep_large_buffers
+from ur5_block_sorter.ros.large_buffers import keep_large_buffers
 if sys.argv[1] == "tuned":
     assert keep_large_buffers()
 def frame():

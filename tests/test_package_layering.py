@@ -1,5 +1,5 @@
-"""ur5_block_sorter.testing holds what only tests and benchmarks use: nothing else in the package
-(nor a node script) imports it, and the benchmarks reach it through the package, not tests/."""
+"""The package's rooms: ur5_block_sorter.testing holds what only tests and benchmarks use (nothing
+else imports it; the benchmarks reach it through the package), and ROS lives in ros/."""
 from __future__ import annotations
 
 import ast
@@ -38,3 +38,25 @@ def test_nothing_outside_testing_imports_it():
 def test_the_benchmarks_do_not_reach_into_tests():
     for p in _python_files(ROOT / "bench"):
         assert '"tests"' not in p.read_text(), f"{p.name} puts tests/ on its path"
+
+
+ROS_MODULES = ("rospy", "rosgraph", "genpy", "sensor_msgs", "std_msgs", "geometry_msgs", "trajectory_msgs",
+               "tf2_msgs", "rosgraph_msgs", "ur5_block_sorter.srv", "ur5_block_sorter.msg")
+
+
+def test_ros_is_imported_only_under_ros_and_testing():
+    """The algorithms know nothing of ROS: rospy and message types are imported in ros/ (the
+    nodes' servers and the message encodings) and testing/ (the harness) alone; system/, which
+    starts roscore and the nodes, asks the master through rosgraph and nothing more."""
+    package = ROOT / "src" / "ur5_block_sorter"
+    offenders = []
+    for p in _python_files(package):
+        top = p.relative_to(package).parts[0]
+        if top in ("ros", "testing"):
+            continue
+        allowed = ("rosgraph",) if top == "system" else ()
+        bad = sorted(m for m in _imported_modules(p)
+                     if (m.split(".")[0] in ROS_MODULES or m.startswith(ROS_MODULES)) and m.split(".")[0] not in allowed)
+        if bad:
+            offenders.append(f"{p.relative_to(package)}: {bad[0]}")
+    assert offenders == []

@@ -1,11 +1,11 @@
-"""sensor_msgs Image / PointCloud2 to numpy (vision.messages), on hand-made messages."""
+"""sensor_msgs Image / PointCloud2 to numpy (ros.frame_decode), on hand-made messages."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from sensor_msgs.msg import Image, PointCloud2, PointField
 
-from ur5_block_sorter.vision import messages
+from ur5_block_sorter.ros import frame_decode
 
 
 def _cloud(points: np.ndarray, names=("x", "y", "z", "rgb"), pad_row: int = 0, big_endian: bool = False):
@@ -25,7 +25,7 @@ def test_cloud_fields_are_read_by_offset_with_padded_rows_and_either_endianness(
     pts = np.random.default_rng(0).normal(size=(4, 5, 3)).astype(np.float32)
     pts[1, 2] = np.nan
     for big in (False, True):
-        out = messages.cloud_to_xyz(_cloud(pts, pad_row=8, big_endian=big))
+        out = frame_decode.cloud_to_xyz(_cloud(pts, pad_row=8, big_endian=big))
         assert out.shape == (4, 5, 3) and out.dtype == np.float32
         np.testing.assert_array_equal(np.isnan(out), np.isnan(pts))
         np.testing.assert_allclose(out[~np.isnan(out)], pts[~np.isnan(pts)])
@@ -34,11 +34,11 @@ def test_cloud_fields_are_read_by_offset_with_padded_rows_and_either_endianness(
 def test_the_common_layout_is_read_without_a_copy_and_matches_the_general_path():
     pts = np.random.default_rng(2).normal(size=(3, 4, 3)).astype(np.float32)
     msg = _cloud(pts, pad_row=8)
-    fast = messages.cloud_to_xyz(msg)
+    fast = frame_decode.cloud_to_xyz(msg)
     assert not fast.flags.owndata and not fast.flags.writeable   # a view into msg.data
     np.testing.assert_array_equal(fast, pts)
     swapped = _cloud(pts[..., [1, 0, 2]], names=("y", "x", "z", "rgb"))   # not consecutive x, y, z
-    general = messages.cloud_to_xyz(swapped)
+    general = frame_decode.cloud_to_xyz(swapped)
     assert general.flags.owndata
     np.testing.assert_array_equal(general, fast)
 
@@ -46,27 +46,27 @@ def test_the_common_layout_is_read_without_a_copy_and_matches_the_general_path()
 def test_cloud_with_fields_in_another_order_is_read_by_name():
     pts = np.arange(2 * 3 * 3, dtype=np.float32).reshape(2, 3, 3)
     msg = _cloud(pts[..., [2, 0, 1]], names=("z", "x", "y", "rgb"))
-    np.testing.assert_allclose(messages.cloud_to_xyz(msg), pts)
+    np.testing.assert_allclose(frame_decode.cloud_to_xyz(msg), pts)
 
 
 def test_bad_clouds_say_what_is_wrong():
     pts = np.zeros((2, 3, 3), np.float32)
     with pytest.raises(ValueError, match=r"no field\(s\) z"):
-        messages.cloud_to_xyz(_cloud(pts, names=("x", "y", "intensity", "rgb")))
+        frame_decode.cloud_to_xyz(_cloud(pts, names=("x", "y", "intensity", "rgb")))
     flat = _cloud(pts.reshape(1, 6, 3))
     with pytest.raises(ValueError, match="not organised"):
-        messages.cloud_to_xyz(flat)
+        frame_decode.cloud_to_xyz(flat)
     short = _cloud(pts)
     short.data = short.data[:-10]
     with pytest.raises(ValueError, match="too short"):
-        messages.cloud_to_xyz(short)
+        frame_decode.cloud_to_xyz(short)
 
 
 def test_images_in_rgb8_and_bgr8_give_rgb_and_others_are_refused():
     rgb = np.random.default_rng(1).integers(0, 255, size=(3, 4, 3), dtype=np.uint8)
     msg = Image(height=3, width=4, encoding="rgb8", step=12 + 4, data=np.pad(rgb.reshape(3, 12), ((0, 0), (0, 4))).tobytes())
-    np.testing.assert_array_equal(messages.image_to_rgb(msg), rgb)
+    np.testing.assert_array_equal(frame_decode.image_to_rgb(msg), rgb)
     bgr = Image(height=3, width=4, encoding="bgr8", step=12, data=rgb[..., ::-1].tobytes())
-    np.testing.assert_array_equal(messages.image_to_rgb(bgr), rgb)
+    np.testing.assert_array_equal(frame_decode.image_to_rgb(bgr), rgb)
     with pytest.raises(ValueError, match="mono16"):
-        messages.image_to_rgb(Image(height=3, width=4, encoding="mono16", step=8, data=bytes(24)))
+        frame_decode.image_to_rgb(Image(height=3, width=4, encoding="mono16", step=8, data=bytes(24)))
