@@ -180,7 +180,7 @@ def test_a_listen_backlog_out_of_range_stops_the_node_with_the_reason(start_node
         assert time.monotonic() < deadline, f"movement_node kept running with ~listen_backlog:={value}"
         time.sleep(0.2)
     assert node.returncode == 1
-    assert "~listen_backlog = " in node.log() and "is out of range; allowed 1 .. 65535" in node.log()
+    assert "~listen_backlog = " in node.log() and "is not allowed; allowed: an integer 1 .. 65535" in node.log()
 
 
 def test_an_unbounded_joint_state_timeout_stops_the_node_with_the_reason(start_node):

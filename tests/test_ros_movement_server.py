@@ -8,7 +8,9 @@ import pytest
 from ur5_block_sorter import ur5_motion, world
 from ur5_block_sorter.motion import planning
 from ur5_block_sorter.ros.messages import path_message
-from ur5_block_sorter.ros.movement_server import MAX_LISTEN_BACKLOG, JointStateCache, backlog_problem
+from ur5_block_sorter.params import read_all
+from ur5_block_sorter.ros.movement_server import MAX_LISTEN_BACKLOG, JointStateCache
+from ur5_block_sorter.ros.node_params import MOVEMENT_PARAMS
 
 
 class FakeClock:
@@ -43,13 +45,16 @@ def test_no_joint_state_at_all_waits_out_the_timeout():
 
 @pytest.mark.parametrize("value", [1, 1024, MAX_LISTEN_BACKLOG])
 def test_a_backlog_in_range_is_allowed(value):
-    assert backlog_problem(value) is None
+    assert read_all(MOVEMENT_PARAMS, lambda name, default: value if name == "~listen_backlog" else default
+                    )["listen_backlog"] == value
 
 
 @pytest.mark.parametrize("value", [0, -3, MAX_LISTEN_BACKLOG + 1, True, 2.5, "1024", "x" * 100])
 def test_a_backlog_out_of_range_says_why(value):
-    problem = backlog_problem(value)
-    assert problem.startswith("~listen_backlog = ") and f"allowed 1 .. {MAX_LISTEN_BACKLOG}" in problem
+    with pytest.raises(ValueError) as err:
+        read_all(MOVEMENT_PARAMS, lambda name, default: value if name == "~listen_backlog" else default)
+    problem = str(err.value)
+    assert problem.startswith("~listen_backlog = ") and f"an integer 1 .. {MAX_LISTEN_BACKLOG}" in problem
     assert len(problem) < 120                             # a long value is cut
 
 

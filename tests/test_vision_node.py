@@ -322,7 +322,7 @@ def test_a_camera_info_of_the_images_size_is_used(ros_master, rospy_node, camera
 
 
 @pytest.mark.parametrize("param, reason", [
-    ("_method:=bogus", "unknown method 'bogus'"),
+    ("_method:=bogus", "~method = 'bogus' is not allowed; allowed: fit | report"),
     # a request would wait for its frames this long, holding the node
     ("_timeout_s:=1000000000", "~timeout_s = 1000000000 is not allowed; allowed: 0 < seconds <= 60"),
     ("_confidence_threshold:=2", "~confidence_threshold = 2 is not allowed; allowed: a number 0 .. 1"),
@@ -336,7 +336,7 @@ def test_a_bad_parameter_stops_the_node_with_the_reason(ros_master, tmp_path, pa
         while node.running():
             assert time.monotonic() < deadline, f"vision_node kept running with {param}"
             time.sleep(0.2)
-        assert node.returncode == 2
+        assert node.returncode == 1          # ros.node_start.START_FAILED_EXIT
         assert reason in node.log()
     finally:
         node.stop()

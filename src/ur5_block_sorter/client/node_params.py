@@ -1,15 +1,6 @@
-"""The client node's private parameters, read and checked in one place (no ROS: `get` is any
-get_param(name, default) function, rospy's in the node, a dict's in a test; the checks are
-ur5_block_sorter.params').
-
-~park_q (6 arm joints, rad; default the home configuration): where the arm goes when the pose
-it stands in hides part of the table from the camera; ~max_rounds_without_progress (3);
-~max_rounds (60); ~vision_attempts (5); ~arrival_timeout_s (5.0, simulation seconds);
-~result_path ("": none; else the episode as JSON); ~vision_ahead (true: ask vision while the
-round's last path leaves the camera's view, instead of after it); ~max_looks (2: looks again at
-a block before it is rejected, 0 .. MAX_LOOKS); ~verify_strip (true: check the placements on the
-strip by vision/strip, client.strip_check); ~max_sets_again (2: a class's block picked off the
-strip and set again at most, 0 .. MAX_SETS_AGAIN)."""
+"""The client node's private parameters, declared once (CLIENT_PARAMS; docs/nodes.md lists them)
+and read and checked in one place (no ROS: `get` is any get_param(name, default) function,
+rospy's in the node, a dict's in a test; the checks are ur5_block_sorter.params')."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -19,7 +10,7 @@ import numpy as np
 
 from ur5_block_sorter import world
 from ur5_block_sorter.client.cascade import CascadeConfig
-from ur5_block_sorter.params import int_in, seconds_in, text
+from ur5_block_sorter.params import Param, read_all
 
 #: ~max_looks at most: each look is a pick and place of its own.
 MAX_LOOKS = 5
@@ -36,28 +27,40 @@ class ClientParams:
     verify_strip: bool = True
 
 
+CLIENT_PARAMS: tuple[Param, ...] = (
+    Param("~park_q", list(world.HOME_Q_RAD), "custom", "where the arm goes when the pose it stands in hides "
+          "part of the table (or, for the final look, of the strip) from the camera: 6 arm joints",
+          "rad", allowed_text="6 finite numbers"),
+    Param("~max_rounds_without_progress", 3, "int", "rounds in a row that place no block end the episode, "
+          "naming what is left", lo=1, hi=1000),
+    Param("~max_rounds", 60, "int", "vision rounds at most", lo=1, hi=100000),
+    Param("~vision_attempts", 5, "int", "vision calls per round before the round counts as failed", lo=1, hi=1000),
+    Param("~arrival_timeout_s", 5.0, "seconds", "simulated time the arm may take to arrive at a path's end "
+          "or a check's pose", "s", hi=600.0),
+    Param("~result_path", "", "text", "a file for the episode as JSON; empty: none"),
+    Param("~vision_ahead", True, "bool", "ask vision while the round's last path leaves the camera's view, "
+          "instead of after it"),
+    Param("~max_looks", 2, "int", "looks again at a block vision is not sure of before it goes to the "
+          "reject tray", lo=0, hi=MAX_LOOKS),
+    Param("~verify_strip", True, "bool", "check the placements on the strip by vision/strip "
+          "(client.strip_check)"),
+    Param("~max_sets_again", 2, "int", "a class's block picked off the strip and set again at most",
+          lo=0, hi=MAX_SETS_AGAIN),
+)
+
+
 def read_params(get: Callable[[str, Any], Any]) -> ClientParams:
     """The client's parameters; ValueError naming the parameter, its value and what is allowed."""
-    park_arm = get("~park_q", list(world.HOME_Q_RAD))
+    p = read_all(CLIENT_PARAMS, get)
+    park_arm = p["park_q"]
     try:
         park = np.array(park_arm, dtype=float)
     except (TypeError, ValueError):
         park = np.array([])
     if park.shape != (6,) or not np.isfinite(park).all():
         raise ValueError(f"~park_q must be 6 finite joint positions, got {park_arm!r:.80}")
-    vision_ahead = get("~vision_ahead", True)
-    if not isinstance(vision_ahead, bool):
-        raise ValueError(f"~vision_ahead = {vision_ahead!r:.40} is not allowed; allowed: true or false")
-    verify_strip = get("~verify_strip", True)
-    if not isinstance(verify_strip, bool):
-        raise ValueError(f"~verify_strip = {verify_strip!r:.40} is not allowed; allowed: true or false")
-    timeout = seconds_in(get, "~arrival_timeout_s", 5.0, 600.0)
-    result_path = text(get, "~result_path", "")
     config = CascadeConfig(
-        max_rounds_without_progress=int_in(get, "~max_rounds_without_progress", 3, 1, 1000),
-        max_rounds=int_in(get, "~max_rounds", 60, 1, 100000),
-        vision_attempts=int_in(get, "~vision_attempts", 5, 1, 1000),
-        vision_ahead=vision_ahead,
-        max_looks=int_in(get, "~max_looks", 2, 0, MAX_LOOKS),
-        max_sets_again=int_in(get, "~max_sets_again", 2, 0, MAX_SETS_AGAIN))
-    return ClientParams(np.r_[park, 0.0, 0.0], timeout, result_path, config, verify_strip)
+        max_rounds_without_progress=p["max_rounds_without_progress"], max_rounds=p["max_rounds"],
+        vision_attempts=p["vision_attempts"], vision_ahead=p["vision_ahead"], max_looks=p["max_looks"],
+        max_sets_again=p["max_sets_again"])
+    return ClientParams(np.r_[park, 0.0, 0.0], p["arrival_timeout_s"], p["result_path"], config, p["verify_strip"])

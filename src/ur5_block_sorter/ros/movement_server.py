@@ -12,10 +12,12 @@ from typing import Callable
 import rospy
 from sensor_msgs.msg import JointState
 
-from ur5_block_sorter import params, ur5_motion
+from ur5_block_sorter import ur5_motion
 from ur5_block_sorter.motion import joint_state, planning, request
 from ur5_block_sorter.msg import Path
-from ur5_block_sorter.ros import names
+from ur5_block_sorter.params import read_all
+from ur5_block_sorter.ros import names, node_params
+from ur5_block_sorter.ros.node_params import MOVEMENT_PARAMS
 from ur5_block_sorter.ros.messages import path_message
 from ur5_block_sorter.srv import (MovementHandler, MovementHandlerFrom, MovementHandlerFromResponse,
                                   MovementHandlerResponse, MovementHandlerTo, MovementHandlerToResponse)
@@ -56,10 +58,12 @@ class MovementServer:
     as scripts/movement_node's docstring lists them."""
 
     def __init__(self) -> None:
-        self.model = ur5_motion.Ur5Model.by_name(rospy.get_param("~model", "course"))
+        p = read_all(MOVEMENT_PARAMS, rospy.get_param)     # ros.node_params
+        self.model = ur5_motion.Ur5Model.by_name(p["model"])
         self.params = ur5_motion.PlannerParams()
-        self.timeout_s = params.seconds_in(rospy.get_param, "~joint_state_timeout_s", 2.0, 60.0)
-        self.max_age_s = params.seconds_in(rospy.get_param, "~joint_state_max_age_s", 0.5, 60.0)
+        self.timeout_s = p["joint_state_timeout_s"]
+        self.max_age_s = p["joint_state_max_age_s"]
+        self.listen_backlog = p["listen_backlog"]
         self.states = JointStateCache()
         # relative names (ros.names): in the root namespace /ur5/joint_states, /movement_handler ...
         # as SPEC.md fixes them; elsewhere as the namespace and the remappings say
@@ -140,14 +144,7 @@ class MovementServer:
 
 
 #: The kernel caps a listen backlog at net.core.somaxconn (4096 here) anyway.
-MAX_LISTEN_BACKLOG = 65535
-
-
-def backlog_problem(backlog) -> str | None:
-    """Why ~listen_backlog cannot be used (None: it can): an int in 1 .. MAX_LISTEN_BACKLOG."""
-    if not isinstance(backlog, int) or isinstance(backlog, bool) or not 1 <= backlog <= MAX_LISTEN_BACKLOG:
-        return f"~listen_backlog = {backlog!r:.40} is out of range; allowed 1 .. {MAX_LISTEN_BACKLOG}"
-    return None
+MAX_LISTEN_BACKLOG = node_params.MAX_LISTEN_BACKLOG
 
 
 def widen_listen_backlog(backlog: int) -> bool:

@@ -29,6 +29,8 @@ from trajectory_msgs.msg import JointTrajectory
 from ur5_block_sorter import frames
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.ros import names
+from ur5_block_sorter.params import read_all
+from ur5_block_sorter.ros.node_params import SIM_PARAMS
 from ur5_block_sorter.ros.messages import (CAMERA_FRAME_ID, WORLD_FRAME_ID, camera_info, transform_stamped,
                                            world_t_camera)
 from ur5_block_sorter.ros.array_msgs import array_cloud, array_image
@@ -74,51 +76,35 @@ class NewListeners(rospy.SubscribeListener):
 
 
 class SimNode:
-    """The simulation on the graph (rospy must be initialised); private parameters as
-    scripts/sim_node's docstring lists them. A bad parameter raises ValueError."""
+    """The simulation on the graph (rospy must be initialised); its private parameters are
+    ros.node_params.SIM_PARAMS (docs/nodes.md). A bad parameter raises ValueError."""
 
     def __init__(self) -> None:
-        self.seed = int(rospy.get_param("~seed", 0))
-        self.blocks = int(rospy.get_param("~blocks", 8))
-        self.classes = parse_classes(rospy.get_param("~classes", None))
-        self.realtime = bool(rospy.get_param("~realtime", False))
-        camera_rate = float(rospy.get_param("~camera_rate", 1.0))
-        if not camera_rate > 0:
-            raise ValueError(f"~camera_rate must be > 0 Hz, got {camera_rate}")
-        camera_period = 1.0 / camera_rate
-        camera_max_wall_hz = float(rospy.get_param("~camera_max_wall_hz", 2.0))
-        if not camera_max_wall_hz > 0:
-            raise ValueError(f"~camera_max_wall_hz must be > 0 Hz, got {camera_max_wall_hz}")
+        p = read_all(SIM_PARAMS, rospy.get_param)     # checked before any work (ros.node_params)
+        self.seed, self.blocks = p["seed"], p["blocks"]
+        self.classes = parse_classes(p["classes"])
+        self.realtime = p["realtime"]
         # A frame costs the loop ~70 ms of wall time (render, cloud, serialization): at a
         # real-time factor of 30 a 1 Hz camera would take most of it, and a listener that waits
         # for one frame (the vision node) would receive three or four while its first is on
         # the way. Frames at the camera rate come at most this often in wall time.
-        self.camera = CameraSchedule(period_s=camera_period, min_wall_s=1.0 / camera_max_wall_hz)
+        self.camera = CameraSchedule(period_s=1.0 / p["camera_rate"], min_wall_s=1.0 / p["camera_max_wall_hz"])
         self.rest = RestTracker()
-        publish_rate = float(rospy.get_param("~publish_rate", 100.0))
-        tf_rate = float(rospy.get_param("~tf_rate", 30.0))
-        self.rest_realtime = bool(rospy.get_param("~rest_realtime", True))
+        self.rest_realtime = p["rest_realtime"]
         # At rest the next frame is rendered ahead, once (not sent): the robot rests when it
         # waits for vision, and a request then gets a frame of the unchanged scene with fresh
         # noise in ~15 ms instead of a 50-100 ms render (the render cache re-renders whatever
         # moved since).
-        self.prepare_at_rest = bool(rospy.get_param("~prepare_frame_at_rest", True))
+        self.prepare_at_rest = p["prepare_frame_at_rest"]
         self._prepared_this_rest = False
-        cfg = SimConfig(image_width=int(rospy.get_param("~image_width", 1280)),
-                        image_height=int(rospy.get_param("~image_height", 720)),
-                        depth_noise_sigma_m=float(rospy.get_param("~noise", 0.002)),
-                        renderer=str(rospy.get_param("~renderer", "auto")),
-                        block_meshes=str(rospy.get_param("~block_meshes", "")) or None,
-                        block_mesh_cache=str(rospy.get_param("~block_mesh_cache", "")) or None)
+        cfg = SimConfig(image_width=p["image_width"], image_height=p["image_height"],
+                        depth_noise_sigma_m=p["noise"], renderer=p["renderer"],
+                        block_meshes=p["block_meshes"] or None, block_mesh_cache=p["block_mesh_cache"] or None)
         self.world = SimWorld(cfg)
         self.world.reset(self.seed, self.blocks, self.classes)
         self.broken: str | None = None   # why the physics broke, until sim/reset
-        if not 0 < publish_rate <= cfg.physics_hz:
-            raise ValueError(f"~publish_rate must be in (0, {cfg.physics_hz}] Hz, got {publish_rate}")
-        self.publish_period = 1.0 / publish_rate
-        if not 0 < tf_rate <= cfg.physics_hz:
-            raise ValueError(f"~tf_rate must be in (0, {cfg.physics_hz}] Hz, got {tf_rate}")
-        self.tf_period = 1.0 / tf_rate
+        self.publish_period = 1.0 / p["publish_rate"]
+        self.tf_period = 1.0 / p["tf_rate"]
         if self.world.renderer.reason:
             rospy.logwarn("sim_node: EGL renderer unavailable (%s); using the slower tiny renderer",
                           self.world.renderer.reason)

@@ -16,9 +16,10 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 
-from ur5_block_sorter import params
+from ur5_block_sorter.params import read_all
 from ur5_block_sorter.camera_model import Intrinsics, intrinsics_for_image
 from ur5_block_sorter.ros import frame_decode, names
+from ur5_block_sorter.ros.node_params import VISION_MAX_TIMEOUT_S, VISION_PARAMS
 from ur5_block_sorter.ros.messages import blocks_response, intrinsics_from_camera_info, strip_response
 from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse, GetStrip, GetStripResponse
 from ur5_block_sorter.vision import cloud as cloud_mod
@@ -27,7 +28,7 @@ from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 
 RECV_BUFFER_BYTES = 2 ** 20
 #: ~timeout_s at most (s): a request waits this long for its frames, holding the node.
-MAX_TIMEOUT_S = 60.0
+MAX_TIMEOUT_S = VISION_MAX_TIMEOUT_S
 #: The longest wait (s) for a first camera_info after the first frame, while its topic has a
 #: publisher: a camera sends it with each frame, the simulation just after the cloud.
 FIRST_INFO_WAIT_S = 1.0
@@ -166,33 +167,29 @@ class FrameBuffer:
 
 
 class VisionServer:
-    """The vision service over the vision pipeline (rospy must be initialised); private
-    parameters as scripts/vision_node's docstring lists them. A bad parameter raises ValueError."""
+    """The vision service over the vision pipeline (rospy must be initialised); its private
+    parameters are ros.node_params.VISION_PARAMS (docs/nodes.md). A bad parameter raises ValueError."""
 
     def __init__(self) -> None:
-        get = rospy.get_param
-        # checked before any work: no value may make a request wait without end
-        self.timeout_s = params.seconds_in(get, "~timeout_s", 5.0, MAX_TIMEOUT_S)
-        image_topic = params.text(get, "~image_topic", names.CAMERA_IMAGE)
-        cloud_topic = params.text(get, "~cloud_topic", names.POINT_CLOUD)
-        info_topic = params.text(get, "~camera_info_topic", names.CAMERA_INFO)
-        method = params.text(get, "~method", "fit") or "fit"
-        threads = params.int_in(get, "~detector_threads", 1, 1, 64)
+        # checked before any work (ros.node_params): no value may make a request wait without end
+        p = read_all(VISION_PARAMS, rospy.get_param)
+        self.timeout_s = p["timeout_s"]
+        method = p["method"]
         config = PipelineConfig(
             method=method,
-            cloud=cloud_mod.CloudConfig(median_px=params.int_in(get, "~median_px", -1, -1, 5)),
-            fusion=fusion.FusionConfig(confidence_threshold=params.number_in(get, "~confidence_threshold",
-                                                                               0.65, 0.0, 1.0)))
-        self.debug_dir = params.text(get, "~debug_dir", "")
+            cloud=cloud_mod.CloudConfig(median_px=p["median_px"]),
+            fusion=fusion.FusionConfig(confidence_threshold=p["confidence_threshold"]))
+        self.debug_dir = p["debug_dir"]
         if self.debug_dir:
             Path(self.debug_dir).mkdir(parents=True, exist_ok=True)
-        self.publish_debug = bool(rospy.get_param("~publish_debug", True))
-        weights = params.text(get, "~weights", "") or None
+        self.publish_debug = p["publish_debug"]
+        weights = p["weights"] or None
         # The detector's second stage (the box classifier); ~use_classifier false: the network alone.
         classifier = None
-        if bool(rospy.get_param("~use_classifier", True)):
+        if p["use_classifier"]:
             from ur5_block_sorter.detector.classifier import DEFAULT_CLASSIFIER_WEIGHTS
-            classifier = params.text(get, "~classifier_weights", "") or DEFAULT_CLASSIFIER_WEIGHTS
+            classifier = p["classifier_weights"] or DEFAULT_CLASSIFIER_WEIGHTS
+        threads = p["detector_threads"]
         self.detector_error = ""
         detector = None
         try:
@@ -205,9 +202,9 @@ class VisionServer:
             rospy.logerr("vision_node: %s", self.detector_error)
         self.pipeline = VisionPipeline(detector, config) if detector is not None else None
         self.method = method
-        self.buffer = FrameBuffer(rospy.resolve_name(image_topic), rospy.resolve_name(cloud_topic),
-                                  self.timeout_s, lazy=bool(rospy.get_param("~lazy_camera", True)),
-                                  info_topic=rospy.resolve_name(info_topic))
+        self.buffer = FrameBuffer(rospy.resolve_name(p["image_topic"]), rospy.resolve_name(p["cloud_topic"]),
+                                  self.timeout_s, lazy=p["lazy_camera"],
+                                  info_topic=rospy.resolve_name(p["camera_info_topic"]))
         self._intrinsics_used: tuple[Intrinsics, bool] | None = None
         self.request_count = 0
         self.lock = threading.Lock()
