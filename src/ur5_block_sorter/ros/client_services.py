@@ -39,13 +39,13 @@ class PersistentService:
 
 def _ask_vision(proxy, default_name: str):
     """The response of a vision service call (logged with its simulated time); VisionFailed."""
-    started = rospy.get_rostime()
+    started, wall = rospy.get_rostime(), time.monotonic()
     try:
         res = proxy()
     except (rospy.ServiceException, rospy.ROSException) as err:
         raise VisionFailed(str(err)) from err
-    rospy.loginfo("client: %s answered in %.2f s", _name(proxy, default_name),
-                  (rospy.get_rostime() - started).to_sec())
+    rospy.loginfo("client: %s answered in %.2f s (%.0f ms wall)", _name(proxy, default_name),
+                  (rospy.get_rostime() - started).to_sec(), 1e3 * (time.monotonic() - wall))
     return res
 
 
