@@ -62,3 +62,12 @@ catkin_install_python(PROGRAMS
   scripts/start_system scripts/save_camera_view scripts/export_block_meshes
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY models launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# C++ unit tests of the motion core (Debian's libgtest-dev, which scripts/setup installs); run
+# by scripts/test through ctest. No ROS and no Python in them, as in the core.
+find_package(GTest REQUIRED)
+enable_testing()
+add_executable(ur5_motion_core_tests tests/cpp/test_kinematics.cpp tests/cpp/test_planner.cpp)
+target_link_libraries(ur5_motion_core_tests PRIVATE ur5_motion_core GTest::gtest_main)
+target_compile_options(ur5_motion_core_tests PRIVATE -Wall -Wextra)
+add_test(NAME ur5_motion_core_tests COMMAND ur5_motion_core_tests)
