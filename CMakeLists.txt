@@ -8,6 +8,20 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
+# catkin writes its Python package and its setup files under the prefix given when the build is
+# configured, whatever `cmake --install --prefix` says later: such an install would be split
+# between two prefixes and its commands would not find the package. Refused first, before any
+# file is installed; choose the prefix at configure time (-DCMAKE_INSTALL_PREFIX=DIR).
+install(CODE "
+  get_filename_component(_ur5bs_asked \"\${CMAKE_INSTALL_PREFIX}\" ABSOLUTE)
+  get_filename_component(_ur5bs_configured \"${CMAKE_INSTALL_PREFIX}\" ABSOLUTE)
+  if(NOT _ur5bs_asked STREQUAL _ur5bs_configured)
+    message(FATAL_ERROR \"ur5_block_sorter: this build was configured for the install prefix \${_ur5bs_configured}; \"
+      \"an install to \${_ur5bs_asked} would put catkin's Python package and setup files under the first and the \"
+      \"rest under the second. Configure for it instead: cmake -S . -B build -DCMAKE_INSTALL_PREFIX=\${_ur5bs_asked}, \"
+      \"then cmake --build build and cmake --install build.\")
+  endif()")
+
 find_package(catkin REQUIRED COMPONENTS
   message_generation std_msgs geometry_msgs sensor_msgs trajectory_msgs)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

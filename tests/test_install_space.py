@@ -104,3 +104,16 @@ def test_the_user_commands_run_from_the_install_space(install_prefix, tmp_path):
         assert bad.returncode != 0 and "--robot-timeout" in (bad.stdout + bad.stderr)
     finally:
         master.stop()
+
+
+def test_an_install_to_another_prefix_than_configured_is_refused_before_any_file(install_prefix, tmp_path):
+    """catkin puts its Python package under the configured prefix: `cmake --install --prefix`
+    elsewhere would split the install, and says how to choose the prefix instead."""
+    other = tmp_path / "other_prefix"
+    done = subprocess.run(["cmake", "--install", str(install_prefix.parent / "build"), "--prefix", str(other)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode != 0
+    message = " ".join((done.stdout + done.stderr).split())
+    assert f"configured for the install prefix {install_prefix}" in message
+    assert f"-DCMAKE_INSTALL_PREFIX={other}" in message
+    assert not other.exists() or not any(other.iterdir())
