@@ -175,6 +175,9 @@ def test_look_spots_lie_near_the_camera_on_the_table_and_reject_spots_in_the_tra
         assert places.fits_on_table(xy, 0.08)
         assert math.hypot(xy[0] - world.BASE_AXIS_XY_M[0], xy[1] - world.BASE_AXIS_XY_M[1]) >= 0.2
     assert all(places.in_reject_tray(xy) and not places.fits_on_table(xy, 0.0) for xy in world.REJECT_SPOTS_XY_M)
+    # a block set down in the tray is out of vision's work area (it is never "found" again)
+    tray_near_edge = world.REJECT_TRAY_CENTRE_M[1] - world.REJECT_TRAY_SIZE_M[1] / 2
+    assert tray_near_edge >= world.WORK_AREA_Y_RANGE_M[1]
 
 
 def test_a_look_again_spot_may_be_where_a_block_stood_that_this_round_has_moved_away():

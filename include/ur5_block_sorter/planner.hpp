@@ -64,6 +64,9 @@ class PlanningError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// How far below the robot's joint-speed limit (Ur5Model::max_joint_speed) plans stay (rad/s).
+constexpr double kPlanJointSpeedMarginRadS = 0.01;
+
 struct PlannerParams {
   double std_height_m = 0.4;         // STD_HEIGHT: base z of the flange while travelling (m; base
                                      // z points down); the TCP travels tool_length lower
@@ -88,7 +91,9 @@ struct PlannerParams {
                                      // axis, travel changing radius and azimuth together (the
                                      // base turns all the way) where that route keeps off the
                                      // back wall; false: always the report's circle route
-  double max_joint_speed = 3.13;     // rad/s, every arm joint (UR5: 180 deg/s = 3.1416)
+  // rad/s, every arm joint: the robot's limit (Ur5Model, SPEC: the course's 3.14, UR5's 180 deg/s
+  // rounded) less kPlanJointSpeedMarginRadS, so that a plan's rounding never reaches it.
+  double max_joint_speed = Ur5Model::course().max_joint_speed - kPlanJointSpeedMarginRadS;
   double max_joint_accel = 20.0;     // rad/s^2, base, shoulder and elbow (README: where it
                                      // comes from)
   double max_wrist_accel = 40.0;     // rad/s^2, the three wrist joints

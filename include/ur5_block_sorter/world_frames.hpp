@@ -16,4 +16,7 @@ Eigen::Matrix4d baseTWorld();
 Eigen::Vector3d worldToBase(const Eigen::Vector3d& p_world);
 Eigen::Vector3d baseToWorld(const Eigen::Vector3d& p_base);
 
+// Base z of a world height (m): the base's z axis is world -z, so it holds wherever x, y are.
+double worldZToBaseZ(double z_world);
+
 }  // namespace ur5

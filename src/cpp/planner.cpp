@@ -597,7 +597,7 @@ class Planner {
     const Vector6d q0 = q(), q1 = params_.home_q;
     const int n = std::max(1, static_cast<int>(std::ceil(
                                   (q1 - q0).cwiseAbs().maxCoeff() / params_.clik.max_joint_step)));
-    const double table_z = worldToBase(Eigen::Vector3d(0.5, 0.35, kTableTopZM)).z();
+    const double table_z = worldZToBaseZ(kTableTopZM);
     std::vector<Pose> poses;
     for (int i = 1; i <= n; ++i) {
       const Vector6d qi = q0 + (q1 - q0) * (static_cast<double>(i) / n);
@@ -673,7 +673,7 @@ class Planner {
 
   // Base z of the top the block stands on: the table's, or the strip's.
   double surfaceBaseZ() const {
-    return worldToBase(Eigen::Vector3d(0.5, 0.35, blockOnStrip() ? kStripTopZM : kTableTopZM)).z();
+    return worldZToBaseZ(blockOnStrip() ? kStripTopZM : kTableTopZM);
   }
 
   // The TCP's least height over that top at the grasp: grasp_min_above_table_m, and on the strip

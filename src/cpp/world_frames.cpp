@@ -28,4 +28,9 @@ Eigen::Vector3d baseToWorld(const Eigen::Vector3d& p_base) {
   return (worldTBase() * p_base.homogeneous()).head<3>();
 }
 
+double worldZToBaseZ(double z_world) {
+  const Eigen::Vector3d on_base_axis = baseToWorld(Eigen::Vector3d::Zero());
+  return worldToBase(Eigen::Vector3d(on_base_axis.x(), on_base_axis.y(), z_world)).z();
+}
+
 }  // namespace ur5

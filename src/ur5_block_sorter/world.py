@@ -26,8 +26,14 @@ def over_strip(x_m: float, y_m: float) -> bool:
     """True when the world point (x, y) lies over the strip's top."""
     return _STRIP_X_M[0] <= x_m <= _STRIP_X_M[1] and _STRIP_Y_M[0] <= y_m <= _STRIP_Y_M[1]
 
+# The work area vision looks at for blocks on the table (world x, y ranges, m): the table with a
+# margin, from the strip's front edge to short of the reject tray. One place for it:
+# vision.cloud slices the cloud there; the tray below lies outside it.
+WORK_AREA_X_RANGE_M: tuple[float, float] = (-0.02, 1.02)
+WORK_AREA_Y_RANGE_M: tuple[float, float] = (0.165, 0.82)
+
 # The reject tray (the project's own, not the course's): a slab beside the table's front edge,
-# its top at the table's height, outside the area vision looks at (y <= 0.82), where the client
+# its top at the table's height, outside the work area (WORK_AREA_Y_RANGE_M), where the client
 # sets down a block whose class vision still cannot tell after looking again. Four spots.
 REJECT_TRAY_CENTRE_M: tuple[float, float] = (0.5, 0.9)
 REJECT_TRAY_SIZE_M: tuple[float, float] = (0.4, 0.16)

@@ -68,3 +68,14 @@ TEST(DampedPseudoInverse, IsTheInverseWithoutDampingAndDampsOnlyBelowTheThreshol
 }
 
 }  // namespace
+
+namespace {
+
+TEST(WorldFrames, AWorldHeightHasOneBaseZWhereverXAndYAre) {
+  for (double z : {0.889, 1.0, 1.75}) {
+    EXPECT_NEAR(ur5::worldZToBaseZ(z), ur5::worldToBase(Eigen::Vector3d(0.1, 0.7, z)).z(), 1e-12);
+    EXPECT_NEAR(ur5::worldZToBaseZ(z), 1.75 - z, 1e-12);
+  }
+}
+
+}  // namespace

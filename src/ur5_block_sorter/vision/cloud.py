@@ -40,9 +40,9 @@ from ur5_block_sorter.camera_model import Intrinsics
 
 #: The table region's margin (pixels of an image 1280 wide, scaled with the width).
 REGION_MARGIN_PX: int = 24
-WORK_X_RANGE_M: tuple[float, float] = (-0.02, 1.02)
-WORK_Y_MIN_M: float = 0.165
-WORK_Y_MAX_M: float = 0.82
+#: The work area (world.WORK_AREA_*: the one place it is written).
+WORK_X_RANGE_M: tuple[float, float] = world.WORK_AREA_X_RANGE_M
+WORK_Y_MIN_M, WORK_Y_MAX_M = world.WORK_AREA_Y_RANGE_M
 #: Height noise of the table points (m, robust sigma) above which the 5x5 median is used.
 AUTO_MEDIAN_NOISE_M: float = 0.002
 
