@@ -81,6 +81,11 @@ class ExecutionFailed(Exception):
     """The robot did not follow the path (did not arrive in time, ...)."""
 
 
+class RobotStopped(Exception):
+    """The robot (or the simulation behind it) has stopped altogether: its clock stands still.
+    Not a failed path: the episode ends at once, saying so."""
+
+
 @dataclass(frozen=True)
 class DetectedBlock:
     """A block as vision returns it: class name, centre (m, world frame), yaw (rad, about z),
@@ -249,6 +254,12 @@ class Cascade:
         self._next_answer: Future | None = None   # vision asked while the last path ran
         try:
             return self._run()
+        except RobotStopped as err:
+            result = self._result
+            result.reason = f"the robot stopped: {err}"
+            self._log(f"[round {result.rounds}] {result.reason}")
+            self._finish(result, finished=False)
+            return result
         finally:
             for pool in (self._ahead, self._looker):
                 if pool:

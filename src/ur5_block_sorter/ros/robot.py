@@ -14,7 +14,7 @@ from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ur5_block_sorter import gripper
-from ur5_block_sorter.client import Execution, ExecutionFailed, camera_view
+from ur5_block_sorter.client import Execution, ExecutionFailed, RobotStopped, camera_view
 from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move, lifts_after_close,
                                                  lifts_after_open, opens_fingers, segment_starts, starts_finger_move,
                                                  view_clear_from)
@@ -26,6 +26,8 @@ LATE_TOLERANCE = rospy.Duration(0.02)   # s of sim time a set-point may be late 
                                         # rest of the schedule slides
 SEGMENT_POLL_S = 0.05                   # s of sim time: how often a segment's wait looks at the clock
 ARRIVAL_POLL_WALL_S = 0.05   # wall s: how often waits wake up when no joint state comes
+CLOCK_STALL_WALL_S = 15.0    # wall s without the robot's clock moving while the client waits on
+                             # it: the robot (the simulation) has stopped (RobotStopped)
 STRIP_LOOK_HOLD_S = 0.5      # s of path time the arm must leave the slots to judge in view after a
                              # strip read is asked (the frame comes after the request)
 
@@ -41,6 +43,8 @@ class RosRobot:
         self._on_view_clear = None
         self._slots_clear: tuple[int, set[int]] | None = None   # see execute(on_slots_clear)
         self._on_slots_clear = None
+        self._clock_seen: rospy.Time | None = None   # the clock's last value seen, and when (wall)
+        self._clock_seen_wall = time.monotonic()
         self._q: np.ndarray | None = None
         self._v = np.zeros(8)
         self._pub = rospy.Publisher(names.JOINT_COMMAND, Float64MultiArray, queue_size=50)
@@ -71,6 +75,7 @@ class RosRobot:
                     return self._q.copy(), self._v.copy()
                 if rospy.get_rostime() > deadline:
                     break
+                self._check_clock()
                 self._cond.wait(ARRIVAL_POLL_WALL_S)
         raise ExecutionFailed(f"no {self._sub.resolved_name} with joints {list(JOINT_NAMES)} "
                               f"within {timeout_s} s")
@@ -253,7 +258,7 @@ class RosRobot:
                 remaining = float(times[b - 1]) - base - elapsed
                 if remaining <= 0:
                     break
-                rospy.sleep(min(remaining, SEGMENT_POLL_S))
+                self._sleep_sim(min(remaining, SEGMENT_POLL_S))
             if rospy.is_shutdown():
                 raise ExecutionFailed("shutting down")
         self._maybe_view_clear(len(positions))
@@ -282,7 +287,7 @@ class RosRobot:
             due = t0 + rospy.Duration(float(t)) + slide
             now = rospy.get_rostime()
             if due > now:
-                rospy.sleep(due - now)
+                self._sleep_sim((due - now).to_sec())
             elif now - due > LATE_TOLERANCE:
                 slide += now - due
             if rospy.is_shutdown():
@@ -361,8 +366,28 @@ class RosRobot:
                     return True
                 if rospy.get_rostime() > deadline:
                     return False
+                self._check_clock()
                 self._cond.wait(ARRIVAL_POLL_WALL_S)
         return False
+
+    def _sleep_sim(self, duration_s: float) -> None:
+        """Sleep duration_s of the robot's clock (simulated time), woken by each joint state;
+        RobotStopped when the clock stands still (rospy.sleep would wait for it forever)."""
+        until = rospy.get_rostime() + rospy.Duration(max(0.0, duration_s))
+        with self._cond:
+            while not rospy.is_shutdown() and rospy.get_rostime() < until:
+                self._check_clock()
+                self._cond.wait(min(ARRIVAL_POLL_WALL_S, max(0.001, duration_s)))
+
+    def _check_clock(self) -> None:
+        """RobotStopped when the robot's clock has not moved for CLOCK_STALL_WALL_S of wall time
+        (call while waiting on it): a simulation that stopped or broke stops its /clock."""
+        now, wall = rospy.get_rostime(), time.monotonic()
+        if self._clock_seen is None or now != self._clock_seen:
+            self._clock_seen, self._clock_seen_wall = now, wall
+        elif wall - self._clock_seen_wall > CLOCK_STALL_WALL_S:
+            raise RobotStopped(f"its clock has not moved for {CLOCK_STALL_WALL_S:.0f} s of wall time "
+                               f"(t = {now.to_sec():.2f} s): the simulation stopped or broke")
 
 
 def trajectory_message(positions: np.ndarray, times: np.ndarray) -> JointTrajectory:
