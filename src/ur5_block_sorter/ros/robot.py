@@ -28,8 +28,10 @@ SEGMENT_POLL_S = 0.05                   # s of sim time: how often a segment's w
 ARRIVAL_POLL_WALL_S = 0.05   # wall s: how often waits wake up when no joint state comes
 CLOCK_STALL_WALL_S = 15.0    # wall s without the robot's clock moving while the client waits on
                              # it: the robot (the simulation) has stopped (RobotStopped)
-STRIP_LOOK_HOLD_S = 0.5      # s of path time the arm must leave the slots to judge in view after a
-                             # strip read is asked (the frame comes after the request)
+STRIP_LOOK_HOLD_S = 1.5      # s of path time the arm must leave the slots to judge in view after a
+                             # strip read is asked: the frame is one stamped after the request,
+                             # and while the arm moves the camera sends one a second (sim_node's
+                             # ~camera_rate), so it may come up to a second later
 
 
 class RosRobot:
