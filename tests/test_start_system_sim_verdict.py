@@ -1,21 +1,11 @@
-"""scripts/start_system's reading of the simulation's ground truth at an episode's end: blocks off
-the table are listed by class (not placed, not an error); a broken physics state is the error
-that fails the episode."""
+"""The reading of the simulation's ground truth at an episode's end (system.report.sim_verdict,
+which scripts/start_system writes into the report): blocks off the table are listed by class
+(not placed, not an error); a broken physics state is the error that fails the episode."""
 from __future__ import annotations
 
-import importlib.machinery
-import importlib.util
 import types
 
-from ur5_block_sorter.testing.ros_harness import script
-
-
-def _start_system():
-    loader = importlib.machinery.SourceFileLoader("start_system_script", str(script("start_system")))
-    spec = importlib.util.spec_from_loader(loader.name, loader)
-    module = importlib.util.module_from_spec(spec)
-    loader.exec_module(module)
-    return module
+from ur5_block_sorter.system.report import sim_verdict
 
 
 def _answer(states, broken=""):
@@ -24,14 +14,14 @@ def _answer(states, broken=""):
 
 
 def test_blocks_off_the_table_are_listed_by_class_and_are_no_error():
-    verdict = _start_system().sim_verdict(_answer(["in_play", "off_table", "lost"]))
+    verdict = sim_verdict(_answer(["in_play", "off_table", "lost"]))
     assert verdict == {"blocks_off_table": [{"index": 1, "class": "X2-Y2-Z2-FILLET", "state": "off_table"},
                                             {"index": 2, "class": "X1-Y4-Z1", "state": "lost"}],
                        "knocks": []}
 
 
 def test_a_broken_simulation_is_the_episodes_error():
-    verdict = _start_system().sim_verdict(_answer(["in_play", "in_play"], "block 1 (X2-Y2-Z2-FILLET) has a "
+    verdict = sim_verdict(_answer(["in_play", "in_play"], "block 1 (X2-Y2-Z2-FILLET) has a "
                                                                           "non-finite pose"))
     assert verdict["blocks_off_table"] == []
     assert verdict["error"] == "the simulation broke: block 1 (X2-Y2-Z2-FILLET) has a non-finite pose"

@@ -181,3 +181,65 @@ def _footprint(x, y, yaw, length, width, polygon_cls, **kwargs):
                for dx, dy in ((length / 2, width / 2), (-length / 2, width / 2),
                               (-length / 2, -width / 2), (length / 2, -width / 2))]
     return polygon_cls(corners, closed=True, **kwargs)
+
+
+def sim_verdict(answer) -> dict:
+    """What the simulation itself says of the episode's end (report fields), from a
+    sim/ground_truth answer: the blocks not in play any more (index, class, state: off_table or
+    lost), the placed blocks that left their slot unheld (knocks), and, when its physics broke,
+    the error that failed the episode."""
+    pairs = enumerate(zip(answer.class_names, answer.states))
+    verdict = {"blocks_off_table": [{"index": i, "class": name, "state": state}
+                                    for i, (name, state) in pairs if state != "in_play"]}
+    verdict["knocks"] = list(getattr(answer, "knocks", []))
+    if answer.broken_reason:
+        verdict["error"] = f"the simulation broke: {answer.broken_reason}"
+    return verdict
+
+
+def write_client_episode(run_dir: Path, times: dict, pictures: list[str], say) -> int:
+    """report.json of an episode on an external robot: the client's own account (no ground
+    truth). The exit status: 0 when the client finished, 2 when not."""
+    result_path = run_dir / "client_result.json"
+    episode = json.loads(result_path.read_text()) if result_path.exists() else {}
+    report, placed, left = client_report(episode, times)
+    (run_dir / "report.json").write_text(json.dumps(report, indent=1))
+    say(f"the client placed {placed} block(s) in their slots, {left} left; episode "
+        f"{report['episode_sim_s']:.0f} s robot time (no ground truth with an external robot)")
+    say(f"report: {run_dir / 'report.json'}")
+    return 0 if episode.get("finished") else 2
+
+
+def write_sim_episode(run_dir: Path, meta: dict, start_truth, final, times: dict, pictures: list[str], say) -> int:
+    """report.json and the top view of a simulated episode; `final` is the last sim/ground_truth
+    answer, `meta` the run's settings, `pictures` the camera pictures already saved. The exit
+    status: 0 when every block is in its slot, 2 when some are not, 1 when the simulation broke."""
+    from ur5_block_sorter.evaluation import true_poses
+    result_path = run_dir / "client_result.json"
+    episode = json.loads(result_path.read_text()) if result_path.exists() else {}
+    times = episode_span(times, episode)
+    verdict = sim_verdict(final)
+    report = build_report(episode, start_truth, true_poses(final.class_names, final.poses), {**meta, **times, **verdict})
+    write_report(report, run_dir / "report.json")
+    draw_top_view(report, run_dir / "top_view.png")
+    pictures = list(pictures) + ["top_view.png"]
+    ok = sum(b["success"] for b in report["blocks"])
+    rejected = [b["class"] for b in report["blocks"] if b["rejected"]]
+    say(f"{ok}/{len(report['blocks'])} blocks in their slots; {len(report['looks_again'])} looked at again; "
+        f"{len(rejected)} rejected{' (' + ', '.join(rejected) + ')' if rejected else ''}; "
+        f"{report['vision_rounds']} vision rounds; episode {times['episode_sim_s']:.0f} s sim, "
+        f"{times['episode_wall_s']:.0f} s wall (client start-up "
+        f"{times.get('client_startup_sim_s', 0.0):.0f} s sim apart)")
+    for block in verdict["blocks_off_table"]:
+        say(f"block {block['index']} ({block['class']}) ended {block['state'].replace('_', ' ')}")
+    if episode.get("strip_looks"):
+        agree = sum(b["camera_confirmed"] == b["success"] for b in report["blocks"])
+        say(f"the camera confirmed {len(episode.get('confirmed', []))} of them in their slots "
+            f"({agree}/{len(report['blocks'])} blocks as the ground truth says)")
+    for knock in verdict["knocks"]:
+        say(f"knock: {knock}")
+    say(f"report: {run_dir / 'report.json'}; pictures: {', '.join(pictures)}")
+    if "error" in verdict:
+        say(f"error: {verdict['error']}; the episode failed")
+        return 1
+    return 0 if report["finished"] and ok == len(report["blocks"]) else 2
