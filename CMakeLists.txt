@@ -61,7 +61,11 @@ if(NOT PYBIND11_FOUND_RC EQUAL 0)
   message(FATAL_ERROR "pybind11 not importable by ${PYTHON_EXECUTABLE}: run scripts/setup")
 endif()
 find_package(pybind11 CONFIG REQUIRED PATHS ${PYBIND11_CMAKE_DIR} NO_DEFAULT_PATH)
-pybind11_add_module(ur5_motion src/cpp/bindings.cpp)
+pybind11_add_module(ur5_motion src/cpp/bindings.cpp
+  src/cpp/bindings/conversions.cpp src/cpp/bindings/kinematics.cpp src/cpp/bindings/tool.cpp
+  src/cpp/bindings/quaternion.cpp src/cpp/bindings/differential_kinematics.cpp
+  src/cpp/bindings/block_catalogue.cpp src/cpp/bindings/planner.cpp)
+target_include_directories(ur5_motion PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/cpp)
 target_link_libraries(ur5_motion PRIVATE ur5_motion_core)
 set_target_properties(ur5_motion PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
