@@ -62,7 +62,8 @@ def main() -> None:
     p.add_argument("--timeout", type=float, default=900.0, help="wall seconds per episode")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "kpi")
     args = p.parse_args()
-    args.out.mkdir(parents=True, exist_ok=True)
+    for sub in ("one_block", "each_class"):
+        (args.out / sub).mkdir(parents=True, exist_ok=True)
 
     singles, single_ok, single_n = [], 0, 0
     for i in range(args.scenes):
