@@ -25,11 +25,11 @@ def test_every_name_is_relative_but_the_documented_global_ones():
         assert rosgraph.names.is_legal_name(name), (key, name)
 
 
-def test_topics_and_services_cover_every_name_once():
-    assert len(set(names.TOPICS)) == len(names.TOPICS)
-    assert len(set(names.SERVICES)) == len(names.SERVICES)
-    assert set(names.TOPICS) | set(names.SERVICES) == set(CONSTANTS.values())
-    assert not set(names.TOPICS) & set(names.SERVICES)
+def test_topics_services_and_parameters_cover_every_name_once():
+    groups = (names.TOPICS, names.SERVICES, names.PARAMETERS)
+    assert all(len(set(g)) == len(g) for g in groups)
+    assert set(names.TOPICS) | set(names.SERVICES) | set(names.PARAMETERS) == set(CONSTANTS.values())
+    assert sum(len(g) for g in groups) == len(set(CONSTANTS.values()))
 
 
 @pytest.mark.parametrize("name, root", [("ur5/joint_states", "/ur5/joint_states"), ("vision", "/vision"),

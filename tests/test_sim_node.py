@@ -375,6 +375,13 @@ def test_node_publishes_the_camera_info_and_the_tf_frames_of_spec(rospy_node, st
         tcp_base, _ = ur5_motion.tool_pose(np.asarray(world.HOME_Q_RAD))
         tcp_world = frames.WORLD_T_BASE[:3, :3] @ tcp_base + frames.WORLD_T_BASE[:3, 3]
         np.testing.assert_allclose([tool.translation.x, tool.translation.y, tool.translation.z], tcp_world, atol=0.002)
+        # robot_description: the model it loads, every link of which TF gives (RViz's RobotModel)
+        import xml.etree.ElementTree as ET
+        urdf = ET.fromstring(rospy.get_param("/robot_description"))
+        links = [link.get("name") for link in urdf.findall("link")]
+        assert "base_link" in links and "tool0" in links
+        for link in links:
+            buffer.lookup_transform(WORLD_FRAME_ID, link, rospy.Time(0), rospy.Duration(10))
     finally:
         listener.unregister()
         info_sub.close()

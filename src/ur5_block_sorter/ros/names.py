@@ -67,6 +67,10 @@ ROSOUT = "/rosout"
 #: rosgraph_msgs/Log: /rosout republished by rosout_node
 ROSOUT_AGG = "/rosout_agg"
 
+# ---- parameters ----
+#: The robot's URDF, set by sim_node from the model it loads (RViz's RobotModel, robot tools).
+ROBOT_DESCRIPTION = "robot_description"
+
 #: The names that stay absolute (ROS conventions), the only absolute ones here.
 GLOBAL_NAMES: tuple[str, ...] = (CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
 
@@ -75,6 +79,8 @@ TOPICS: tuple[str, ...] = (JOINT_STATES, JOINT_COMMAND, JOINT_TRAJECTORY, CAMERA
                            VISION_DEBUG_IMAGE, MOVEMENT_PATHS, CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
 SERVICES: tuple[str, ...] = (VISION, VISION_STRIP, MOVEMENT_HANDLER, MOVEMENT_HANDLER_FROM, MOVEMENT_HANDLER_TO,
                              SIM_RESET, SIM_GROUND_TRUTH, SIM_PUSH_BLOCK)
+#: Every parameter on the graph (not a node's private one) set by a node here.
+PARAMETERS: tuple[str, ...] = (ROBOT_DESCRIPTION,)
 
 
 def in_root(name: str) -> str:

@@ -101,6 +101,9 @@ class SimNode:
                         depth_noise_sigma_m=p["noise"], renderer=p["renderer"],
                         block_meshes=p["block_meshes"] or None, block_mesh_cache=p["block_mesh_cache"] or None)
         self.world = SimWorld(cfg)
+        # the robot model it loads, for RViz's RobotModel and other robot tools (TF gives the links)
+        if self.world.arm is not None:
+            rospy.set_param(names.ROBOT_DESCRIPTION, self.world.arm.urdf_path.read_text())
         self.world.reset(self.seed, self.blocks, self.classes)
         self.broken: str | None = None   # why the physics broke, until sim/reset
         self.publish_period = 1.0 / p["publish_rate"]

@@ -57,6 +57,7 @@ class SimArm:
         if not urdf.is_file():
             raise FileNotFoundError(f"robot model {urdf} missing: "
                                     "run python -m ur5_block_sorter.sim.ur5_urdf")
+        self.urdf_path = urdf       # the robot model loaded (the node's robot_description)
         wtb = np.array(ur5_motion.world_T_base())
         quat = list(frames.quaternion_from_rotation(wtb[:3, :3]))
         self.body = pb.loadURDF(str(urdf), basePosition=wtb[:3, 3].tolist(), baseOrientation=quat,
