@@ -7,7 +7,8 @@ import pytest
 
 from ur5_block_sorter import block_classes, gripper
 from ur5_block_sorter.client.joint_moves import holds_block
-from ur5_block_sorter.sim import SimConfig, SimWorld, oracle
+from ur5_block_sorter.sim import SimConfig, SimWorld
+from ur5_block_sorter.testing import oracle
 
 
 @pytest.fixture(scope="module")
