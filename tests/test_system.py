@@ -135,28 +135,30 @@ def test_a_block_knocked_out_of_the_gripper_is_placed_in_a_later_round(rospy_nod
     from ur5_block_sorter.srv import SimGroundTruth, SimPushBlock
     truth = rospy_node.ServiceProxy("/sim/ground_truth", SimGroundTruth)
     push = rospy_node.ServiceProxy("/sim/push_block", SimPushBlock)
-    # The knock must come while the block is held: on a busy machine the push can arrive after
-    # the arm (at several times real time) has already released it in its slot. Then the
-    # episode tells nothing of a lost block, and it is played again (up to three times).
+    # The knock must come while the block is held, and this test polls in wall time while the
+    # simulation runs several times faster: the push can arrive after the release, or the
+    # one-block episode can end between two polls (the carry is some 0.3 s of wall time). Then
+    # the episode tells nothing of a lost block, and it is played again (up to three times).
     for attempt in range(3):
         reset_scene(rospy_node, seed=103, n_blocks=1)
         (tmp_path / f"attempt_{attempt}").mkdir()
         client, result_path = start_client(system, tmp_path / f"attempt_{attempt}")
         deadline = time.monotonic() + EPISODE_TIMEOUT_S
-        while True:  # wait until the block is held and lifted, then knock it back onto the table
-            assert client.running(), client.log()
+        knocked = False
+        while client.running():  # until the block is held and lifted, then knock it onto the table
             assert time.monotonic() < deadline, "the block was never grasped"
             state = truth()
             if state.grasped_index >= 0 and state.poses[state.grasped_index].position.z > 0.93:
                 res = push(index=state.grasped_index, mode="place", x=0.3, y=0.6, yaw=0.4)
                 assert res.ok, res.message
+                knocked = "taken out of the gripper" in res.message
                 break
             time.sleep(0.05)
-        if "taken out of the gripper" in res.message:
+        if knocked:
             break
         wait_exit(client, EPISODE_TIMEOUT_S)
     else:
-        pytest.fail("three times the knock came after the release")
+        pytest.fail("three times the knock did not come while the block was held")
     assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
     result = json.loads(result_path.read_text())
     attempts = [r for r in result["records"] if r["placed"]]
