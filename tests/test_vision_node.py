@@ -7,6 +7,7 @@ vision/strip, on the same node: it fails as /vision does without frames, says so
 without the strip, and answers every slot of a strip the simulation rendered."""
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 
@@ -213,12 +214,20 @@ def test_node_listens_to_the_camera_only_while_a_request_waits(ros_master, rospy
     camera.show(image_msg(good_frame.rgb), cloud_msg(good_frame.points_cam, fields=("rgb",)))
     assert "/vision_node_fed_by_test" not in _camera_subscribers(ros_master.uri)
     seen: set[str] = set()
+    connected = threading.Event()
     stop = threading.Event()
 
     def watch() -> None:
-        while not stop.is_set():
-            seen.update(_camera_subscribers(ros_master.uri))
-            time.sleep(0.02)
+        # The camera's own publishers tell at once when the node connects to them (its frames
+        # come only that way); the master's list, some ms behind, can miss a short call.
+        for k in itertools.count():
+            if stop.is_set():
+                break
+            if camera.image_pub.get_num_connections() or camera.cloud_pub.get_num_connections():
+                connected.set()
+            if k % 10 == 0:
+                seen.update(_camera_subscribers(ros_master.uri))
+            time.sleep(0.002)
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
     try:
@@ -227,7 +236,7 @@ def test_node_listens_to_the_camera_only_while_a_request_waits(ros_master, rospy
     finally:
         stop.set()
         watcher.join(timeout=2)
-    assert "/vision_node_fed_by_test" in seen
+    assert connected.is_set() or "/vision_node_fed_by_test" in seen
     # The node unsubscribes in a thread after the answer (the caller need not wait on the
     # master's unregistering), so the subscription goes away soon after the call, not at once.
     deadline = time.monotonic() + 10.0
