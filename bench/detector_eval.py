@@ -41,6 +41,8 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+import record  # noqa: E402
+
 from ur5_block_sorter.block_classes import CLASS_NAMES  # noqa: E402
 from ur5_block_sorter.detector import Detector  # noqa: E402
 from ur5_block_sorter.detector.classifier import DEFAULT_CLASSIFIER_WEIGHTS  # noqa: E402
@@ -117,7 +119,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="bench/out")
     ap.add_argument("--block-meshes", default=None, metavar="DIR",
                     help="render the scenes with these STL block meshes (locosim's layout or flat)")
+    record.add_option(ap)
     a = ap.parse_args(argv)
+    recording = record.begin(__file__, a.record, sys.argv[1:] if argv is None else argv)
     try:
         seeds = bench_seeds(a.seed, a.images)
     except ValueError as exc:
@@ -205,6 +209,8 @@ def main(argv: list[str] | None = None) -> int:
         "ap50_95_per_class": dict(zip(CLASS_NAMES, summary["ap50_95_per_class"])),
     }
     print(json.dumps(result))
+    if recording:
+        recording.write(result)
     return 0
 
 

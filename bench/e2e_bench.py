@@ -32,6 +32,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import record
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -42,13 +44,13 @@ def _free_port() -> int:
 
 
 def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: float,
-              block_meshes: Path | None = None, record: bool = False) -> dict:
+              block_meshes: Path | None = None, bag: bool = False) -> dict:
     run_dir = out_dir / f"seed_{seed}"
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{_free_port()}")
     argv = [sys.executable, str(ROOT / "scripts" / "start_system"), "--seed", str(seed),
             "--blocks", str(blocks), "--noise", str(noise), "--run-dir", str(run_dir),
             "--timeout", str(timeout_s)] + (["--block-meshes", str(block_meshes)] if block_meshes else []) \
-        + (["--record", str(out_dir / f"seed_{seed}.bag")] if record else [])
+        + (["--record", str(out_dir / f"seed_{seed}.bag")] if bag else [])
     with open(out_dir / f"seed_{seed}.out", "w") as log:
         subprocess.run(argv, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s + 120)
     report_path = run_dir / "report.json"
@@ -100,13 +102,15 @@ def main() -> None:
     p.add_argument("--noise", type=float, default=0.002)
     p.add_argument("--timeout", type=float, default=900.0, help="wall seconds per episode")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "e2e")
-    p.add_argument("--record", action="store_true",
+    p.add_argument("--bag", action="store_true",
                    help="keep a rosbag of each episode (OUT/seed_<S>.bag: joint states, commands, paths, /rosout)")
     p.add_argument("--block-meshes", type=Path, default=None, metavar="DIR",
                    help="the simulation's blocks from these STL files (locosim's layout or flat)")
     p.add_argument("--load", type=int, default=0, metavar="N",
                    help="N busy processes (one core each) beside the episodes")
+    record.add_option(p)
     args = p.parse_args()
+    recording = record.begin(__file__, args.record, sys.argv[1:])
     if not 0 <= args.load <= 64:
         sys.exit(f"e2e_bench: --load {args.load} is out of range: allowed 0 .. 64")
     args.out.mkdir(parents=True, exist_ok=True)
@@ -121,7 +125,7 @@ def main() -> None:
     with busy_processes(args.load):
         for i in range(args.scenes):
             report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes,
-                               args.record)
+                               args.bag)
             reports.append(report)
             ok = sum(b["success"] for b in report.get("blocks", []))
             o = scene_outcomes(report)
@@ -140,7 +144,7 @@ def main() -> None:
     outcomes = [scene_outcomes(r) for r in reports]
     plain = [r for r, o in zip(reports, outcomes) if o["looks_again"] == 0 and "error" not in r]
     plain_blocks = sum(len(r.get("blocks", [])) for r in plain)
-    print(json.dumps({
+    figures = {
         "success_rate": n_ok / n_blocks if n_blocks else 0.0,
         "blocks": n_blocks,
         "sim_s_per_block": sim_s / n_blocks if n_blocks else None,
@@ -166,7 +170,10 @@ def main() -> None:
         "scenes": args.scenes,
         "block_meshes": str(args.block_meshes) if args.block_meshes else None,
         "failures": sum("error" in r for r in reports),
-    }))
+    }
+    print(json.dumps(figures))
+    if recording:
+        recording.write(figures)
 
 
 if __name__ == "__main__":

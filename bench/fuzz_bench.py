@@ -27,6 +27,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
+import record  # noqa: E402
 from ur5_block_sorter.testing import hostile  # noqa: E402
 
 
@@ -38,7 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--pushes", type=int, default=200)
     p.add_argument("--commands", type=int, default=200)
     p.add_argument("--burst", type=int, default=200)
+    record.add_option(p)
     a = p.parse_args(argv)
+    recording = record.begin(__file__, a.record, sys.argv[1:] if argv is None else argv)
 
     import rosgraph
     from ur5_block_sorter.testing.hostile_driver import Tally, burst, check_health, publish_commands, rss_mb, run_requests
@@ -103,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
             node.stop()
         master.stop()
     print(json.dumps(result))
+    if recording:
+        recording.write(result)
     return 0
 
 

@@ -26,8 +26,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import record  # noqa: E402
 from e2e_bench import ROOT, run_scene  # noqa: E402
 
+#: Blocks of a KPI 2-1 scene: one of each of the course's 11 classes.
+EACH_CLASS_BLOCKS = 11
 #: "[INFO] [wall, sim]: ..." lines of the client's log.
 _STAMPED = re.compile(r"^\[INFO\] \[(?P<wall>[\d.]+), (?P<sim>[\d.]+)\]: (?P<text>.*)$")
 _VISION = re.compile(r"client: /vision answered in (?P<sim>[\d.]+) s \((?P<wall_ms>[\d.]+) ms wall\)")
@@ -61,7 +64,9 @@ def main() -> None:
     p.add_argument("--class-scenes", type=int, default=3, help="scenes of one block of each class (KPI 2-1)")
     p.add_argument("--timeout", type=float, default=900.0, help="wall seconds per episode")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "kpi")
+    record.add_option(p)
     args = p.parse_args()
+    recording = record.begin(__file__, args.record, sys.argv[1:])
     for sub in ("one_block", "each_class"):
         (args.out / sub).mkdir(parents=True, exist_ok=True)
 
@@ -79,14 +84,14 @@ def main() -> None:
     classes, class_ok, class_n = [], 0, 0
     for i in range(args.class_scenes):
         seed = args.seed + args.scenes + i
-        report = run_scene(seed, 11, args.out / "each_class", 0.002, args.timeout)
+        report = run_scene(seed, EACH_CLASS_BLOCKS, args.out / "each_class", 0.002, args.timeout)
         ok = sum(b["success"] for b in report.get("blocks", []))
         class_ok, class_n = class_ok + ok, class_n + len(report.get("blocks", []))
         print(f"seed {seed} (11 classes): {ok}/{len(report.get('blocks', []))} in their slots, "
               f"{report.get('episode_sim_s', 0):.1f} s simulated, {report.get('episode_wall_s', 0):.1f} s wall", flush=True)
         if "episode_sim_s" in report:
             classes.append((report["episode_sim_s"], report["episode_wall_s"]))
-    print(json.dumps({
+    figures = {
         "kpi_1_1_detect_one_block": {"sim_s": summary([t["detect_sim_s"] for t in singles]),
                                      "wall_s": summary([t["detect_wall_s"] for t in singles])},
         "kpi_1_2_move_one_block": {"sim_s": summary([t["move_sim_s"] for t in singles]),
@@ -96,7 +101,10 @@ def main() -> None:
                                            "wall_s": summary([c[1] for c in classes]),
                                            "success": class_ok / class_n if class_n else None},
         "scenes_one_block": args.scenes, "scenes_each_class": args.class_scenes, "seed": args.seed,
-    }))
+    }
+    print(json.dumps(figures))
+    if recording:
+        recording.write(figures)
 
 
 if __name__ == "__main__":

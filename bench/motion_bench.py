@@ -26,6 +26,7 @@ import time
 
 import numpy as np
 
+import record
 from ur5_block_sorter import block_classes, frames, ur5_motion, world
 from ur5_block_sorter.motion import planning
 from ur5_block_sorter.motion.request import block_target_from_world
@@ -101,7 +102,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n", type=int, default=100, help="number of block poses (>= 100 for the figures)")
+    record.add_option(ap)
     args = ap.parse_args()
+    recording = record.begin(__file__, args.record, sys.argv[1:])
 
     rng = np.random.default_rng(args.seed)
     poses = random_poses(args.n, rng)
@@ -169,6 +172,8 @@ def main() -> None:
         "failures_without_collision_checks": kinematic_failures,
     }
     print(json.dumps(result))
+    if recording:
+        recording.write(result)
 
 
 if __name__ == "__main__":

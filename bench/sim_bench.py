@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+import record
+
 ROOT = Path(__file__).resolve().parents[1]
 
 PATH_A = [0.3, -1.2, -2.0, -1.5, -1.57, 2.9]
@@ -161,7 +163,9 @@ def main(argv: list[str]) -> int:
     p.add_argument("--frames", type=int, default=10)
     p.add_argument("--block-meshes", default=None, metavar="DIR",
                    help="the simulation's blocks from these STL files (locosim's layout or flat)")
+    record.add_option(p)
     args = p.parse_args(argv)
+    recording = record.begin(__file__, args.record, argv)
     meshes = None
     if args.block_meshes:
         from ur5_block_sorter.sim.block_meshes import MeshError, prepare_model_set
@@ -179,6 +183,8 @@ def main(argv: list[str]) -> int:
               "renderer": renderer, "seed": args.seed, "block_meshes": meshes, **{k: (round(v, 3) if isinstance(v, float) else v)
                                                           for k, v in node.items()}}
     print(json.dumps(result))
+    if recording:
+        recording.write(result)
     return 0
 
 

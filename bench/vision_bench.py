@@ -41,6 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
+import record  # noqa: E402
 from ur5_block_sorter import block_classes  # noqa: E402
 
 MATCH_RADIUS_M = 0.02
@@ -221,7 +222,9 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "vision")
     p.add_argument("--block-meshes", type=Path, default=None, metavar="DIR",
                    help="the simulation's blocks from these STL files (locosim's layout or flat)")
+    record.add_option(p)
     args = p.parse_args()
+    recording = record.begin(__file__, args.record, sys.argv[1:])
     args.out.mkdir(parents=True, exist_ok=True)
     if args.block_meshes:       # checked (and its convex parts made) before any node starts
         from ur5_block_sorter.sim.block_meshes import MeshError, prepare_model_set
@@ -274,6 +277,8 @@ def main() -> None:
                    noise_m=args.noise, block_meshes=str(args.block_meshes) if args.block_meshes else None,
                    scenes=args.scenes, blocks=args.blocks, seed=args.seed, methods=methods)
     print(json.dumps(summary))
+    if recording:
+        recording.write(summary)
 
 
 if __name__ == "__main__":
