@@ -41,7 +41,7 @@ def test_the_benchmarks_do_not_reach_into_tests():
 
 
 ROS_MODULES = ("rospy", "rosgraph", "genpy", "sensor_msgs", "std_msgs", "geometry_msgs", "trajectory_msgs",
-               "tf2_msgs", "rosgraph_msgs", "ur5_block_sorter.srv", "ur5_block_sorter.msg")
+               "tf2_msgs", "rosgraph_msgs", "visualization_msgs", "nav_msgs", "ur5_block_sorter.srv", "ur5_block_sorter.msg")
 
 
 def test_ros_is_imported_only_under_ros_and_testing():

@@ -5,18 +5,21 @@ widened for bursts. The decisions that need no ROS (how fresh a joint state must
 backlog is allowed) are plain functions here, tested without a master."""
 from __future__ import annotations
 
+import queue
 import threading
 import time
 from typing import Callable
 
+import numpy as np
 import rospy
+from nav_msgs.msg import Path as NavPath
 from sensor_msgs.msg import JointState
 
 from ur5_block_sorter import ur5_motion
-from ur5_block_sorter.motion import joint_state, planning, request
+from ur5_block_sorter.motion import joint_state, planning, request, tool_path
 from ur5_block_sorter.msg import Path
 from ur5_block_sorter.params import read_all
-from ur5_block_sorter.ros import names, node_params
+from ur5_block_sorter.ros import names, node_params, viz_msgs
 from ur5_block_sorter.ros.node_params import MOVEMENT_PARAMS
 from ur5_block_sorter.ros.messages import path_message
 from ur5_block_sorter.srv import (MovementHandler, MovementHandlerFrom, MovementHandlerFromResponse,
@@ -73,6 +76,13 @@ class MovementServer:
         self.srv_to = rospy.Service(names.MOVEMENT_HANDLER_TO, MovementHandlerTo, self.handle_to)
         # every path served, for whoever records or draws them (a rosbag, a viewer)
         self.paths_pub = rospy.Publisher(names.MOVEMENT_PATHS, Path, queue_size=10)
+        # the TCP's way through the last path served, for a viewer; worked out off the service's
+        # thread (a forward kinematics per point), the latest path only
+        self._tool_paths: "queue.Queue[tuple]" = queue.Queue(maxsize=1)
+        self.tool_path_pub = None
+        if p["publish_tool_path"]:
+            self.tool_path_pub = rospy.Publisher(names.MOVEMENT_TOOL_PATH, NavPath, queue_size=1, latch=True)
+            threading.Thread(target=self._tool_path_loop, name="tool_path", daemon=True).start()
         rospy.loginfo("movement node: serving %s, %s and %s (model %s, joint states on %s)",
                       self.srv.resolved_name, self.srv_from.resolved_name, self.srv_to.resolved_name,
                       self.model.name, self.sub.resolved_name)
@@ -140,7 +150,34 @@ class MovementServer:
                       1000 * (time.perf_counter() - t0))
         msg = path_message(path)
         self.paths_pub.publish(msg)
+        self._queue_tool_path(path, rospy.get_rostime())
         return msg
+
+    def _queue_tool_path(self, path, stamp) -> None:
+        """Hand the path to the tool-path thread, dropping one it has not started on."""
+        if self.tool_path_pub is None:
+            return
+        job = (np.asarray(path.positions), np.asarray(path.times), stamp)
+        try:
+            self._tool_paths.get_nowait()
+        except queue.Empty:
+            pass
+        try:
+            self._tool_paths.put_nowait(job)
+        except queue.Full:
+            pass
+
+    def _tool_path_loop(self) -> None:
+        while not rospy.is_shutdown():
+            try:
+                positions, times, stamp = self._tool_paths.get(timeout=0.5)
+            except queue.Empty:
+                continue
+            try:
+                way = tool_path.tool_path_world(positions, times, self.model)
+                self.tool_path_pub.publish(viz_msgs.tool_path_message(way, stamp))
+            except Exception as exc:  # a viewer's path must never stop the node
+                rospy.logwarn("movement node: tool path not published: %s", exc)
 
 
 #: The kernel caps a listen backlog at net.core.somaxconn (4096 here) anyway.

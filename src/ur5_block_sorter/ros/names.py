@@ -36,6 +36,11 @@ POINT_CLOUD = "ur5/zed_node/point_cloud/cloud_registered"
 VISION_DEBUG_IMAGE = "vision/debug_image"
 #: ur5_block_sorter/Path: every path movement_node served, on any of its services
 MOVEMENT_PATHS = "movement/paths"
+#: visualization_msgs/MarkerArray (latched): what vision returned on its last /vision and
+#: vision/strip answers, the strip's slots and the look-again spots (world frame)
+VISION_MARKERS = "vision/markers"
+#: nav_msgs/Path (latched): the TCP's way through the last path movement_node served (world frame)
+MOVEMENT_TOOL_PATH = "movement/tool_path"
 
 # --- services --------------------------------------------------------------------------------
 #: ur5_block_sorter/GetBlocks: the blocks vision returns this round (vision_node)
@@ -76,7 +81,7 @@ GLOBAL_NAMES: tuple[str, ...] = (CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
 
 #: Every topic here, and every service (relative ones as written).
 TOPICS: tuple[str, ...] = (JOINT_STATES, JOINT_COMMAND, JOINT_TRAJECTORY, CAMERA_IMAGE, CAMERA_INFO, POINT_CLOUD,
-                           VISION_DEBUG_IMAGE, MOVEMENT_PATHS, CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
+                           VISION_DEBUG_IMAGE, MOVEMENT_PATHS, VISION_MARKERS, MOVEMENT_TOOL_PATH, CLOCK, TF, TF_STATIC, ROSOUT, ROSOUT_AGG)
 SERVICES: tuple[str, ...] = (VISION, VISION_STRIP, MOVEMENT_HANDLER, MOVEMENT_HANDLER_FROM, MOVEMENT_HANDLER_TO,
                              SIM_RESET, SIM_GROUND_TRUTH, SIM_PUSH_BLOCK)
 #: Every parameter on the graph (not a node's private one) set by a node here.

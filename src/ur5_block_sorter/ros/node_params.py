@@ -72,6 +72,8 @@ VISION_PARAMS: tuple[Param, ...] = (
           "detector, so a second thread only competes with it)", lo=1, hi=64),
     Param("~debug_dir", "", "text", "a folder for each request's debug image and slice plot; empty: none"),
     Param("~publish_debug", True, "bool", "publish the debug image on vision/debug_image"),
+    Param("~publish_markers", True, "bool", "publish each answer's blocks, the slots and the look-again "
+          "spots on vision/markers (RViz)"),
     Param("~lazy_camera", True, "bool", "subscribe to the camera only while a request waits for its frame "
           "(the simulation renders only while someone listens)"),
 )
@@ -84,6 +86,8 @@ MOVEMENT_PARAMS: tuple[Param, ...] = (
           hi=60.0),
     Param("~listen_backlog", 1024, "int", "the listen backlog of the node's server socket, so that a burst "
           "of callers is served whole", lo=1, hi=MAX_LISTEN_BACKLOG),
+    Param("~publish_tool_path", True, "bool", "publish the TCP's way through each path served on "
+          "movement/tool_path (RViz)"),
 )
 
 #: node name -> its parameters, in the order docs/nodes.md lists them.

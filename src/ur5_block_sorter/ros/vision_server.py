@@ -15,15 +15,17 @@ from typing import Sequence
 import numpy as np
 import rospy
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
+from visualization_msgs.msg import MarkerArray
 
 from ur5_block_sorter.params import read_all
 from ur5_block_sorter.camera_model import Intrinsics, intrinsics_for_image
-from ur5_block_sorter.ros import frame_decode, names
+from ur5_block_sorter.client import places
+from ur5_block_sorter.ros import frame_decode, names, viz_msgs
 from ur5_block_sorter.ros.node_params import VISION_MAX_TIMEOUT_S, VISION_PARAMS
 from ur5_block_sorter.ros.messages import blocks_response, intrinsics_from_camera_info, strip_response
 from ur5_block_sorter.srv import GetBlocks, GetBlocksResponse, GetStrip, GetStripResponse
 from ur5_block_sorter.vision import cloud as cloud_mod
-from ur5_block_sorter.vision import debug_draw, fusion, strip
+from ur5_block_sorter.vision import debug_draw, fusion, markers, strip
 from ur5_block_sorter.vision.pipeline import PipelineConfig, VisionPipeline
 
 RECV_BUFFER_BYTES = 2 ** 20
@@ -210,6 +212,12 @@ class VisionServer:
         self.lock = threading.Lock()
         self.debug_pub = rospy.Publisher(names.VISION_DEBUG_IMAGE, Image, queue_size=1, latch=True)
         self.debug_jobs: "queue.Queue[tuple]" = queue.Queue(maxsize=1)
+        # what a viewer draws: the last answers' shapes beside the places that do not change
+        self.markers_pub = (rospy.Publisher(names.VISION_MARKERS, MarkerArray, queue_size=2, latch=True)
+                            if p["publish_markers"] else None)
+        self._place_shapes = markers.place_shapes(places.LOOK_SPOTS_XY_M)
+        self._answer_shapes: dict[str, list[markers.Shape]] = {"blocks": [], "strip": []}
+        self._publish_markers(rospy.get_rostime())
         threading.Thread(target=self._debug_loop, name="vision_debug", daemon=True).start()
         self.service = rospy.Service(names.VISION, GetBlocks, self.handle)
         self.strip_service = rospy.Service(names.VISION_STRIP, GetStrip, self.handle_strip)
@@ -264,7 +272,7 @@ class VisionServer:
         return rgb, points, intrinsics, assumed, job, image_msg, t_wall, t_frames
 
     def _handle_strip(self) -> GetStripResponse:
-        rgb, points, intrinsics, _, job, _, t_wall, t_frames = self._frame()
+        rgb, points, intrinsics, _, job, image_msg, t_wall, t_frames = self._frame()
         try:
             result = strip.read_strip(self.pipeline, rgb, points, intrinsics, detection=job)
         except ValueError as exc:
@@ -274,7 +282,9 @@ class VisionServer:
                       "(frames_wait_ms %.0f, %s)", sum(b is not None for b in result.slots), len(result.slots),
                       len(result.off_slot), 1e3 * (time.perf_counter() - t_wall), 1e3 * (t_frames - t_wall),
                       ", ".join(f"{k} {v:.0f}" for k, v in result.timings_ms.items()))
-        return strip_response(result)
+        response = strip_response(result)
+        self._publish_markers(image_msg.header.stamp, "strip", markers.strip_shapes, result)
+        return response
 
     def _handle(self) -> GetBlocksResponse:
         rgb, points, intrinsics, assumed, job, image_msg, t_wall, t_frames = self._frame()
@@ -284,6 +294,7 @@ class VisionServer:
             rospy.logwarn("vision_node: %s", exc)
             raise rospy.ServiceException(str(exc)) from None
         response = blocks_response(result)
+        self._publish_markers(image_msg.header.stamp, "blocks", markers.block_shapes, result)
         self.request_count += 1
         rospy.loginfo("vision_node: %d block(s) (%s), finished=%s, %.0f ms (frames_wait_ms %.0f, %s); intrinsics %s",
                       len(result.blocks), result.rule, result.finished, 1e3 * (time.perf_counter() - t_wall),
@@ -299,6 +310,21 @@ class VisionServer:
             except queue.Full:
                 pass
         return response
+
+    def _publish_markers(self, stamp, answer: str | None = None, shapes_of=None, result=None) -> None:
+        """vision/markers: the shapes of this answer (`answer` "blocks" or "strip": shapes_of(result))
+        with those of the other service's last answer and the places, replacing all that was
+        drawn before. A few dozen small markers, built and sent in about a millisecond: they go
+        out with the answer."""
+        if self.markers_pub is None:
+            return
+        try:
+            if answer is not None:
+                self._answer_shapes[answer] = shapes_of(result)
+            shapes = self._place_shapes + self._answer_shapes["blocks"] + self._answer_shapes["strip"]
+            self.markers_pub.publish(viz_msgs.marker_array(shapes, stamp))
+        except Exception as exc:  # a viewer's markers must never fail a call
+            rospy.logwarn("vision_node: markers not published: %s", exc)
 
     @property
     def _info_source(self) -> str:
