@@ -79,7 +79,7 @@ catkin_install_python(PROGRAMS
   scripts/sim_node scripts/vision_node scripts/movement_node scripts/client_node scripts/rosout_node
   scripts/start_system scripts/save_camera_view scripts/export_block_meshes
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY models launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY models launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # C++ unit tests of the motion core (Debian's libgtest-dev, which scripts/setup installs); run
 # by scripts/test through ctest. No ROS and no Python in them, as in the core.

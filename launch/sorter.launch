@@ -3,6 +3,7 @@
 
        roslaunch ur5_block_sorter sorter.launch seed:=3 blocks:=8
        roslaunch ur5_block_sorter sorter.launch client:=false   (services up for rosservice call)
+       roslaunch ur5_block_sorter sorter.launch rviz:=true      (and RViz: robot, cloud, markers, path)
 
      scripts/start_system does the same without roslaunch, and adds the episode's report.
      Their private parameters are documented at the top of each script in scripts/.
@@ -26,6 +27,7 @@
   <arg name="use_sim_time" default="true" doc="every node on the simulation's /clock"/>
   <arg name="realtime" default="false" doc="run the simulation at real time"/>
   <arg name="client" default="true" doc="start the client (it ends the launch when the table is empty)"/>
+  <arg name="rviz" default="false" doc="start RViz with rviz/sorter.rviz (scripts/setup --rviz installs it)"/>
 
   <!-- global: rospy reads /use_sim_time whatever the namespace -->
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
@@ -41,4 +43,6 @@
   <node pkg="ur5_block_sorter" type="vision_node" name="vision_node" output="screen"/>
   <node if="$(arg client)" pkg="ur5_block_sorter" type="client_node" name="client" output="screen"
         required="true"/>
+  <!-- RViz's topics in rviz/sorter.rviz are the root namespace's: under __ns set them in RViz -->
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find ur5_block_sorter)/rviz/sorter.rviz"/>
 </launch>

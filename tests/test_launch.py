@@ -2,6 +2,9 @@
 simulation's clock, answer `rosservice call` as a user makes it, and all go when it stops."""
 from __future__ import annotations
 
+import subprocess
+
+import pytest
 import rosgraph
 import yaml
 
@@ -35,3 +38,20 @@ def test_roslaunch_brings_up_the_system_and_takes_it_down(private_master, tmp_pa
     except OSError:
         pass
     assert not nodes & {"/sim_node", "/vision_node", "/movement_node"}, nodes
+
+
+def test_rviz_starts_only_when_asked_and_with_the_shipped_setup(ros_master):
+    """roslaunch --nodes / --args read the launch without starting anything."""
+    from ur5_block_sorter import paths
+    env = ros_master.env
+    plain = subprocess.run(["roslaunch", "--nodes", "ur5_block_sorter", "sorter.launch"], env=env,
+                           capture_output=True, text=True, timeout=60)
+    assert plain.returncode == 0, plain.stderr
+    assert "/rviz" not in plain.stdout.split()
+    from ur5_block_sorter.system import rviz
+    if rviz.missing():          # roslaunch resolves the rviz package to print its command line
+        pytest.skip(rviz.missing())
+    args = subprocess.run(["roslaunch", "--args", "/rviz", "ur5_block_sorter", "sorter.launch", "rviz:=true"],
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert args.returncode == 0, args.stderr
+    assert f"-d {paths.rviz_config_path()}" in args.stdout

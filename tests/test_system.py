@@ -217,6 +217,107 @@ def test_a_loaded_machine_gives_the_same_outcome(rospy_node, system, tmp_path):
     assert_all_in_slots(rospy_node, client)
 
 
+
+# ---- what a viewer sees: vision/markers, movement/tool_path and RViz itself ----------------------
+
+class Latest:
+    """The messages of one topic as they arrive, each with the wall time (time.monotonic) it came."""
+
+    def __init__(self, rospy, topic: str, msg_type) -> None:
+        self.got: list = []
+        self.sub = rospy.Subscriber(topic, msg_type, lambda m: self.got.append((time.monotonic(), m)))
+
+    def after(self, t0: float, timeout_s: float = 10.0, fits=lambda m: True):
+        """(arrival, message) of the first one that came after t0 and fits."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            fresh = [(t, m) for t, m in self.got if t > t0 and fits(m)]
+            if fresh:
+                return fresh[0]
+            time.sleep(0.01)
+        pytest.fail(f"nothing on {self.sub.name} within {timeout_s} s; {len(self.got)} message(s) came")
+
+
+def test_vision_markers_come_with_each_answer_and_replace_the_last(rospy_node, system):
+    """Markers are measured to the answer by bench/viz_bench.py; here: they come with it, whole."""
+    from visualization_msgs.msg import Marker, MarkerArray
+    from ur5_block_sorter.client import places
+    from ur5_block_sorter.srv import GetBlocks
+    reset_scene(rospy_node, seed=106, n_blocks=2)
+    markers = Latest(rospy_node, "/vision/markers", MarkerArray)
+    markers.after(0.0)                                  # the latched last one, before this test's calls
+    for _ in range(2):                                  # a second answer replaces the first
+        t_call = time.monotonic()
+        answer = rospy_node.ServiceProxy("/vision", GetBlocks)()
+        t_answer = time.monotonic()
+        t_markers, arr = markers.after(t_call)
+        assert t_markers < t_answer + 1.0
+        assert arr.markers[0].action == Marker.DELETEALL
+        by_ns: dict[str, list] = {}
+        for m in arr.markers[1:]:
+            assert m.action == Marker.ADD and m.header.frame_id == "world"
+            by_ns.setdefault(m.ns, []).append(m)
+        outlines = by_ns["blocks"]
+        assert len(outlines) == answer.n_blocks >= 1
+        for pose, name, outline, label in zip(answer.poses, answer.blocks_id, outlines, by_ns["labels"]):
+            assert (outline.pose.position.x, outline.pose.position.y) == pytest.approx((pose.position.x, pose.position.y))
+            assert label.text.split()[0] == name and 0 < float(label.text.split()[1]) <= 1
+        assert len([m for m in by_ns["slots"] if m.type == Marker.LINE_STRIP]) == len(block_classes.CLASS_NAMES)
+        assert len(by_ns["look_again_spots"]) == len(places.LOOK_SPOTS_XY_M)
+    markers.sub.unregister()
+
+
+def test_movement_tool_path_is_the_tcps_way_through_the_served_path(rospy_node, system):
+    from nav_msgs.msg import Path as NavPath
+    from ur5_block_sorter import frames, ur5_motion
+    from ur5_block_sorter.srv import GetBlocks, MovementHandler
+    reset_scene(rospy_node, seed=107, n_blocks=2)
+    answer = rospy_node.ServiceProxy("/vision", GetBlocks)()
+    assert answer.n_blocks >= 1
+    way = Latest(rospy_node, "/movement/tool_path", NavPath)
+    served = rospy_node.ServiceProxy("/movement_handler", MovementHandler)(pose=answer.poses[0],
+                                                                           block_id=answer.blocks_id[0])
+    # the path of this call, not one an earlier test left latched
+    _, msg = way.after(0.0, fits=lambda m: len(m.poses) == len(served.path.points))
+    way.sub.unregister()
+    assert msg.header.frame_id == "world"
+    for k in (0, len(msg.poses) // 2, -1):
+        p_base, _ = ur5_motion.tool_pose(served.path.points[k].positions[:6])
+        p = msg.poses[k].pose.position
+        assert (p.x, p.y, p.z) == pytest.approx(tuple(frames.base_to_world(p_base)), abs=1e-9)
+    due = [(m.header.stamp - msg.header.stamp).to_sec() for m in msg.poses]
+    assert due == pytest.approx([pt.time_from_start.to_sec() for pt in served.path.points], abs=1e-6)
+    slot = block_classes.block_class(answer.blocks_id[0]).slot_position_m()
+    end = msg.poses[-1].pose.position
+    assert math.hypot(end.x - slot[0], end.y - slot[1]) < 0.01        # it ends above the block's slot
+
+
+def test_rviz_with_the_shipped_setup_shows_the_robot_and_the_markers(rospy_node, system, tmp_path):
+    """RViz itself, headless (Xvfb), with rviz/sorter.rviz less its point cloud: the cloud shows
+    the robot and the blocks as the camera sees them, so it is left out for this check, which
+    must see the robot model and the markers drawn from their own topics."""
+    from ur5_block_sorter.system import rviz
+    from ur5_block_sorter.srv import GetBlocks, MovementHandler
+    reason = rviz.missing()
+    if reason:
+        pytest.skip(reason)
+    reset_scene(rospy_node, seed=108, n_blocks=2)
+    answer = rospy_node.ServiceProxy("/vision", GetBlocks)()
+    rospy_node.ServiceProxy("/movement_handler", MovementHandler)(pose=answer.poses[0], block_id=answer.blocks_id[0])
+    config = tmp_path / "sorter_without_cloud.rviz"
+    text = paths_rviz_config().read_text()
+    cloud = text.index("Class: rviz/PointCloud2")
+    enabled = text.index("Enabled: true", cloud)
+    config.write_text(text[:enabled] + "Enabled: false" + text[enabled + len("Enabled: true"):])
+    image = rviz.capture_rviz(tmp_path / "rviz.png", wait_s=25.0, env=system.master.env, config=config)
+    check = rviz.check_view(image)
+    assert check.problems() == [], f"{check}; capture in {tmp_path / 'rviz.png'}"
+
+
+def paths_rviz_config():
+    from ur5_block_sorter import paths
+    return paths.rviz_config_path()
+
 def _listening_sockets(pids: set[int]) -> list:
     return [c for c in psutil.net_connections(kind="inet")
             if c.status == psutil.CONN_LISTEN and c.pid in pids]

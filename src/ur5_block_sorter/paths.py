@@ -1,5 +1,5 @@
 """Where the project's files live (one definition): the package's root, holding models/ (the
-simulation's models, the detector's weights), launch/ and scripts/ (the nodes).
+simulation's models, the detector's weights), launch/, rviz/ and scripts/ (the nodes).
 
 Two layouts: the source tree (a clone: src/ur5_block_sorter/paths.py, models/ and scripts/ at
 its root), and a catkin install space (PREFIX/lib/python3/dist-packages/ur5_block_sorter/paths.py,
@@ -71,3 +71,8 @@ def ur5_urdf_path() -> Path:
 
 def table_urdf_path() -> Path:
     return models_dir() / "table" / "table.urdf"
+
+
+def rviz_config_path() -> Path:
+    """The shipped RViz set-up (rviz/sorter.rviz; share/ur5_block_sorter/rviz when installed)."""
+    return repo_root() / "rviz" / "sorter.rviz"

@@ -29,6 +29,7 @@ class Launcher:
         self.env = env
         self.say = say
         self.started: list[ManagedProcess] = []
+        self._unwatched: set[int] = set()   # id() of processes whose end ends nothing (a viewer)
 
     def node(self, script: str, params: dict[str, object], name: str) -> ManagedProcess:
         """One of the package's node scripts with private parameters (None: left out)."""
@@ -36,14 +37,19 @@ class Launcher:
         argv += [f"_{k}:={param_text(v)}" for k, v in params.items() if v is not None]
         return self.process(argv, name)
 
-    def process(self, argv: list[str], name: str) -> ManagedProcess:
+    def process(self, argv: list[str], name: str, watched: bool = True) -> ManagedProcess:
+        """Start argv as `name`, logging to run_dir/<name>.log; an unwatched one (a viewer the
+        user may close) is stopped with the rest but never counted among the dead."""
         proc = ManagedProcess(argv, self.env, self.run_dir / f"{name}.log", name=name, cwd=self.run_dir)
         self.started.append(proc.start())
+        if not watched:
+            self._unwatched.add(id(proc))
         self.say(f"started {name} (pid {proc.pid}), log {proc.log_path}")
         return proc
 
     def dead(self) -> list[ManagedProcess]:
-        return [p for p in self.started if not p.running()]
+        """The watched processes that are no longer running."""
+        return [p for p in self.started if not p.running() and id(p) not in self._unwatched]
 
     def stop_all(self) -> None:
         for proc in reversed(self.started):
