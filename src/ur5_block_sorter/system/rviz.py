@@ -13,6 +13,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -158,16 +159,15 @@ def capture_rviz(out_png: Path, wait_s: float, env: dict[str, str] | None = None
     if reason:
         raise RuntimeError(reason)
     env = dict(os.environ if env is None else env)
-    with VirtualDisplay() as display:
+    with VirtualDisplay() as display, tempfile.TemporaryFile("w+") as log:
         env["DISPLAY"] = display.name
-        log = Path(out_png).with_suffix(".rviz.log")
-        with open(log, "w") as log_file:
-            proc = subprocess.Popen(rviz_command(config), env=env, stdout=log_file, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(rviz_command(config), env=env, stdout=log, stderr=subprocess.STDOUT)
         try:
             deadline = time.monotonic() + wait_s
             while time.monotonic() < deadline:
                 if proc.poll() is not None:
-                    raise RuntimeError(f"rviz stopped (status {proc.returncode}): {log.read_text()[-1500:]}")
+                    log.seek(0)
+                    raise RuntimeError(f"rviz stopped (status {proc.returncode}): {log.read()[-1500:]}")
                 time.sleep(0.5)
             image = capture(display.name)
         finally:
