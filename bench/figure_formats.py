@@ -150,6 +150,20 @@ FIGURES: dict[str, list[Figure]] = {
         Figure("refused", "refused"),
         Figure("served", "served"),
     ],
+    "viz_bench": [
+        Figure("markers_after_answer_ms_median", "vision/markers after its /vision answer, median", "ms",
+               "{:+.1f}"),
+        Figure("markers_after_answer_ms_max", "at most", "ms", "{:+.1f}", "<= 50"),
+        Figure("markers_per_answer", "markers an answer"),
+        Figure("tool_path_after_answer_ms_median", "movement/tool_path after its plan's answer, median", "ms",
+               "{:+.1f}"),
+        Figure("tool_path_after_answer_ms_max", "at most", "ms", "{:+.1f}"),
+        Figure("vision_latency_ms_median_markers", "vision latency, median, markers on", "ms", "{:.0f}"),
+        Figure("vision_latency_ms_median_quiet", "markers off", "ms", "{:.0f}"),
+        Figure("latency_change_ms", "change, median of the per-scene differences", "ms", "{:+.1f}"),
+        Figure("latency_change_iqr_ms", "their interquartile range", "ms", "{:.0f}"),
+        Figure("missing", "messages that did not come"),
+    ],
 }
 
 #: Keys (and the subtrees under them) left off the page: settings the command already shows,
@@ -164,4 +178,5 @@ HIDDEN: dict[str, tuple[str, ...]] = {
     # the KPIs have a table of their own
     "kpi_bench": ("seed", "kpi_1_1_detect_one_block", "kpi_1_2_move_one_block", "kpi_2_1_move_one_of_each_class"),
     "fuzz_bench": ("seed", "examples", "max_rss_mb"),
+    "viz_bench": ("seed", "scenes", "blocks"),
 }

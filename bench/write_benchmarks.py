@@ -31,7 +31,7 @@ REGENERATE = "python bench/write_benchmarks.py"
 #: The page's order of the benchmarks, and the name of a row that has no label of its own.
 TITLES = {"motion_bench": "motion", "sim_bench": "simulation", "detector_eval": "detector",
           "vision_bench": "vision", "e2e_bench": "end to end", "kpi_bench": "the course's KPIs",
-          "fuzz_bench": "hostile input"}
+          "viz_bench": "what a viewer costs", "fuzz_bench": "hostile input"}
 
 
 # --- choosing the rows -------------------------------------------------------------------------
