@@ -47,6 +47,7 @@ add_library(ur5_motion_core STATIC
   src/cpp/differential_kinematics.cpp
   src/cpp/block_catalogue.cpp
   src/cpp/planner.cpp
+  src/cpp/planner_route.cpp
   src/cpp/time_optimal.cpp)
 target_include_directories(ur5_motion_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ur5_motion_core PUBLIC Eigen3::Eigen)
@@ -85,7 +86,10 @@ install(DIRECTORY models launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINAT
 # by scripts/test through ctest. No ROS and no Python in them, as in the core.
 find_package(GTest REQUIRED)
 enable_testing()
-add_executable(ur5_motion_core_tests tests/cpp/test_kinematics.cpp tests/cpp/test_planner.cpp)
+add_executable(ur5_motion_core_tests tests/cpp/test_kinematics.cpp tests/cpp/test_planner.cpp
+  tests/cpp/test_planner_route.cpp)
+# src/cpp too: the planner's internal headers (planner_route.hpp ...) live beside its sources.
+target_include_directories(ur5_motion_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/cpp)
 target_link_libraries(ur5_motion_core_tests PRIVATE ur5_motion_core GTest::gtest_main)
 target_compile_options(ur5_motion_core_tests PRIVATE -Wall -Wextra)
 add_test(NAME ur5_motion_core_tests COMMAND ur5_motion_core_tests)

@@ -13,6 +13,7 @@
 #include "ur5_block_sorter/time_optimal.hpp"
 #include "ur5_block_sorter/tool.hpp"
 #include "ur5_block_sorter/world_frames.hpp"
+#include "planner_route.hpp"
 
 namespace ur5 {
 
@@ -23,45 +24,11 @@ const char* const kSegmentNames[static_cast<int>(Segment::kCount)] = {
 const int kSegmentReportStep[static_cast<int>(Segment::kCount)] = {4, 5, 7, 7, 8, 9, 10,
                                                                     11, 13, 15, 15, 16, 17, 18};
 
-double tcpTravelZ(const PlannerParams& params) {
-  return params.std_height_m + params.clik.tool_length_m;
-}
-
-std::vector<Eigen::Vector3d> circlePoints(const PlannerParams& params) {
-  std::vector<Eigen::Vector3d> pts;
-  pts.reserve(params.circle_points);
-  for (int k = 0; k < params.circle_points; ++k) {
-    const double phi = 2.0 * M_PI * k / params.circle_points;
-    pts.emplace_back(params.circle_radius_m * std::cos(phi), params.circle_radius_m * std::sin(phi),
-                     tcpTravelZ(params));
-  }
-  return pts;
-}
-
-int nearestCirclePoint(const Eigen::Vector3d& p, const PlannerParams& params) {
-  const auto pts = circlePoints(params);
-  int best = 0;
-  double best_d = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < static_cast<int>(pts.size()); ++k) {
-    const double d = (pts[k].head<2>() - p.head<2>()).squaredNorm();
-    if (d < best_d - 1e-15) {
-      best_d = d;
-      best = k;
-    }
-  }
-  return best;
-}
-
-int shorterCircleSteps(int a, int b, int n) {
-  int d = ((b - a) % n + n) % n;  // counter-clockwise steps in [0, n)
-  return d > n / 2 ? d - n : d;
-}
-
 namespace {
 
-constexpr int kNumJoints = 8;
+using namespace detail;
 
-double wrapPi(double a) { return std::remainder(a, 2.0 * M_PI); }
+constexpr int kNumJoints = 8;
 
 double yawOf(const Eigen::Quaterniond& q) {
   const Eigen::Matrix3d r = q.toRotationMatrix();
@@ -97,94 +64,6 @@ struct LeanChoice {
   double wrist_r;
   bool less_lean_at_grasp = false;
 };
-
-// A TCP orientation of the plan: the tool pointing down with flange x at `yaw` about base z,
-// then leaned by `tilt` (rad) about the horizontal base axis `axis` (only near the base axis,
-// where a vertical tool cannot reach).
-struct Orient {
-  double yaw = 0.0;
-  double tilt = 0.0;
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
-  Eigen::Quaterniond quat() const {
-    return Eigen::Quaterniond(Eigen::AngleAxisd(tilt, axis)) * toolDownOrientation(yaw);
-  }
-};
-
-// Orientation at fraction s between a and b: yaw and tilt turn linearly (the tilt axis is the
-// one of whichever end leans). For a pure yaw change this is the slerp between the two
-// tool-down orientations, taken the way yaw_b - yaw_a says (possibly more than pi).
-Orient blend(const Orient& a, const Orient& b, double s) {
-  Orient o;
-  o.yaw = a.yaw + s * (b.yaw - a.yaw);
-  o.tilt = a.tilt + s * (b.tilt - a.tilt);
-  o.axis = b.tilt != 0.0 ? b.axis : a.axis;
-  return o;
-}
-
-// Samples of one tracked segment, refused beyond params.max_segment_samples: whatever the
-// request, a segment's memory and tracking time stay bounded (a block at 1e6 m once asked for
-// a billion samples and took the node down).
-int boundedCount(double len, double turn, const PlannerParams& params) {
-  const double n = std::ceil(std::max(len / params.fine_step_m, turn / params.fine_step_rad));
-  if (!(n <= params.max_segment_samples)) {
-    std::ostringstream msg;
-    msg << "unreachable: a segment of " << len << " m and " << turn << " rad needs more than the "
-        << params.max_segment_samples << " samples the planner tracks in one segment";
-    throw PlanningError(msg.str());
-  }
-  return std::max(1, static_cast<int>(n));
-}
-
-int fineCount(double len, const Orient& a, const Orient& b, const PlannerParams& params) {
-  const double turn = std::abs(b.yaw - a.yaw) + std::abs(b.tilt - a.tilt);
-  return boundedCount(len, turn, params);
-}
-
-// Samples (excluding s = 0, including s = 1) of a straight TCP line from a to b.
-void appendLine(std::vector<Pose>& out, std::vector<int>& labels, Segment label,
-                const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Orient& oa,
-                const Orient& ob, const PlannerParams& params) {
-  const int n = fineCount((b - a).norm(), oa, ob, params);
-  for (int i = 1; i <= n; ++i) {
-    const double s = static_cast<double>(i) / n;
-    out.push_back({a + s * (b - a), blend(oa, ob, s).quat()});
-    labels.push_back(static_cast<int>(label));
-  }
-}
-
-// Samples (excluding the start) of the circle arc at the travel height from angle phi_a
-// turning by dphi (rad, + = counter-clockwise about base z).
-void appendArc(std::vector<Pose>& out, std::vector<int>& labels, Segment label, double phi_a,
-               double dphi, const Orient& oa, const Orient& ob, const PlannerParams& params) {
-  const int n = fineCount(std::abs(dphi) * params.circle_radius_m, oa, ob, params);
-  for (int i = 1; i <= n; ++i) {
-    const double s = static_cast<double>(i) / n;
-    const double phi = phi_a + s * dphi;
-    out.push_back({Eigen::Vector3d(params.circle_radius_m * std::cos(phi),
-                                   params.circle_radius_m * std::sin(phi), tcpTravelZ(params)),
-                   blend(oa, ob, s).quat()});
-    labels.push_back(static_cast<int>(label));
-  }
-}
-
-// Samples (excluding the start) of the polar route from a to b at the travel height: the
-// distance from the base axis and the azimuth change together (by dphi, rad, + =
-// counter-clockwise about base z), the base turning all the way instead of only on the circle.
-void appendPolar(std::vector<Pose>& out, std::vector<int>& labels, Segment label,
-                 const Eigen::Vector3d& a, const Eigen::Vector3d& b, double dphi, const Orient& oa,
-                 const Orient& ob, const PlannerParams& params) {
-  const double ra = a.head<2>().norm(), rb = b.head<2>().norm();
-  const double phi_a = std::atan2(a.y(), a.x());
-  const double len = std::abs(rb - ra) + std::max(ra, rb) * std::abs(dphi) + std::abs(b.z() - a.z());
-  const int n = fineCount(len, oa, ob, params);
-  for (int i = 1; i <= n; ++i) {
-    const double s = static_cast<double>(i) / n;
-    const double r = ra + s * (rb - ra), phi = phi_a + s * dphi;
-    out.push_back({Eigen::Vector3d(r * std::cos(phi), r * std::sin(phi), a.z() + s * (b.z() - a.z())),
-                   blend(oa, ob, s).quat()});
-    labels.push_back(static_cast<int>(label));
-  }
-}
 
 void checkFinite(const Eigen::MatrixXd& m, const char* what) {
   if (!m.allFinite()) throw std::invalid_argument(std::string(what) + " must be finite (no NaN or inf)");
@@ -227,16 +106,8 @@ class Planner {
     {
       std::vector<Pose> d{start};
       std::vector<int> labels{static_cast<int>(Segment::kUpToStd)};
-      const Eigen::Quaterniond goal = start_o.quat();
-      const double ang = angleBetween(start.orientation, goal);
-      const double len = (start_std - start.position).norm();
-      const int n = boundedCount(len, ang, params_);
-      for (int i = 1; i <= n; ++i) {
-        const double s = static_cast<double>(i) / n;
-        d.push_back({start.position + s * (start_std - start.position),
-                     slerp(start.orientation, goal, s)});
-        labels.push_back(static_cast<int>(Segment::kUpToStd));
-      }
+      appendLineSlerp(d, labels, Segment::kUpToStd, start.position, start_std, start.orientation,
+                      start_o.quat(), params_);
       try {
         trackAndAppend(d, labels, "up to the travel height");
       } catch (const PlanningError&) {
@@ -734,30 +605,13 @@ class Planner {
     trackAndAppend(d, labels, what);
   }
 
-  // A straight vertical TCP line from a to b (base frame; base z points down) whose
-  // orientation is oa's or ob's, whichever belongs to the upper end, except on the lowest
-  // lean_turn_m, where it turns (slerp) to the lower end's: the way down to and up from a grasp
-  // that leans less than the tool above it. The turn is about the TCP; a point of the gripper
-  // or the held block rho from it dips at most rho * (turned angle) / lean_turn_m per metre the
-  // TCP rises, less than the metre for the pads and a block (rho < 0.07 m) turned by at most
-  // max_tilt_rad over 0.1 m, so nothing comes lower than it is at the grasp.
+  // The way down to or up from a grasp that leans less than the tool above it
+  // (appendLineTurning), tracked.
   void lineTurning(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Orient& oa,
                    const Orient& ob, Segment seg, const std::string& what) {
-    const bool down = b.z() > a.z();
-    const Eigen::Quaterniond q_high = (down ? oa : ob).quat(), q_low = (down ? ob : oa).quat();
-    const double len = (b - a).norm();
-    const double band =
-        std::clamp(params_.lean_turn_m, params_.fine_step_m, std::max(len, params_.fine_step_m));
-    // samples at most fine_step_rad apart in the turn, fine_step_m along the line
-    const int n = boundedCount(len, angleBetween(q_high, q_low) * len / band, params_);
     std::vector<Pose> d{path_.desired.back()};
     std::vector<int> labels{static_cast<int>(seg)};
-    for (int i = 1; i <= n; ++i) {
-      const double s = static_cast<double>(i) / n;
-      const double above_low = (down ? 1.0 - s : s) * len;  // m above the lower end
-      d.push_back({a + s * (b - a), slerp(q_low, q_high, std::min(1.0, above_low / band))});
-      labels.push_back(static_cast<int>(seg));
-    }
+    appendLineTurning(d, labels, seg, a, b, oa, ob, params_);
     trackAndAppend(d, labels, what);
   }
 
@@ -827,41 +681,6 @@ class Planner {
     }
   }
 
-  // True when the polar route from `from` to `to` (both at the travel height, base frame),
-  // turning by dphi about the base axis, may replace the circle route: both ends at least the
-  // circle's radius from the base axis (the route's radius lies between theirs, so the wrist
-  // stays as far from the axis as on the circle), at most one end leaning (the blend of two
-  // leans about different axes is not one lean), and nowhere nearer the back wall (base +y)
-  // than the nearer of its ends and the circle.
-  bool polarRouteFits(const Eigen::Vector3d& from, const Orient& o_from, const Eigen::Vector3d& to,
-                      const Orient& o_to, double dphi) const {
-    const double ra = from.head<2>().norm(), rb = to.head<2>().norm();
-    if (ra < params_.circle_radius_m || rb < params_.circle_radius_m) return false;
-    if (o_from.tilt != 0.0 && o_to.tilt != 0.0) return false;
-    const double y_max = std::max({from.y(), to.y(), params_.circle_radius_m});
-    const double phi_a = std::atan2(from.y(), from.x());
-    for (int i = 1; i < 64; ++i) {
-      const double s = i / 64.0;
-      if ((ra + s * (rb - ra)) * std::sin(phi_a + s * dphi) > y_max + 1e-9) return false;
-    }
-    return true;
-  }
-
-  // Predicted change of the shoulder pan when the TCP goes from `from` to `to` at std height and
-  // its azimuth turns by dphi (unwrapped): q1 = azimuth + asin(offset / radius), the offset being
-  // the TCP's distance from the arm's plane (constant while the tool points down).
-  double predictedPanChange(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
-                            double dphi) const {
-    const double q1 = q()(0);
-    const Eigen::Vector2d z1(std::sin(q1), -std::cos(q1));
-    const double offset = from.head<2>().dot(z1);
-    auto beta = [&](const Eigen::Vector3d& p) {
-      const double r = std::max(p.head<2>().norm(), 1e-6);
-      return std::asin(std::clamp(offset / r, -1.0, 1.0));
-    };
-    return dphi + beta(to) - beta(from);
-  }
-
   // Steps 5-7 / 13-15: from `from` (orientation o_from) to `to`, ending with a yaw equal to
   // yaw_target modulo sym (rad: the grasp's or the footprint's symmetry). Returns the
   // orientation reached.
@@ -870,86 +689,27 @@ class Planner {
                   const std::string& goal, const std::function<Orient(double)>& final_orient,
                   double sym, const std::function<bool(double)>& avoid = nullptr) {
     const int n = params_.circle_points;
-    const auto pts = circlePoints(params_);
     const int ka = nearestCirclePoint(from, params_), kb = nearestCirclePoint(to, params_);
-    auto azimuth = [](const Eigen::Vector3d& p) { return std::atan2(p.y(), p.x()); };
-    const double phi_a = 2.0 * M_PI * ka / n;
-    auto pan_change = [&](int steps) {
-      const double dphi_arc = 2.0 * M_PI * steps / n;
-      const double dphi = wrapPi(phi_a - azimuth(from)) + dphi_arc +
-                          wrapPi(azimuth(to) - (phi_a + dphi_arc));
-      return predictedPanChange(from, to, dphi);
-    };
     // the shorter direction, unless it would turn the shoulder pan past its limits
-    int steps = shorterCircleSteps(ka, kb, n);
-    double dq1 = pan_change(steps);
-    auto pan_inside = [&](double d) {
-      const double q1 = q()(0) + d;
-      return q1 > model_.q_min(0) + params_.limit_margin_rad &&
-             q1 < model_.q_max(0) - params_.limit_margin_rad;
-    };
-    std::vector<int> directions{steps};
-    if (steps != 0) {
-      const int other = steps > 0 ? steps - n : steps + n;
-      if (!pan_inside(dq1) && pan_inside(pan_change(other))) {
-        directions.insert(directions.begin(), other);
-      } else {
-        directions.push_back(other);  // the longer way round: only if the shorter one fails
-      }
-    }
+    const std::vector<int> directions = circleDirections(from, to, ka, kb, q()(0), model_, params_);
     for (size_t dir = 0; dir < directions.size(); ++dir) {
-      steps = directions[dir];
-      dq1 = pan_change(steps);
+      const int steps = directions[dir];
+      const double dq1 =
+          predictedPanChange(from, to, circleRouteAzimuthChange(from, to, ka, steps, n), q()(0));
       const bool last_dir = dir + 1 == directions.size();
-      const double dphi_arc = 2.0 * M_PI * steps / n;
-      const double len_in = (pts[ka] - from).norm(), len_out = (to - pts[kb]).norm();
-      const double len_arc = std::abs(dphi_arc) * params_.circle_radius_m;
-      const double len = std::max(len_in + len_arc + len_out, 1e-9);
-
-      // Candidate final yaws: the target modulo sym, smallest wrist turn
-      // first, those whose predicted wrist 3 stays inside its limits (with a margin) first.
-      const double q6 = q()(5), yaw_from = o_from.yaw;
-      // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after
-      // one that leans the other way (the two symmetric grasps lean opposite ways at release).
-      const double reach = wristToTcpM();
-      auto towards_wall = [&](double yaw) {
-        const Eigen::Vector3d z_tool = final_orient(yaw).quat() * Eigen::Vector3d::UnitZ();
-        return -reach * z_tool.y() > 1e-6;
-      };
-      struct Candidate { double yaw, turn; bool inside, avoid, wall; };
-      std::vector<Candidate> cands;
-      const double base = yaw_from + wrapPi(yaw_target - yaw_from);
-      for (int k = -8; k <= 8; ++k) {
-        const double y = base + k * sym;
-        const double turn = (y - yaw_from) - dq1;  // predicted change of wrist 3
-        const double q6_end = q6 + turn;
-        const bool inside = q6_end > model_.q_min(5) + params_.limit_margin_rad &&
-                            q6_end < model_.q_max(5) - params_.limit_margin_rad;
-        cands.push_back({y, std::abs(turn), inside, avoid ? avoid(y) : false, towards_wall(y)});
-      }
-      std::sort(cands.begin(), cands.end(), [](const Candidate& a, const Candidate& b) {
-        if (a.inside != b.inside) return a.inside;
-        if (a.avoid != b.avoid) return !a.avoid;
-        if (a.wall != b.wall) return !a.wall;
-        return a.turn < b.turn;
-      });
+      // Candidate final yaws: the target modulo sym, those whose predicted wrist 3 stays inside
+      // its limits (with a margin) first, the smallest wrist turn last; the first three are tried.
+      const std::vector<double> yaws =
+          rankedFinalYaws(o_from.yaw, yaw_target, sym, dq1, q()(5), model_, params_, final_orient,
+                          avoid);
       const int tries = 3;
       for (int t = 0; t < tries; ++t) {
-        const Orient o_to = final_orient(cands[t].yaw);
+        const Orient o_to = final_orient(yaws[t]);
         std::vector<Pose> d{path_.desired.back()};
         std::vector<int> labels{static_cast<int>(s_in)};
-        const double dphi = wrapPi(phi_a - azimuth(from)) + dphi_arc +
-                            wrapPi(azimuth(to) - (phi_a + dphi_arc));
-        if (allow_polar_ && polarRouteFits(from, o_from, to, o_to, dphi)) {
-          appendPolar(d, labels, s_arc, from, to, dphi, o_from, o_to, params_);
+        if (appendTransfer(d, labels, s_in, s_arc, s_out, from, o_from, to, o_to, ka, kb, steps,
+                           allow_polar_, params_)) {
           polar_used_ = true;
-        } else {
-          const Orient o1{yaw_from + (o_to.yaw - yaw_from) * len_in / len, 0.0, o_from.axis};
-          const Orient o2{yaw_from + (o_to.yaw - yaw_from) * (len_in + len_arc) / len, 0.0,
-                          o_to.axis};
-          appendLine(d, labels, s_in, from, pts[ka], o_from, o1, params_);
-          appendArc(d, labels, s_arc, phi_a, dphi_arc, o1, o2, params_);
-          appendLine(d, labels, s_out, pts[kb], to, o2, o_to, params_);
         }
         if (trackAndAppend(d, labels, "to above " + goal, !(last_dir && t + 1 == tries))) {
           return o_to;
