@@ -13,6 +13,8 @@
 #include "ur5_block_sorter/time_optimal.hpp"
 #include "ur5_block_sorter/tool.hpp"
 #include "ur5_block_sorter/world_frames.hpp"
+#include "planner_clearance.hpp"
+#include "planner_fine_path.hpp"
 #include "planner_route.hpp"
 
 namespace ur5 {
@@ -35,36 +37,6 @@ double yawOf(const Eigen::Quaterniond& q) {
   return std::atan2(r(1, 0), r(0, 0));
 }
 
-// The path being built, at the fine step: every sample with its time step from the previous one.
-struct FinePath {
-  std::vector<Vector6d> q;
-  std::vector<Eigen::Vector2d> fingers;
-  std::vector<Pose> desired;
-  std::vector<double> dt;  // time from the previous sample (s); dt[0] = 0
-  std::vector<int> segment;
-
-  void push(const Vector6d& qi, const Eigen::Vector2d& f, const Pose& d, double h, Segment s) {
-    q.push_back(qi);
-    fingers.push_back(f);
-    desired.push_back(d);
-    dt.push_back(h);
-    segment.push_back(static_cast<int>(s));
-  }
-};
-
-// How the tool leans near the base axis (see Planner::lean and Planner::leanLevel).
-enum class LeanMode { kRadial, kLevelFingers };
-
-// One way of leaning tried near the base axis: the mode and the distance (m) from the axis the
-// wrist centre is to keep above the block. With less_lean_at_grasp that lean is the tool's
-// above the block only: lower down it leans less, as much as keeps the pads on the block, at
-// the grasp (Planner::pickAndPlace).
-struct LeanChoice {
-  LeanMode mode;
-  double wrist_r;
-  bool less_lean_at_grasp = false;
-};
-
 void checkFinite(const Eigen::MatrixXd& m, const char* what) {
   if (!m.allFinite()) throw std::invalid_argument(std::string(what) + " must be finite (no NaN or inf)");
 }
@@ -83,7 +55,9 @@ class Planner {
     }
     const Pose start = toolPose(model_, q(), params_.clik.tool_length_m);
 
-    const double grasp_z = std::min(req_.block_position.z(), surfaceBaseZ() - graspMinAboveSurfaceM());
+    const double grasp_z = std::min(req_.block_position.z(),
+                                    surfaceBaseZ(req_.block_position) -
+                                        graspMinAboveSurfaceM(req_.block_position, params_));
     const Eigen::Vector3d grasp(req_.block_position.x(), req_.block_position.y(), grasp_z);
     // Where the block is set down (its centre resting there, world frame): the class's slot, or
     // the request's place. The release holds it release_above_slot_m higher (world +z; base z
@@ -99,7 +73,7 @@ class Planner {
     const double yaw0 = yawOf(start.orientation);
     const double open = fingerPositionOpen(cls_.widthM());
     const double closed = fingerPositionClosed(cls_.widthM());
-    Orient start_o = lean(start_std, params_.near_axis_wrist_radius_m);
+    Orient start_o = lean(start_std, params_.near_axis_wrist_radius_m, model_, params_);
     start_o.yaw = yaw0;
 
     // 4: up (or down) to the travel height, the tool turned to point down keeping its yaw.
@@ -216,14 +190,17 @@ class Planner {
         made = pickAndPlace(w, choice, strip_level);
         if (made) {
           blendCorners(1);
-          const size_t hit = gripperHit(w.mark);
+          const size_t hit = gripperHit(path_, w.mark, model_, params_);
           const bool gripper_ok = hit == kNoHit;
-          if (gripper_ok && wallClear(w.mark)) return true;
           strip_may_help = !gripper_ok;
-          failure = gripper_ok ? wallMessage()
-                               : "unreachable: the gripper would hit the strip or the back wall "
-                                 "next to " + std::string(hitNearRelease(hit) ? releaseName()
-                                                                              : "the block");
+          if (gripper_ok) {
+            const double forearm_y = forearmMaxBaseY(model_, path_, w.mark);
+            if (forearmClearsWall(forearm_y, params_)) return true;
+            failure = wallMessage(forearm_y, req_.block_position);
+          } else {
+            failure = "unreachable: the gripper would hit the strip or the back wall next to " +
+                      std::string(hitNearRelease(path_, hit) ? releaseName() : "the block");
+          }
         }
       } catch (const PlanningError& e) {
         failure = e.what();
@@ -255,17 +232,19 @@ class Planner {
     const double open = w.open;
     // The orientation at grasp yaw `yaw` with the near-axis lean's tilt scaled by `scale`.
     auto leaned = [&](double yaw, double scale) {
-      Orient o = choice.mode == LeanMode::kRadial ? lean(brick_std, choice.wrist_r)
-                                                  : leanLevel(brick_std, choice.wrist_r, yaw);
+      Orient o = choice.mode == LeanMode::kRadial
+                     ? lean(brick_std, choice.wrist_r, model_, params_)
+                     : leanLevel(brick_std, choice.wrist_r, yaw, model_, params_);
       o.yaw = yaw;
       o.tilt *= scale;
-      return withStripLean(o, strip_level);
+      return withStripLean(o, strip_level, params_);
     };
     auto grasp_orient = [&](double yaw) { return leaned(yaw, 1.0); };
     // The pads (centred on the TCP) must still close on the body: TCP below the block's top.
     const double top_base_z = req_.block_position.z() - cls_.heightM() / 2;  // base z points down
     auto pads_on_block = [&](const Orient& o) {
-      return std::min(grasp.z(), graspZLimit(o, open)) >= top_base_z + params_.min_pad_overlap_m;
+      return std::min(grasp.z(), graspZLimit(o, open, req_.block_position, params_)) >=
+             top_base_z + params_.min_pad_overlap_m;
     };
     if (choice.less_lean_at_grasp) {
       // Where the pads stay on the block at the lean above it, whichever grasp yaw (the block's
@@ -282,7 +261,9 @@ class Planner {
     const Orient above_o = transfer(w.start_std, w.start_o, brick_std, req_.block_yaw,
                                     Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
                                     "the block", grasp_orient, cls_.graspSymmetryRad(),
-                                    [&](double yaw) { return housingOverStrip(yaw); });
+                                    [&](double yaw) {
+                                      return housingOverStrip(req_.block_position, yaw, params_);
+                                    });
     Orient grasp_o = above_o;
     if (choice.less_lean_at_grasp && !pads_on_block(above_o)) {
       // The folded arm above the block needs the lean for the wall; lower down its elbow stands
@@ -296,13 +277,14 @@ class Planner {
       }
       grasp_o = leaned(above_o.yaw, lo);
       const Eigen::Vector3d wrist =
-          grasp - wristToTcpM() * (grasp_o.quat() * Eigen::Vector3d::UnitZ());
+          grasp - wristToTcpM(model_, params_) * (grasp_o.quat() * Eigen::Vector3d::UnitZ());
       if (!pads_on_block(grasp_o) ||
           wrist.head<2>().norm() < params_.near_axis_wrist_radius_m - 1e-9) {
         throw PlanningError("unreachable: leaning this far, the pads would pass above the block");
       }
     }
-    const Eigen::Vector3d g(grasp.x(), grasp.y(), std::min(grasp.z(), graspZLimit(grasp_o, open)));
+    const Eigen::Vector3d g(grasp.x(), grasp.y(),
+                            std::min(grasp.z(), graspZLimit(grasp_o, open, req_.block_position, params_)));
     if (!pads_on_block(grasp_o)) {
       throw PlanningError("unreachable: leaning this far, the pads would pass above the block");
     }
@@ -326,7 +308,7 @@ class Planner {
     // Only the slot has neighbours for a square block's opened fingers to push.
     std::function<bool(double)> avoid_at_release = nullptr;
     if (!req_.has_place) {
-      avoid_at_release = [&](double yaw) { return fingersReachNeighbourSlots(yaw, open); };
+      avoid_at_release = [&](double yaw) { return fingersReachNeighbourSlots(cls_, yaw, open); };
     }
     const std::string where = releaseName();
     const Orient release_o = transfer(brick_std, above_o, release_std, release_yaw_target,
@@ -363,7 +345,6 @@ class Planner {
   const std::chrono::steady_clock::time_point started_;
   FinePath path_;
   JointPath out_;
-  double worst_forearm_y_ = 0.0;
   bool homed_ = false;
   bool allow_polar_ = false;  // transfers may take the polar route (PlannerParams::polar_route)
   bool polar_used_ = false;   // some transfer took it
@@ -374,97 +355,12 @@ class Planner {
   // Where the block is released, for messages.
   std::string releaseName() const { return req_.has_place ? "the place" : "the slot"; }
 
-  // Strip leans, tried in this order until the gripper clears the strip: none; about flange y
-  // (the fingers stay level) by 0.2 and 0.35 rad; about base -x (the strip's edge) by 0.15, 0.3
-  // and 0.45 rad. Each moves the flange towards base -y (world +y, away from the strip and the
-  // wall); with the near-axis lean it makes one rotation.
-  static constexpr int kStripLevels = 6;
-  Orient withStripLean(Orient o, int level) const {
-    if (level == 0) return o;
-    Eigen::Vector3d a;
-    double tilt;
-    if (level <= 2) {
-      a = Eigen::Vector3d(-std::sin(o.yaw), std::cos(o.yaw), 0.0);  // flange y
-      if (std::abs(a.x()) < 0.3) {
-        throw PlanningError("unreachable: leaning about flange y would not clear the strip");
-      }
-      if (a.x() > 0.0) a = -a;
-      tilt = level == 1 ? 0.2 : 0.35;
-    } else {
-      a = Eigen::Vector3d(-1.0, 0.0, 0.0);
-      tilt = 0.15 * (level - 2);
-    }
-    const Eigen::AngleAxisd both(Eigen::AngleAxisd(tilt, a) * Eigen::AngleAxisd(o.tilt, o.axis));
-    if (both.angle() > params_.max_tilt_rad + 1e-9) {
-      throw PlanningError("unreachable: the tool would lean more than max_tilt_rad");
-    }
-    o.tilt = both.angle();
-    o.axis = both.axis();
-    return o;
-  }
-
-  // The first sample from `from` on where the gripper housing or a finger plate comes within
-  // gripper_clearance_m of the strip or the back wall; kNoHit where none does.
-  static constexpr size_t kNoHit = std::numeric_limits<size_t>::max();
-  size_t gripperHit(size_t from) const {
-    const double m = params_.gripper_clearance_m;
-    if (m < 0.0) return kNoHit;  // check switched off
-    const double hx = kHousingSizeXM / 2, hy = kHousingSizeYM / 2, hz = kHousingHeightM;
-    const double z_pad = params_.clik.tool_length_m + kPadHeightM / 2;
-    for (size_t k = from; k < path_.q.size(); ++k) {
-      const Eigen::Matrix4d t = worldTBase() * directKinematics(model_, path_.q[k]);
-      const double f = path_.fingers[k].maxCoeff() + kPadThicknessM;
-      const Eigen::Vector3d pts[] = {
-          {hx, hy, 0}, {-hx, hy, 0}, {hx, -hy, 0}, {-hx, -hy, 0},
-          {hx, hy, hz}, {-hx, hy, hz}, {hx, -hy, hz}, {-hx, -hy, hz},
-          {kPadWidthM / 2, f, z_pad}, {-kPadWidthM / 2, f, z_pad},
-          {kPadWidthM / 2, -f, z_pad}, {-kPadWidthM / 2, -f, z_pad}};
-      for (const auto& p_flange : pts) {
-        const Eigen::Vector3d w = (t * p_flange.homogeneous()).head<3>();
-        const bool in_strip = w.x() > kStripXMinM - m && w.x() < kStripXMaxM + m &&
-                              w.y() > kStripYMinM - m && w.y() < kStripYMaxM + m &&
-                              w.z() < kStripTopZM + m;
-        if (in_strip || w.y() < kBackWallYM + m) return k;
-      }
-    }
-    return kNoHit;
-  }
-
-  // True when sample k lies on the way down to, at or up from the release (the slot or the
-  // place): a gripper collision there is reported next to it, any other next to the block
-  // (travelling at STD_HEIGHT the gripper is far above the strip).
-  bool hitNearRelease(size_t k) const {
-    return path_.segment[k] >= static_cast<int>(Segment::kDownToSlot);
-  }
-
-  // True when, released at TCP yaw `yaw` (base frame), the fingers opened to `open` would lie
-  // along the strip (world x) and come within kNeighbourClearanceM of the widest block (2 units)
-  // in the next slot, 1/11 m away. Only a square block can be released either way round; a
-  // 62 mm one opened along the strip leaves its pads 6 mm from a 62 mm neighbour, and e2e
-  // episodes saw such releases push the neighbour off its slot.
-  bool fingersReachNeighbourSlots(double yaw, double open) const {
-    constexpr double kNeighbourClearanceM = 0.015;
-    const double room_m = 1.0 / kNumBlockClasses - (kUnitXYM - kSideGapM) - kNeighbourClearanceM;
-    const bool along_strip = std::abs(std::sin(yaw)) > std::abs(std::cos(yaw));  // flange y ~ world x
-    return cls_.nx == cls_.ny && along_strip && open + kPadThicknessM > room_m;
-  }
-
-  // True when a vertical tool at this yaw above the block would hold the gripper housing over
-  // the strip's front edge (of a square block's four grasps, those turned across it rank first).
-  bool housingOverStrip(double yaw) const {
-    const Eigen::Vector3d block_world = baseToWorld(req_.block_position);
-    // flange x / y in the world: base yaw -> world yaw -yaw
-    const double ext = kHousingSizeYM / 2 * std::abs(std::cos(yaw)) +
-                       kHousingSizeXM / 2 * std::abs(std::sin(yaw));
-    return block_world.y() - ext < kStripYMaxM + params_.gripper_clearance_m;
-  }
-
   // Appends a joint-space move from the current q to params.home_q (labelled up_to_std);
   // false (appending nothing) if the TCP would pass lower than 5 cm above the table.
   bool goHome() {
     if (homed_) return false;
     homed_ = true;
-    truncate(1);
+    path_.truncate(1);
     const Vector6d q0 = q(), q1 = params_.home_q;
     const int n = std::max(1, static_cast<int>(std::ceil(
                                   (q1 - q0).cwiseAbs().maxCoeff() / params_.clik.max_joint_step)));
@@ -493,78 +389,6 @@ class Planner {
           << " (at most " << params_.max_planning_s << " s)";
       throw PlanningError(msg.str());
     }
-  }
-
-  // Drops the fine path back to its first n samples.
-  void truncate(size_t n) {
-    path_.q.resize(n);
-    path_.fingers.resize(n);
-    path_.desired.resize(n);
-    path_.dt.resize(n);
-    path_.segment.resize(n);
-  }
-
-  // Base y (m) of the elbow and of wrist 1 (DH frames 2 and 3); the wall lies at larger base y.
-  double forearmMaxBaseY(const Vector6d& q) const {
-    Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
-    double y = -std::numeric_limits<double>::infinity();
-    for (int i = 0; i < 3; ++i) {
-      t = t * dhTransform(q(i), model_.d(i), model_.a(i), model_.alpha(i));
-      if (i >= 1) y = std::max(y, t(1, 3));
-    }
-    return y;
-  }
-
-  double wallBaseY() const { return worldToBase(Eigen::Vector3d(0.5, kBackWallYM, 1.0)).y(); }
-
-  // True when every sample from `from` on keeps the forearm wall_clearance_m off the wall.
-  bool wallClear(size_t from) {
-    worst_forearm_y_ = -std::numeric_limits<double>::infinity();
-    for (size_t k = from; k < path_.q.size(); ++k) {
-      worst_forearm_y_ = std::max(worst_forearm_y_, forearmMaxBaseY(path_.q[k]));
-    }
-    return worst_forearm_y_ <= wallBaseY() - params_.wall_clearance_m;
-  }
-
-  std::string wallMessage() const {
-    std::ostringstream msg;
-    msg << "unreachable: the forearm would come within "
-        << (wallBaseY() - worst_forearm_y_) * 1000 << " mm of the back wall"
-        << " (block at base (" << req_.block_position.transpose() << ") m)";
-    return msg.str();
-  }
-
-  // True when the block stands on the strip (its centre over the strip's footprint and above
-  // its top): a client picks a block knocked off its slot there to set it again.
-  bool blockOnStrip() const {
-    const Eigen::Vector3d b = baseToWorld(req_.block_position);
-    return b.x() >= kStripXMinM && b.x() <= kStripXMaxM && b.y() >= kStripYMinM && b.y() <= kStripYMaxM &&
-           b.z() > kStripTopZM;
-  }
-
-  // Base z of the top the block stands on: the table's, or the strip's.
-  double surfaceBaseZ() const {
-    return worldZToBaseZ(blockOnStrip() ? kStripTopZM : kTableTopZM);
-  }
-
-  // The TCP's least height over that top at the grasp: grasp_min_above_table_m, and on the strip
-  // as much as keeps the pads' lower ends gripper_clearance_m (and 0.5 mm) above it, as the
-  // gripper check asks of every sample.
-  double graspMinAboveSurfaceM() const {
-    if (!blockOnStrip()) return params_.grasp_min_above_table_m;
-    return std::max(params_.grasp_min_above_table_m,
-                    kPadHeightM / 2 + std::max(params_.gripper_clearance_m, 0.0) + 0.0005);
-  }
-
-  // Lowest TCP (largest base z) at the grasp that keeps the lower finger pad, open to
-  // `finger_open`, 2 mm above the top the block stands on, for the grasp orientation o.
-  double graspZLimit(const Orient& o, double finger_open) const {
-    const Eigen::Matrix3d r = o.quat().toRotationMatrix();
-    const Eigen::Vector3d down = Eigen::Vector3d::UnitZ();  // world -z in the base frame
-    const double drop = (finger_open + kPadThicknessM) * std::abs(r.col(1).dot(down)) +
-                        kPadWidthM / 2 * std::abs(r.col(0).dot(down)) +
-                        kPadHeightM / 2 * std::abs(r.col(2).dot(down));
-    return surfaceBaseZ() - std::max(graspMinAboveSurfaceM(), drop + 0.002);
   }
 
   // Tracks desired[0..] (desired[0] = where the path stands now) and checks it; returns false
@@ -613,54 +437,6 @@ class Planner {
     std::vector<int> labels{static_cast<int>(seg)};
     appendLineTurning(d, labels, seg, a, b, oa, ob, params_);
     trackAndAppend(d, labels, what);
-  }
-
-  // Distance (m) from the wrist centre to the TCP along the tool axis: d6 + the tool.
-  double wristToTcpM() const { return model_.d(5) + params_.clik.tool_length_m; }
-
-  // The lean a TCP at p (base frame) needs: none unless the wrist centre of a vertical tool
-  // would come closer than near_axis_wrist_radius_m to the base axis; then the tool tip leans
-  // towards the axis (about r x z) so that the wrist centre moves out to that radius.
-  Orient lean(const Eigen::Vector3d& p, double wrist_radius) const {
-    Orient o;
-    const double r = p.head<2>().norm();
-    const double reach = wristToTcpM();
-    if (r >= wrist_radius) return o;
-    const Eigen::Vector3d radial =
-        r > 1e-9 ? Eigen::Vector3d(p.x() / r, p.y() / r, 0.0) : Eigen::Vector3d::UnitX();
-    o.axis = radial.cross(Eigen::Vector3d::UnitZ());
-    o.tilt = std::min(params_.max_tilt_rad,
-                      std::asin(std::min(1.0, (wrist_radius - r) / reach)));
-    return o;
-  }
-
-  // The lean of `lean`, but about the line the fingers close along at TCP yaw `yaw` (base
-  // frame): the pads stay level. The wrist centre moves at right angles to the fingers, on
-  // whichever side points away from the axis, until it is wrist_radius from the axis (or the
-  // tilt reaches max_tilt_rad). Where the fingers point along the radius this needs more tilt
-  // for the same wrist radius than leaning towards the axis does.
-  Orient leanLevel(const Eigen::Vector3d& p, double wrist_radius, double yaw) const {
-    Orient o;
-    o.yaw = yaw;
-    const Eigen::Vector2d pxy = p.head<2>();
-    const double r = pxy.norm();
-    if (r >= wrist_radius) return o;
-    const double reach = wristToTcpM();
-    Eigen::Vector3d f = toolDownOrientation(yaw) * Eigen::Vector3d::UnitY();
-    f.z() = 0.0;
-    f.normalize();
-    // Tilting by t about axis a moves the wrist centre by reach sin(t) (z x a) in the plane.
-    Eigen::Vector3d a = f;
-    Eigen::Vector2d d = Eigen::Vector3d::UnitZ().cross(a).head<2>();
-    if (d.dot(pxy) < 0.0) {
-      a = -a;
-      d = -d;
-    }
-    const double pd = d.dot(pxy);
-    const double s = -pd + std::sqrt(pd * pd + wrist_radius * wrist_radius - r * r);
-    o.axis = a;
-    o.tilt = std::min(params_.max_tilt_rad, std::asin(std::min(1.0, s / reach)));
-    return o;
   }
 
   void gripper(double target, Segment seg) {

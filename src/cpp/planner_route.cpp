@@ -49,6 +49,10 @@ namespace detail {
 
 double wrapPi(double a) { return std::remainder(a, 2.0 * M_PI); }
 
+double wristToTcpM(const Ur5Model& model, const PlannerParams& params) {
+  return model.d(5) + params.clik.tool_length_m;
+}
+
 Eigen::Quaterniond Orient::quat() const {
   return Eigen::Quaterniond(Eigen::AngleAxisd(tilt, axis)) * toolDownOrientation(yaw);
 }
@@ -212,8 +216,7 @@ std::vector<double> rankedFinalYaws(double yaw_from, double yaw_target, double s
                                     double q6, const Ur5Model& model, const PlannerParams& params,
                                     const std::function<Orient(double)>& final_orient,
                                     const std::function<bool(double)>& avoid) {
-  // Distance (m) from the wrist centre to the TCP along the tool axis: d6 + the tool.
-  const double reach = model.d(5) + params.clik.tool_length_m;
+  const double reach = wristToTcpM(model, params);
   // A leaning tool whose wrist centre moves towards the back wall (base +y) ranks after one
   // that leans the other way (the two symmetric grasps lean opposite ways at release).
   auto towards_wall = [&](double yaw) {

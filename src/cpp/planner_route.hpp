@@ -27,6 +27,9 @@ namespace ur5::detail {
 // a wrapped into [-pi, pi] (rad).
 double wrapPi(double a);
 
+// Distance (m) from the wrist centre to the TCP along the tool axis: d6 + the tool.
+double wristToTcpM(const Ur5Model& model, const PlannerParams& params);
+
 // A TCP orientation of the plan: the tool pointing down with flange x at `yaw` about base z,
 // then leaned by `tilt` (rad) about the horizontal base axis `axis` (only near the base axis,
 // where a vertical tool cannot reach, and next to the strip).
