@@ -49,6 +49,7 @@ add_library(ur5_motion_core STATIC
   src/cpp/planner.cpp
   src/cpp/planner_route.cpp
   src/cpp/planner_clearance.cpp
+  src/cpp/planner_timing.cpp
   src/cpp/time_optimal.cpp)
 target_include_directories(ur5_motion_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ur5_motion_core PUBLIC Eigen3::Eigen)
@@ -88,7 +89,7 @@ install(DIRECTORY models launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINAT
 find_package(GTest REQUIRED)
 enable_testing()
 add_executable(ur5_motion_core_tests tests/cpp/test_kinematics.cpp tests/cpp/test_planner.cpp
-  tests/cpp/test_planner_route.cpp tests/cpp/test_planner_clearance.cpp)
+  tests/cpp/test_planner_route.cpp tests/cpp/test_planner_clearance.cpp tests/cpp/test_planner_timing.cpp)
 # src/cpp too: the planner's internal headers (planner_route.hpp ...) live beside its sources.
 target_include_directories(ur5_motion_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/cpp)
 target_link_libraries(ur5_motion_core_tests PRIVATE ur5_motion_core GTest::gtest_main)

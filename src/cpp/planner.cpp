@@ -10,12 +10,12 @@
 #include "ur5_block_sorter/block_catalogue.hpp"
 #include "ur5_block_sorter/kinematics.hpp"
 #include "ur5_block_sorter/quaternion.hpp"
-#include "ur5_block_sorter/time_optimal.hpp"
 #include "ur5_block_sorter/tool.hpp"
 #include "ur5_block_sorter/world_frames.hpp"
 #include "planner_clearance.hpp"
 #include "planner_fine_path.hpp"
 #include "planner_route.hpp"
+#include "planner_timing.hpp"
 
 namespace ur5 {
 
@@ -29,8 +29,6 @@ const int kSegmentReportStep[static_cast<int>(Segment::kCount)] = {4, 5, 7, 7, 8
 namespace {
 
 using namespace detail;
-
-constexpr int kNumJoints = 8;
 
 double yawOf(const Eigen::Quaterniond& q) {
   const Eigen::Matrix3d r = q.toRotationMatrix();
@@ -189,7 +187,7 @@ class Planner {
       try {
         made = pickAndPlace(w, choice, strip_level);
         if (made) {
-          blendCorners(1);
+          blendCorners(path_, 1, model_, params_);
           const size_t hit = gripperHit(path_, w.mark, model_, params_);
           const bool gripper_ok = hit == kNoHit;
           strip_may_help = !gripper_ok;
@@ -332,9 +330,9 @@ class Planner {
     line(release_std, rel, release_o, Segment::kDownToSlot, "down to " + where);    // 16
     gripper(open, Segment::kRelease);                                               // 17
     line(rel, release_std, release_o, Segment::kUpFromSlot, "up from " + where);    // 18
-    out_.grasp_yaw = grasp_o.yaw;
-    out_.release_yaw = release_o.yaw;
-    out_.grasp_tilt = grasp_o.tilt;
+    grasp_yaw_ = grasp_o.yaw;
+    release_yaw_ = release_o.yaw;
+    grasp_tilt_ = grasp_o.tilt;
     return true;
   }
 
@@ -344,7 +342,8 @@ class Planner {
   const BlockClassInfo& cls_;
   const std::chrono::steady_clock::time_point started_;
   FinePath path_;
-  JointPath out_;
+  // What the last pickAndPlace chose (the output's grasp_yaw, release_yaw, grasp_tilt).
+  double grasp_yaw_ = 0.0, release_yaw_ = 0.0, grasp_tilt_ = 0.0;
   bool homed_ = false;
   bool allow_polar_ = false;  // transfers may take the polar route (PlannerParams::polar_route)
   bool polar_used_ = false;   // some transfer took it
@@ -495,173 +494,14 @@ class Planner {
     throw PlanningError("unreachable within the joint limits: no wrist turn reaches above " + goal);
   }
 
-  // Rounds the corners where one arm segment meets the next (from sample `from` on): around
-  // each corner sample c, the k samples on either side are replaced by a cubic curve in joint
-  // space from q[c - k] to q[c + k], tangent to both segments there, so that the timing
-  // need not stop there (a sharp corner needs the speed to fall to almost nothing). The legs are
-  // at most corner_blend_m long at the TCP (corner_blend_rad in any joint) and half of either
-  // segment, so that a vertical move keeps its lower half straight. The desired poses there
-  // become those the blended joints reach; the path's checks run on the blended path.
-  void blendCorners(size_t from) {
-    if (params_.corner_blend_m <= 0.0) return;
-    const size_t n = path_.q.size();
-    for (size_t c = from + 1; c + 1 < n; ++c) {
-      const int s_in = path_.segment[c], s_out = path_.segment[c + 1];
-      if (s_in == s_out || isGripperSegment(s_in) || isGripperSegment(s_out)) continue;
-      const Vector6d d_in = path_.q[c] - path_.q[c - 1], d_out = path_.q[c + 1] - path_.q[c];
-      if (d_in.norm() < 1e-9 || d_out.norm() < 1e-9 ||
-          d_in.normalized().dot(d_out.normalized()) > std::cos(0.05)) {
-        continue;  // no corner: the path goes on straight (or one side does not move)
-      }
-      size_t back = 0, fwd = 0;
-      size_t first_in = c;  // first sample of the incoming segment's run of samples
-      while (first_in > from && path_.segment[first_in] == s_in) --first_in;
-      size_t last_out = c + 1;
-      while (last_out + 1 < n && path_.segment[last_out + 1] == s_out) ++last_out;
-      back = legSamples(c, -1, (c - first_in) / 2);
-      fwd = legSamples(c, +1, (last_out - c) / 2);
-      const size_t k = std::min(back, fwd);
-      if (k < 2) continue;
-      // Cubic Hermite from q[a] to q[b] with the path's own tangents there (per unit of the
-      // blend's parameter: a sample step times the 2k steps), so that the joints' path has no
-      // kink where the blend begins and ends.
-      const size_t a = c - k, b = c + k;
-      const Vector6d qa = path_.q[a], qb = path_.q[b];
-      const Vector6d ma = (path_.q[a] - path_.q[a - 1]) * (2.0 * k);
-      const Vector6d mb = (path_.q[b + 1] - path_.q[b]) * (2.0 * k);
-      for (size_t i = a + 1; i < b; ++i) {
-        const double t = static_cast<double>(i - a) / (2.0 * k), t2 = t * t, t3 = t2 * t;
-        path_.q[i] = (2 * t3 - 3 * t2 + 1) * qa + (t3 - 2 * t2 + t) * ma + (-2 * t3 + 3 * t2) * qb +
-                     (t3 - t2) * mb;
-        path_.desired[i] = toolPose(model_, path_.q[i], params_.clik.tool_length_m);
-      }
-      c += k;  // the next corner's legs start after this one's
-    }
-  }
-
-  // Samples from corner c in direction dir (+1 / -1) until the TCP has moved corner_blend_m or
-  // a joint corner_blend_rad, at most max_k.
-  size_t legSamples(size_t c, int dir, size_t max_k) const {
-    size_t k = 0;
-    while (k < max_k) {
-      const size_t i = dir > 0 ? c + k + 1 : c - k - 1;
-      if ((path_.desired[i].position - path_.desired[c].position).norm() > params_.corner_blend_m ||
-          (path_.q[i] - path_.q[c]).cwiseAbs().maxCoeff() > params_.corner_blend_rad) {
-        break;
-      }
-      ++k;
-    }
-    return k;
-  }
-
-  static bool isGripperSegment(int s) {
-    return s == static_cast<int>(Segment::kOpen) || s == static_cast<int>(Segment::kClose) ||
-           s == static_cast<int>(Segment::kRelease);
-  }
-
-  // Times the arm's motions (the gripper's steps are timed as they are made): each run of
-  // samples between two gripper steps, or the path's ends, is one time-optimal profile from
-  // rest to rest. The segment changes inside a run (the circle's ends, the corner at the top of
-  // a vertical move) are passed without stopping, as fast as the acceleration limits allow
-  // through the bend.
-  void timeArmRuns() {
-    const size_t n = path_.q.size();
-    size_t a = 0;
-    while (a + 1 < n) {
-      if (isGripperSegment(path_.segment[a + 1])) {
-        ++a;
-        continue;
-      }
-      size_t b = a + 1;
-      while (b + 1 < n && !isGripperSegment(path_.segment[b + 1])) ++b;
-      const std::vector<double> h = timeRun(a, b);
-      for (size_t i = 0; i < h.size(); ++i) path_.dt[a + 1 + i] = h[i];
-      a = b;
-    }
-  }
-
-  // Interval durations (s) of samples [first, last]: the 6 joints within max_joint_speed and
-  // max_joint_accel (base, shoulder, elbow) / max_wrist_accel (the wrists), each TCP axis within max_tcp_accel, the TCP's speed within max_tcp_speed
-  // and the tool's turning (its accumulated rotation angle as a coordinate) within
-  // max_tcp_angular_speed (time_optimal.hpp).
-  std::vector<double> timeRun(size_t first, size_t last) const {
-    const Eigen::Index m = static_cast<Eigen::Index>(last - first + 1);
-    Eigen::MatrixXd samples(m, 10);
-    double turned = 0.0;
-    for (Eigen::Index i = 0; i < m; ++i) {
-      if (i > 0) {
-        turned += angleBetween(path_.desired[first + i - 1].orientation,
-                               path_.desired[first + i].orientation);
-      }
-      samples.row(i).head<6>() = path_.q[first + i].transpose();
-      samples.row(i).segment<3>(6) = path_.desired[first + i].position.transpose();
-      samples(i, 9) = turned;
-    }
-    TimingLimits limits;
-    limits.max_speed.resize(10);
-    limits.max_accel.resize(10);
-    limits.max_speed << Eigen::VectorXd::Constant(6, params_.max_joint_speed),
-        Eigen::VectorXd::Constant(3, params_.max_tcp_speed), params_.max_tcp_angular_speed;
-    // the turning's rate changes with the joints': its acceleration is bounded by theirs
-    limits.max_accel << Eigen::VectorXd::Constant(3, params_.max_joint_accel),
-        Eigen::VectorXd::Constant(3, params_.max_wrist_accel),
-        Eigen::VectorXd::Constant(3, params_.max_tcp_accel), params_.max_joint_accel;
-    limits.norm_speed.push_back({6, 3, params_.max_tcp_speed});
-    return timeOptimalIntervals(samples, limits);
-  }
-
-  // Samples the fine path for output: consecutive points at most out_max_* apart; every
-  // segment's last sample is kept.
+  // Samples the fine path for output (planner_timing.hpp), with what the plan chose.
   JointPath output() {
-    timeArmRuns();
-    const size_t n = path_.q.size();
-    std::vector<size_t> keep{0};
-    double t_since = 0.0;
-    auto velocity = [&](size_t j) -> Vector6d { return (path_.q[j] - path_.q[j - 1]) / path_.dt[j]; };
-    Vector6d v_ref = velocity(1);  // joint velocity on the first fine interval after the last kept
-    for (size_t j = 1; j < n; ++j) {
-      const size_t last = keep.back();
-      t_since += path_.dt[j];
-      const Vector6d v = velocity(j);
-      const bool too_far =
-          (path_.q[j] - path_.q[last]).cwiseAbs().maxCoeff() > params_.out_max_joint_step ||
-          (path_.desired[j].position - path_.desired[last].position).norm() >
-              params_.out_max_tcp_step_m ||
-          t_since > params_.out_max_dt_s + 1e-12 ||
-          (v - v_ref).cwiseAbs().maxCoeff() > params_.out_max_speed_change;
-      if (too_far && j - 1 > last) {
-        keep.push_back(j - 1);
-        t_since = path_.dt[j];
-        v_ref = v;
-      }
-      if (j - 1 == last) v_ref = v;
-      const bool seg_end = j + 1 == n || path_.segment[j + 1] != path_.segment[j];
-      if (seg_end && keep.back() != j) {
-        keep.push_back(j);
-        t_since = 0.0;
-      }
-    }
-    std::vector<double> t_abs(n, 0.0);
-    for (size_t j = 1; j < n; ++j) t_abs[j] = t_abs[j - 1] + path_.dt[j];
-
-    const size_t m = keep.size();
-    out_.joint_names.clear();
-    for (const char* name : kArmJointNames) out_.joint_names.emplace_back(name);
-    for (const char* name : kFingerJointNames) out_.joint_names.emplace_back(name);
-    out_.positions.resize(m, kNumJoints);
-    out_.times.resize(m);
-    out_.desired_tcp.resize(m, 7);
-    out_.segment.resize(m);
-    for (size_t i = 0; i < m; ++i) {
-      const size_t j = keep[i];
-      out_.positions.row(i).head<6>() = path_.q[j].transpose();
-      out_.positions.row(i).tail<2>() = path_.fingers[j].transpose();
-      out_.times(i) = t_abs[j];
-      out_.desired_tcp.row(i).head<3>() = path_.desired[j].position.transpose();
-      out_.desired_tcp.row(i).tail<4>() = path_.desired[j].orientation.coeffs().transpose();
-      out_.segment[i] = path_.segment[j];
-    }
-    return out_;
+    timeArmRuns(path_, params_);
+    JointPath out = sampleForOutput(path_, params_);
+    out.grasp_yaw = grasp_yaw_;
+    out.release_yaw = release_yaw_;
+    out.grasp_tilt = grasp_tilt_;
+    return out;
   }
 };
 
