@@ -1,15 +1,21 @@
+// The pick-and-place planner of planner.hpp: the Planner that composes the plan's steps and
+// its retries (more lean, a strip lean, the circle route instead of the polar one, an
+// off-centre grasp), tracks each segment with the closed-loop kinematics, moves the gripper,
+// goes home where the start cannot rise straight, and keeps to the wall-time budget; and
+// planPickAndPlace, which checks the request first. What it composes lives beside it:
+// planner_route (the TCP's path: circle, lines, polar route, the transfer's choices),
+// planner_clearance (leans, grasp heights, gripper and forearm vs strip and wall),
+// planner_timing (corner blends, time-optimal timing, output sampling), all on the fine path
+// of planner_fine_path.hpp.
 #include "ur5_block_sorter/planner.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <functional>
-#include <limits>
 #include <sstream>
 
 #include "ur5_block_sorter/block_catalogue.hpp"
-#include "ur5_block_sorter/kinematics.hpp"
-#include "ur5_block_sorter/quaternion.hpp"
 #include "ur5_block_sorter/tool.hpp"
 #include "ur5_block_sorter/world_frames.hpp"
 #include "planner_clearance.hpp"
@@ -28,6 +34,7 @@ const int kSegmentReportStep[static_cast<int>(Segment::kCount)] = {4, 5, 7, 7, 8
 
 namespace {
 
+// The planner's parts (planner_route, planner_clearance, planner_timing), unqualified here.
 using namespace detail;
 
 double yawOf(const Eigen::Quaterniond& q) {
@@ -472,8 +479,8 @@ class Planner {
       const double dq1 =
           predictedPanChange(from, to, circleRouteAzimuthChange(from, to, ka, steps, n), q()(0));
       const bool last_dir = dir + 1 == directions.size();
-      // Candidate final yaws: the target modulo sym, those whose predicted wrist 3 stays inside
-      // its limits (with a margin) first, the smallest wrist turn last; the first three are tried.
+      // Candidate final yaws, the target modulo sym, best first (rankedFinalYaws: wrist 3 kept
+      // inside its limits, then the smallest wrist turn); the best three are tried.
       const std::vector<double> yaws =
           rankedFinalYaws(o_from.yaw, yaw_target, sym, dq1, q()(5), model_, params_, final_orient,
                           avoid);
