@@ -40,7 +40,7 @@ def test_the_page_is_what_the_results_file_renders():
 def test_a_changed_figure_changes_the_page():
     rows = record.read_rows(record.RESULTS)
     changed = copy.deepcopy(rows)
-    motion = next(r for r in changed if r["benchmark"] == "motion_bench")
+    motion = [r for r in changed if r["benchmark"] == "motion_bench"][-1]     # the newest, the one shown
     motion["figures"]["plan_ms_median"] = 123.4
     page = _page(changed)
     assert page != _page(rows) and "plan, median 123.4 ms (<= 5)" in page
@@ -88,7 +88,10 @@ def test_a_row_target_wins_and_a_new_run_keeps_its_command_label_and_targets():
 
 def test_check_fails_on_a_page_edited_by_hand(tmp_path):
     page = tmp_path / "benchmarks.md"
-    page.write_text(write_benchmarks.DOC.read_text(encoding="utf-8").replace("2.9 ms", "2.8 ms"))
+    shown = write_benchmarks.DOC.read_text(encoding="utf-8")
+    edited = shown.replace("| motion |", "| motion, edited |", 1)
+    assert edited != shown
+    page.write_text(edited)
     assert write_benchmarks.main(["--out", str(page), "--check"]) == 1
     assert write_benchmarks.main(["--out", str(page)]) == 0
     assert write_benchmarks.main(["--out", str(page), "--check"]) == 0
