@@ -11,29 +11,36 @@ from typing import Any, Callable, Sequence
 Get = Callable[[str, Any], Any]
 
 
+def _finite(value: Any) -> bool:
+    """A real number (int or float, not bool) that is finite."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def _refused(name: str, value: Any, allowed: str) -> ValueError:
+    return ValueError(f"{name} = {value!r:.40} is not allowed; allowed: {allowed}")
+
+
 def int_in(get: Get, name: str, default: int, lo: int, hi: int) -> int:
     """An integer parameter in lo .. hi."""
     value = get(name, default)
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: an integer {lo} .. {hi}")
+        raise _refused(name, value, f"an integer {lo} .. {hi}")
     return value
 
 
 def seconds_in(get: Get, name: str, default: float, hi: float) -> float:
     """A duration parameter (s), 0 < value <= hi: no value waits forever."""
     value = get(name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or not 0 < value <= hi:
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: 0 < seconds <= {hi:g}")
+    if not (_finite(value) and 0 < value <= hi):
+        raise _refused(name, value, f"0 < seconds <= {hi:g}")
     return float(value)
 
 
 def number_in(get: Get, name: str, default: float, lo: float, hi: float) -> float:
     """A finite number parameter in [lo, hi]."""
     value = get(name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or not lo <= value <= hi:
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: a number {lo:g} .. {hi:g}")
+    if not (_finite(value) and lo <= value <= hi):
+        raise _refused(name, value, f"a number {lo:g} .. {hi:g}")
     return float(value)
 
 
@@ -41,16 +48,15 @@ def text(get: Get, name: str, default: str) -> str:
     """A string parameter (a path, a topic name, a method)."""
     value = get(name, default)
     if not isinstance(value, str):
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: a string")
+        raise _refused(name, value, "a string")
     return value
 
 
 def rate_in(get: Get, name: str, default: float, hi: float) -> float:
     """A rate parameter (Hz), 0 < value <= hi."""
     value = get(name, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or not 0 < value <= hi:
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: 0 < Hz <= {hi:g}")
+    if not (_finite(value) and 0 < value <= hi):
+        raise _refused(name, value, f"0 < Hz <= {hi:g}")
     return float(value)
 
 
@@ -58,7 +64,7 @@ def boolean(get: Get, name: str, default: bool) -> bool:
     """A true/false parameter (a string "false" is not taken for true)."""
     value = get(name, default)
     if not isinstance(value, bool):
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: true or false")
+        raise _refused(name, value, "true or false")
     return value
 
 
@@ -66,7 +72,7 @@ def choice(get: Get, name: str, default: str, choices: tuple[str, ...]) -> str:
     """A string parameter among `choices`."""
     value = get(name, default)
     if value not in choices:
-        raise ValueError(f"{name} = {value!r:.40} is not allowed; allowed: {' | '.join(choices)}")
+        raise _refused(name, value, " | ".join(choices))
     return value
 
 
