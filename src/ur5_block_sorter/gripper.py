@@ -23,6 +23,10 @@ PAD_WIDTH_M: float = float(ur5_motion.PAD_WIDTH_M)              # pad extent alo
 PAD_THICKNESS_M: float = float(ur5_motion.PAD_THICKNESS_M)      # pad extent along flange y
 OPEN_MARGIN_M: float = float(ur5_motion.OPEN_MARGIN_M)          # each side: pad stand-off before closing
 SQUEEZE_M: float = float(ur5_motion.SQUEEZE_M)                  # each side: closure past the block face
+# The housing on the flange: a box centred on the tool axis, (flange x, flange y) sizes, from the
+# flange face HOUSING_HEIGHT_M along flange z (towards the fingers).
+HOUSING_SIZE_XY_M: tuple[float, float] = tuple(float(v) for v in ur5_motion.HOUSING_SIZE_XY_M)
+HOUSING_HEIGHT_M: float = float(ur5_motion.HOUSING_HEIGHT_M)
 
 
 def finger_position_open(block_width_m: float) -> float:
