@@ -45,8 +45,18 @@ class _Where:
         self.design, self.block = design, block
 
     def fail(self, field: str, value: object, allowed: str) -> DesignError:
-        who = f"design {self.design!r}" + (f", block {self.block!r}" if self.block is not None else "")
-        return DesignError(f"{who}, field {field!r}: {_cut(value)} is not allowed; allowed: {allowed}")
+        return DesignError(f"{self._who()}, field {field!r}: {_cut(value)} is not allowed; allowed: {allowed}")
+
+    def missing(self, field: str, allowed: str) -> DesignError:
+        return DesignError(f"{self._who()}, field {field!r} is missing; allowed: {allowed}")
+
+    def _who(self) -> str:
+        return f"design {self.design!r}" + (f", block {self.block!r}" if self.block is not None else "")
+
+
+def _path(parent: str, field: str) -> str:
+    """A field's name in a message: 'yaw' in a block or the design itself, 'at.x' in 'at'."""
+    return field if parent in ("block", "design") else f"{parent}.{field}"
 
 
 def _fields(where: _Where, field: str, value: object, required: tuple[str, ...],
@@ -56,11 +66,10 @@ def _fields(where: _Where, field: str, value: object, required: tuple[str, ...],
         raise where.fail(field, value, f"a mapping with the fields {', '.join(required)}")
     missing = [k for k in required if k not in value]
     if missing:
-        raise where.fail(field, value, f"a mapping with the fields {', '.join(required)} ({', '.join(missing)} missing)")
-    extra = [str(k) for k in value if k not in required + optional]
+        raise where.missing(_path(field, missing[0]), f"a mapping with the fields {', '.join(required)}")
+    extra = [k for k in value if k not in required + optional]
     if extra:
-        raise where.fail(f"{field}.{extra[0]}", value[extra[0]] if extra[0] in value else extra[0],
-                         f"only the fields {', '.join(required + optional)}")
+        raise where.fail(_path(field, str(extra[0])), value[extra[0]], f"only the fields {', '.join(required + optional)}")
     return value
 
 
