@@ -17,7 +17,7 @@ cells, on no cell's centre, so it carries nothing on the grid.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from typing import Iterable
 
 from ur5_block_sorter import block_shapes, world
 from ur5_block_sorter.block_classes import UNIT_XY_M, BlockClass, block_class
@@ -107,7 +107,8 @@ def resolve(design: Design) -> list[PlacedBlock]:
         elif under:
             bottom = max(bottoms[u.id] + block_class(u.class_name).height_m for u in under)
         else:
-            raise DesignError(f"block {block.id!r}, field 'at': level {block.level} rests on nothing")
+            raise DesignError(f"design {design.name!r}, block {block.id!r}, field 'at.level': {block.level} "
+                              "is not allowed; allowed: a level where a block below carries one of its cells")
         bottoms[block.id] = bottom
         x, y = structure_to_world_xy(design.stands_at, *centre_in_structure_m(block))
         yaw = world_yaw_rad(design.stands_at, block.yaw_quarters)
@@ -116,7 +117,3 @@ def resolve(design: Design) -> list[PlacedBlock]:
             yaw_quarters=block.yaw_quarters, cells=footprint_cells(block), level=block.level,
             top_level=top_level(block), supports=tuple(u.id for u in under), grasp_yaw_rad=yaw)
     return [placed[b.id] for b in design.blocks]
-
-
-def by_id(blocks: Sequence[PlacedBlock]) -> dict[str, PlacedBlock]:
-    return {b.id: b for b in blocks}
