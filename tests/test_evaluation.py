@@ -45,3 +45,25 @@ def test_a_block_resting_nearer_another_class_slot_is_in_the_wrong_slot():
     assert slot_reached(wrong) == "X1-Y3-Z2" and in_wrong_slot(wrong)
     table = TruePose("X1-Y1-Z2", (0.3, 0.5, 0.889), 0.0)
     assert slot_reached(table) is None and not in_wrong_slot(table)
+
+
+def test_a_block_lying_or_upside_down_in_its_slot_is_not_placed():
+    # X1-Y2-Z1 on a long side rests 6 mm above its upright height: within the height tolerance
+    cls = block_class("X1-Y2-Z1")
+    lying = _at_slot(cls.name, dz=cls.width_m / 2 - cls.height_m / 2)
+    assert judge_block(lying).success        # what the height alone says
+    for face in ("side", "top"):
+        verdict = judge_block(TruePose(lying.class_name, lying.position_m, lying.yaw_rad, face))
+        assert verdict.on_strip and not verdict.upright and not verdict.success
+
+
+def test_true_poses_read_the_face_from_the_full_attitude():
+    import types
+    from ur5_block_sorter.evaluation import true_poses
+
+    def pose(x, y, z, w):
+        return types.SimpleNamespace(position=types.SimpleNamespace(x=0.3, y=0.5, z=0.9),
+                                     orientation=types.SimpleNamespace(x=x, y=y, z=z, w=w))
+    h = math.sqrt(0.5)
+    poses = [pose(0, 0, 0.38, 0.925), pose(h, 0, 0, h), pose(0, 1, 0, 0), pose(float("nan"), 0, 0, 1)]
+    assert [t.face for t in true_poses(["X1-Y2-Z1"] * 4, poses)] == ["bottom", "side", "top", ""]

@@ -1,8 +1,10 @@
 """Judging an episode from the simulation's ground truth (tests, benchmarks and the demo report
 only; vision, movement and the client never see ground truth).
 
-A block succeeds when it rests on the strip within 1 cm of its class slot's centre (xy) and
-5 degrees of the slot's yaw, modulo the block's symmetry. A block resting on the strip nearer
+A block succeeds when it stands upright (on its bottom: block_pose.face_down) on the strip
+within 1 cm of its class slot's centre (xy) and 5 degrees of the slot's yaw, modulo the block's
+symmetry; a block lying on a side or upside down in its slot is not placed (a Z1 or X1-Y1 block
+on its side rests within 1 cm of the upright height). A block resting on the strip nearer
 another class's slot centre (along the strip) than its own is in the wrong slot.
 """
 from __future__ import annotations
@@ -12,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 from ur5_block_sorter.block_classes import CLASS_NAMES, SLOT_YAW_RAD, block_class
+from ur5_block_sorter.block_pose import BOTTOM, face_down
 from ur5_block_sorter.frames import quaternion_to_yaw
 
 SLOT_TOLERANCE_M: float = 0.01
@@ -21,11 +24,13 @@ REST_TOLERANCE_M: float = 0.01   # |z - resting height on the strip|
 
 @dataclass(frozen=True)
 class TruePose:
-    """A block's ground truth: class, body-centre position (m, world), yaw (rad)."""
+    """A block's ground truth: class, body-centre position (m, world), yaw (rad) and the face
+    it rests on (block_pose.FACES)."""
 
     class_name: str
     position_m: tuple[float, float, float]
     yaw_rad: float
+    face: str = BOTTOM
 
 
 def true_poses(class_names: Sequence[str], poses: Sequence[Any]) -> list[TruePose]:
@@ -33,8 +38,17 @@ def true_poses(class_names: Sequence[str], poses: Sequence[Any]) -> list[TruePos
     objects: .position.x/y/z, .orientation.x/y/z/w)."""
     return [TruePose(name, (p.position.x, p.position.y, p.position.z),
                      quaternion_to_yaw(p.orientation.x, p.orientation.y, p.orientation.z,
-                                       p.orientation.w))
+                                       p.orientation.w),
+                     _face(p.orientation))
             for name, p in zip(class_names, poses)]
+
+
+def _face(q: Any) -> str:
+    """block_pose.face_down of a geometry_msgs/Quaternion-like q; "" for a non-finite one."""
+    try:
+        return face_down((q.x, q.y, q.z, q.w))
+    except ValueError:
+        return ""
 
 
 @dataclass(frozen=True)
@@ -46,6 +60,7 @@ class SlotVerdict:
     yaw_error_rad: float         # modulo the class's symmetry
     on_strip: bool
     success: bool
+    upright: bool = True         # on its bottom face
 
 
 def judge_block(final: TruePose) -> SlotVerdict:
@@ -57,8 +72,9 @@ def judge_block(final: TruePose) -> SlotVerdict:
     d = (final.yaw_rad - SLOT_YAW_RAD) % cls.yaw_symmetry_rad
     yaw_error = min(d, cls.yaw_symmetry_rad - d)
     on_strip = abs(z - slot[2]) <= REST_TOLERANCE_M
-    success = on_strip and slot_error <= SLOT_TOLERANCE_M and yaw_error <= YAW_TOLERANCE_RAD
-    return SlotVerdict(cls.name, slot, (x, y, z), slot_error, yaw_error, on_strip, success)
+    upright = final.face == BOTTOM
+    success = upright and on_strip and slot_error <= SLOT_TOLERANCE_M and yaw_error <= YAW_TOLERANCE_RAD
+    return SlotVerdict(cls.name, slot, (x, y, z), slot_error, yaw_error, on_strip, success, upright)
 
 
 def success_rate(finals: Sequence[TruePose]) -> float:

@@ -41,11 +41,12 @@ def build_report(episode: dict[str, Any], start: Sequence[TruePose], final: Sequ
         rec = _nearest_detection(episode.get("records", []), before)
         blocks.append({
             "class": before.class_name,
-            "true_start": {"position_m": list(before.position_m), "yaw_rad": before.yaw_rad},
+            "true_start": {"position_m": list(before.position_m), "yaw_rad": before.yaw_rad,
+                           "face": before.face},
             "detected_start": None if rec is None else {
                 "position_m": rec["block"]["position_m"], "yaw_rad": rec["block"]["yaw_rad"],
                 "error_mm": 1000 * math.dist(rec["block"]["position_m"][:2], before.position_m[:2])},
-            "final": {"position_m": list(after.position_m), "yaw_rad": after.yaw_rad},
+            "final": {"position_m": list(after.position_m), "yaw_rad": after.yaw_rad, "face": after.face},
             "slot_position_m": list(verdict.slot_position_m),
             "slot_error_mm": 1000 * verdict.slot_error_m,
             "yaw_error_deg": math.degrees(verdict.yaw_error_rad),
