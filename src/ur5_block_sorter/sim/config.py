@@ -51,6 +51,9 @@ class SimConfig:
     # Physics steps after spawning: the blocks sink into their contacts and tilt by a few
     # hundredths of a degree over the first ~50 steps, then lie still (or sleep).
     settle_steps: int = 100
+    # ... and then more, while a block still moves (tips onto another face), up to this long
+    # since the spawn (s of simulated time).
+    settle_max_s: float = 3.0
 
     def __post_init__(self) -> None:
         if self.image_width < 16 or self.image_height < 16:
@@ -61,6 +64,8 @@ class SimConfig:
             raise ValueError(f"depth_noise_sigma_m must be >= 0, got {self.depth_noise_sigma_m}")
         if not self.physics_hz > 0:
             raise ValueError(f"physics_hz must be > 0, got {self.physics_hz}")
+        if not 0.0 <= self.settle_max_s <= 60.0:
+            raise ValueError(f"settle_max_s must be in 0 .. 60 s, got {self.settle_max_s}")
         if not 0 < self.near_m < self.far_m:
             raise ValueError("need 0 < near_m < far_m")
         if self.block_meshes and self.block_models_dir:
@@ -85,6 +90,9 @@ class BlockState:
     yaw_rad: angle about world z of the block-local x axis (the long side), radians.
     state: IN_PLAY, OFF_TABLE or LOST (above). A block off the table or lost stays in the
     scene: it is a block not placed, not a broken world.
+    orientation_xyzw: the full attitude, world_R_block as a quaternion (x, y, z, w).
+    face: the face it rests on, block_pose.face_down of orientation_xyzw ("bottom", "side",
+    "top"; "" for a non-finite attitude).
     """
 
     class_name: str
@@ -95,6 +103,7 @@ class BlockState:
     tilt_rad: float = 0.0                  # angle between block z and world z (0 = upright)
     colour_rgba: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
     state: str = IN_PLAY
+    face: str = "bottom"
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ import cv2
 import numpy as np
 import pybullet as pb
 
-from ur5_block_sorter import block_classes, evaluation, frames, gripper, world
+from ur5_block_sorter import block_classes, block_pose, evaluation, frames, gripper, world
 from ur5_block_sorter.camera_model import Intrinsics
 from ur5_block_sorter.sim import camera as cam
 from ur5_block_sorter import paths
@@ -64,6 +64,10 @@ RELEASE_WATCH_S = 1.0
 #: ... and moving more than this (m, world xy, from where it was let go) is a knock "after its
 #: release".
 RELEASE_MOVE_M = 0.005
+#: A new scene has settled when no block moves faster than this (m/s) nor turns faster than
+#: this (rad/s): a block at rest jitters by far less, one tipping over by far more.
+SETTLED_SPEED_M_S = 0.002
+SETTLED_TURN_RAD_S = 0.02
 #: PyBullet's collision filter of a dynamic body loaded from a URDF (group DefaultFilter, mask
 #: AllFilter), restored when a frozen block comes back.
 DYNAMIC_COLLISION_GROUP, DYNAMIC_COLLISION_MASK = 1, -1
@@ -174,21 +178,25 @@ class SimWorld:
 
     # --- scene --------------------------------------------------------------------------
     def reset(self, seed: int | None = 0, n_blocks: int = 8,
-              classes: Sequence[str] | None = None) -> list[BlockState]:
+              classes: Sequence[str] | None = None, poses: str = block_pose.UPRIGHT) -> list[BlockState]:
         """A new random scene; returns ground_truth().
 
-        Classes: `classes` (names, may repeat) or, when None, n_blocks random classes drawn
-        WITHOUT replacement while n_blocks <= 11 (each class has a single slot on the strip)
-        and with replacement beyond. Colours random from spawner.PALETTE per block. Blocks
-        upright, footprints >= cfg.min_gap_m apart (>= cfg.hard_min_gap_m when crowded), at
-        random yaw, in the reachable part of the table (see spawner). The arm goes home with the
-        gripper open. The same seed gives the same scene. ValueError on bad input (nothing is
-        changed then)."""
+        Classes: `classes` (names, may repeat: each block is its own entry of ground_truth) or,
+        when None, n_blocks random classes drawn WITHOUT replacement while n_blocks <= 11 (each
+        class has a single slot on the strip) and with replacement beyond. Colours random from
+        spawner.PALETTE per block. Blocks upright (poses "upright") or each on a face drawn with
+        the seed ("any": bottom, a lateral face or top, see spawner), footprints >= cfg.min_gap_m
+        apart (>= cfg.hard_min_gap_m when crowded), at random yaw, in the reachable part of the
+        table. Each block is put just above the table in its pose and let settle (_settle):
+        ground truth is the pose it comes to rest in, which may be another face than the one
+        drawn (an upside-down block on one stud tips over). The arm goes home with the gripper
+        open. The same seed gives the same scene. ValueError on bad input (nothing is changed
+        then)."""
         self._check_open()
         if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0):
             raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
         rng = np.random.default_rng(seed)
-        placements = spawner.layout(rng, int(n_blocks), classes, self.cfg)
+        placements = spawner.layout(rng, int(n_blocks), classes, self.cfg, poses)
         if self.broken_reason() is not None:
             self._rebuild()          # a sane world whatever came before
         c = self.client
@@ -201,9 +209,10 @@ class SimWorld:
         self._blocks = []
         for p in placements:
             cls = block_classes.block_class(p.class_name)
+            # 0.1 mm above its resting height: nothing starts inside the table
             body = pb.loadURDF(str(paths.block_urdf_path(cls.name, self.block_models_dir)),
-                               basePosition=[p.x_m, p.y_m, cls.rest_centre_z_m + 1e-4],
-                               baseOrientation=frames.yaw_to_quaternion(p.yaw_rad),
+                               basePosition=[p.x_m, p.y_m, world.TABLE_TOP_Z_M + p.centre_height_m + 1e-4],
+                               baseOrientation=p.orientation_xyzw(),
                                flags=block_structure.CYLINDER_URDF_FLAGS, physicsClientId=c)
             pb.changeVisualShape(body, -1, rgbaColor=list(p.colour_rgba), physicsClientId=c)
             # Resting blocks sleep: Bullet's contact jitter would let long boxes creep by
@@ -232,8 +241,25 @@ class SimWorld:
         self.seed = seed
         self._scene_serial += 1
         self._noise_rng = np.random.default_rng(None if seed is None else seed + 7919)
-        self.step(self.cfg.settle_steps)
+        self._settle()
         return self.ground_truth()
+
+    def _settle(self) -> None:
+        """Let a new scene come to rest: cfg.settle_steps, then more while a block still moves
+        (a lying or upside-down block may tip onto another face), up to cfg.settle_max_s."""
+        self.step(self.cfg.settle_steps)
+        limit_s = self.time_s - self.cfg.settle_steps * self.dt + self.cfg.settle_max_s
+        while self._a_block_moves() and self.time_s < limit_s:
+            self.step(self._watch_every)
+
+    def _a_block_moves(self) -> bool:
+        """True while some block moves faster than SETTLED_SPEED_M_S or turns faster than
+        SETTLED_TURN_RAD_S (a sleeping block does neither)."""
+        for body, _, _ in self._blocks:
+            lin, ang = pb.getBaseVelocity(body, physicsClientId=self.client)
+            if math.hypot(*lin) > SETTLED_SPEED_M_S or math.hypot(*ang) > SETTLED_TURN_RAD_S:
+                return True
+        return False
 
     def ground_truth(self) -> list[BlockState]:
         """Every block of the scene in spawn order (the index used by segmentation), those off
@@ -246,7 +272,8 @@ class SimWorld:
             r = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
             yaw = math.atan2(r[1, 0], r[0, 0])
             tilt = math.acos(max(-1.0, min(1.0, r[2, 2])))
-            out.append(BlockState(name, np.array(pos), yaw, body, np.array(orn), tilt, colour, state))
+            face = block_pose.face_down(orn) if all(map(math.isfinite, orn)) else ""
+            out.append(BlockState(name, np.array(pos), yaw, body, np.array(orn), tilt, colour, state, face))
         return out
 
     def take_block_news(self) -> list[BlockNews]:
@@ -296,7 +323,8 @@ class SimWorld:
         yaw = math.atan2(r[3], r[0])
         held = self.arm is not None and self.arm.grasped_body == body
         self._watch_release(i, body, name, pos, yaw, held)
-        in_slot = evaluation.judge_block(evaluation.TruePose(name, tuple(pos), yaw)).success
+        truth = evaluation.TruePose(name, tuple(pos), yaw, block_pose.face_down(orn))
+        in_slot = evaluation.judge_block(truth).success
         rest = self._in_slot[i]
         if in_slot and not held:
             if rest is None:
@@ -341,7 +369,7 @@ class SimWorld:
             if self._states[i] == LOST:
                 continue          # frozen: LOST until place_block or reset
             pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=self.client)
-            if all(map(math.isfinite, pos)):
+            if all(map(math.isfinite, pos + orn)):
                 self._watch_slot(i, body, name, pos, orn)
             state = _where(pos)
             if state is None or state == self._states[i]:
