@@ -233,6 +233,31 @@ def test_sim_services_reset_report_and_push_and_a_frame_follows_the_arm_stop(ros
         pub.unregister()
 
 
+def test_reset_with_poses_any_reports_each_blocks_face_and_bad_poses_are_refused(rospy_node, start_node):
+    rospy = rospy_node
+    from ur5_block_sorter.srv import SimGroundTruth, SimReset
+    _start_sim(start_node, "_seed:=0", "_blocks:=2", "_poses:=any", "_image_width:=320", "_image_height:=180")
+    reset = rospy.ServiceProxy("/sim/reset", SimReset)
+    truth = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)
+    assert reset(seed=3, n_blocks=8, classes=[], poses="any").ok
+    lying = truth()
+    assert len(lying.faces) == len(lying.class_names) == 8
+    assert set(lying.faces) <= {"bottom", "side", "top"} and {"side", "top"} <= set(lying.faces)
+    for face, pose, tilt in zip(lying.faces, lying.poses, lying.tilt_rad):
+        q = pose.orientation     # the full attitude: a block on a side or its top is tilted
+        assert (face == "bottom") == (tilt < 0.5) and abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1) < 1e-6
+    # "" takes the node's ~poses (any here): the same scene again
+    assert reset(seed=3, n_blocks=8, classes=[], poses="").ok and truth().faces == lying.faces
+    # repeated classes, each its own block
+    assert reset(seed=3, n_blocks=0, classes=["X1-Y1-Z2"] * 3, poses="upright").ok
+    upright = truth()
+    assert upright.class_names == ["X1-Y1-Z2"] * 3 and upright.faces == ["bottom"] * 3
+    bad = reset(seed=3, n_blocks=8, classes=[], poses="sideways")
+    assert not bad.ok and "poses = 'sideways'" in bad.message and "upright | any" in bad.message
+    assert truth().class_names == upright.class_names        # nothing changed
+    assert reset(seed=1, n_blocks=2, classes=[], poses="upright").ok   # and the node keeps serving
+
+
 def test_a_block_knocked_off_the_table_is_reported_and_the_scene_goes_on(rospy_node, start_node, ros_master):
     # The simulation never resets a scene by itself: a block on the floor is a fact of the
     # episode (a warning, its state in ground truth), and the clock and every other block go on.
@@ -280,7 +305,7 @@ def test_a_broken_world_stops_the_node_loudly_until_a_reset(monkeypatch):
     world = SimWorld(SimConfig(renderer="tiny", image_width=64, image_height=36))
     try:
         node = sim_server.SimNode.__new__(sim_server.SimNode)   # the node's logic, not its graph
-        node.world, node.broken, node.prepare_at_rest = world, None, False
+        node.world, node.broken, node.prepare_at_rest, node.poses = world, None, False, "upright"
         node.camera = CameraSchedule(period_s=1.0, min_wall_s=0.5)
         node._in_loop = lambda fn, timeout_s=30.0: fn()
         world.reset(seed=4, n_blocks=3)
@@ -295,7 +320,7 @@ def test_a_broken_world_stops_the_node_loudly_until_a_reset(monkeypatch):
         assert gt.broken_reason == node.broken and len(gt.states) == 3
         pushed = node._srv_push_block(types.SimpleNamespace(index=0, mode="velocity", velocity=None))
         assert not pushed.ok and "the simulation is broken" in pushed.message
-        assert node._srv_reset(types.SimpleNamespace(seed=4, n_blocks=3, classes=[])).ok
+        assert node._srv_reset(types.SimpleNamespace(seed=4, n_blocks=3, classes=[], poses="")).ok
         assert node.broken is None and world.broken_reason() is None
         assert node._srv_ground_truth(None).broken_reason == ""
     finally:

@@ -9,6 +9,7 @@ import re
 import sys
 from pathlib import Path
 
+from ur5_block_sorter import block_pose
 from ur5_block_sorter.client.node_params import CLIENT_PARAMS
 from ur5_block_sorter.params import Param, markdown_table
 from ur5_block_sorter.ros import names
@@ -27,6 +28,9 @@ SIM_PARAMS: tuple[Param, ...] = (
     Param("~seed", 0, "int", "seed of the first scene (the same seed, the same scene)", lo=0, hi=2**31 - 1),
     Param("~classes", None, "custom", "the first scene's classes, as a list or comma/space separated names; "
           "empty: random", allowed_text="class names (docs/blocks.md), or empty"),
+    Param("~poses", "upright", "choice", "how the blocks of a scene rest: upright, or any (each on its "
+          "bottom, a lateral side or its top, drawn with the seed, then settled by the physics)",
+          choices=block_pose.POSES),
     Param("~noise", 0.002, "number", "sigma of the depth noise (camera z); the course's value is 0.007",
           "m", lo=0.0, hi=0.05),
     Param("~realtime", False, "bool", "time at real time always (false: as fast as the CPU allows while "

@@ -26,7 +26,7 @@ from std_msgs.msg import Float64MultiArray
 from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import JointTrajectory
 
-from ur5_block_sorter import frames
+from ur5_block_sorter import block_pose, frames
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.ros import names
 from ur5_block_sorter.params import read_all
@@ -83,6 +83,7 @@ class SimNode:
         p = read_all(SIM_PARAMS, rospy.get_param)     # checked before any work (ros.node_params)
         self.seed, self.blocks = p["seed"], p["blocks"]
         self.classes = parse_classes(p["classes"])
+        self.poses = p["poses"]
         self.realtime = p["realtime"]
         # A frame costs the loop ~70 ms of wall time (render, cloud, serialization): at a
         # real-time factor of 30 a 1 Hz camera would take most of it, and a listener that waits
@@ -104,7 +105,7 @@ class SimNode:
         # the robot model it loads, for RViz's RobotModel and other robot tools (TF gives the links)
         if self.world.arm is not None:
             rospy.set_param(names.ROBOT_DESCRIPTION, self.world.arm.urdf_path.read_text())
-        self.world.reset(self.seed, self.blocks, self.classes)
+        self.world.reset(self.seed, self.blocks, self.classes, self.poses)
         self.broken: str | None = None   # why the physics broke, until sim/reset
         self.publish_period = 1.0 / p["publish_rate"]
         self.tf_period = 1.0 / p["tf_rate"]
@@ -220,9 +221,14 @@ class SimNode:
     def _srv_reset(self, req) -> SimResetResponse:
         seed = None if req.seed < 0 else int(req.seed)
         classes = list(req.classes) or None
+        try:
+            poses = block_pose.check_poses(req.poses or self.poses)   # before anything changes
+        except ValueError as exc:
+            rospy.logwarn("sim_node: %s refused: %s", rospy.resolve_name(names.SIM_RESET), exc)
+            return SimResetResponse(ok=False, message=f"{exc} (or empty: the node's ~poses)")
 
         def do():
-            states = self.world.reset(seed, int(req.n_blocks), classes)   # rebuilds a broken world
+            states = self.world.reset(seed, int(req.n_blocks), classes, poses)   # rebuilds a broken world
             if self.broken is not None:
                 rospy.loginfo("sim_node: the world broken earlier (%s) was rebuilt for the new scene",
                               self.broken)
@@ -238,7 +244,7 @@ class SimNode:
         except ValueError as exc:
             rospy.logwarn("sim_node: %s refused: %s", rospy.resolve_name(names.SIM_RESET), exc)
             return SimResetResponse(ok=False, message=str(exc))
-        msg = f"{len(states)} blocks: {', '.join(s.class_name for s in states)}"
+        msg = f"{len(states)} blocks ({poses}): {', '.join(f'{s.class_name} on its {s.face}' for s in states)}"
         rospy.loginfo("sim_node: reset (seed %s): %s", seed, msg)
         return SimResetResponse(ok=True, message=msg)
 
@@ -252,7 +258,7 @@ class SimNode:
                                       tilt_rad=[float(s.tilt_rad) for s in states],
                                       grasped_index=-1 if grasped is None else grasped, stamp=stamp,
                                       states=[s.state for s in states], broken_reason=broken or "",
-                                      knocks=[k.describe() for k in knocks])
+                                      knocks=[k.describe() for k in knocks], faces=[s.face for s in states])
 
     def _srv_push_block(self, req) -> SimPushBlockResponse:
         mode = req.mode or "velocity"
