@@ -15,7 +15,10 @@ scenes and failures; knocks_per_block (ground truth: placed blocks that left the
 set again or not) with the first knocks' descriptions (what touched the block then),
 set_again_per_block (the client's own settings again after it looked at the strip) and
 camera_agrees (the share of blocks whose camera confirmation, in the client's summary, says what
-the ground truth says: in the slot or not). --load N runs N busy processes (one core each)
+the ground truth says: in the slot or not). --poses any starts each scene with blocks lying on a
+side or upside down (start_system --poses); start_faces counts the blocks by the face they rested
+on at the start (ground truth: bottom, side, top), and a block counts as placed only upright in
+its slot. --load N runs N busy processes (one core each)
 beside the episodes, to see whether the outcome depends on the machine's load. Times are
 those of the episodes: the client's cascade from its first move to its end; the client
 process's own start-up (imports, before its first move) is given apart, per episode, as
@@ -44,12 +47,12 @@ def _free_port() -> int:
 
 
 def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: float,
-              block_meshes: Path | None = None, bag: bool = False) -> dict:
+              block_meshes: Path | None = None, bag: bool = False, poses: str = "upright") -> dict:
     run_dir = out_dir / f"seed_{seed}"
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{_free_port()}")
     argv = [sys.executable, str(ROOT / "scripts" / "start_system"), "--seed", str(seed),
             "--blocks", str(blocks), "--noise", str(noise), "--run-dir", str(run_dir),
-            "--timeout", str(timeout_s)] + (["--block-meshes", str(block_meshes)] if block_meshes else []) \
+            "--timeout", str(timeout_s), "--poses", poses] + (["--block-meshes", str(block_meshes)] if block_meshes else []) \
         + (["--record", str(out_dir / f"seed_{seed}.bag")] if bag else [])
     with open(out_dir / f"seed_{seed}.out", "w") as log:
         subprocess.run(argv, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s + 120)
@@ -94,12 +97,26 @@ def scene_outcomes(report: dict) -> dict:
             "camera_agrees": sum(b["camera_confirmed"] == b["success"] for b in checked)}
 
 
+def start_faces(reports: list[dict]) -> dict[str, int]:
+    """How many blocks of the scenes rested on each face at the start (the reports' true_start)."""
+    from ur5_block_sorter.block_pose import FACES
+    counts = dict.fromkeys(FACES, 0)
+    for r in reports:
+        for b in r.get("blocks", []):
+            face = b.get("true_start", {}).get("face", "")
+            counts[face] = counts.get(face, 0) + 1
+    return counts
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scenes", type=int, default=3)
     p.add_argument("--blocks", type=int, default=8)
     p.add_argument("--noise", type=float, default=0.002)
+    p.add_argument("--poses", choices=("upright", "any"), default="upright",
+                   help="upright (default): every block on its bottom; any: each on its bottom, a lateral side or "
+                        "its top (start_system --poses)")
     p.add_argument("--timeout", type=float, default=900.0, help="wall seconds per episode")
     p.add_argument("--out", type=Path, default=ROOT / "bench" / "out" / "e2e")
     p.add_argument("--bag", action="store_true",
@@ -125,7 +142,7 @@ def main() -> None:
     with busy_processes(args.load):
         for i in range(args.scenes):
             report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes,
-                               args.bag)
+                               args.bag, args.poses)
             reports.append(report)
             ok = sum(b["success"] for b in report.get("blocks", []))
             o = scene_outcomes(report)
@@ -166,6 +183,8 @@ def main() -> None:
         "set_again_per_block": sum(o["set_again"] for o in outcomes) / n_blocks if n_blocks else None,
         "camera_agrees": (sum(o["camera_agrees"] for o in outcomes) / sum(o["camera_checked"] for o in outcomes)
                           if sum(o["camera_checked"] for o in outcomes) else None),
+        "poses": args.poses,
+        "start_faces": start_faces(reports),
         "load": args.load,
         "scenes": args.scenes,
         "block_meshes": str(args.block_meshes) if args.block_meshes else None,

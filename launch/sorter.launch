@@ -22,6 +22,7 @@
 <launch>
   <arg name="blocks" default="8" doc="blocks in the scene"/>
   <arg name="seed" default="0" doc="scene seed"/>
+  <arg name="poses" default="upright" doc="upright: every block on its bottom; any: each on its bottom, a lateral side or its top"/>
   <arg name="noise" default="0.002" doc="depth noise sigma of the simulated camera (m; the course's: 0.007)"/>
   <arg name="block_meshes" default="" doc="a folder of the 11 classes' STL files (locosim's layout or flat); empty: the project's models"/>
   <arg name="use_sim_time" default="true" doc="every node on the simulation's /clock"/>
@@ -35,6 +36,7 @@
   <node pkg="ur5_block_sorter" type="sim_node" name="sim_node" output="screen">
     <param name="blocks" value="$(arg blocks)"/>
     <param name="seed" value="$(arg seed)"/>
+    <param name="poses" value="$(arg poses)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="block_meshes" value="$(arg block_meshes)"/>
     <param name="realtime" value="$(arg realtime)"/>
