@@ -50,7 +50,6 @@ RESTING_FACES: tuple[tuple[str, str, tuple[float, float, float, float], float], 
     ("-x", block_pose.SIDE, (0.0, -_HALF_TURN, 0.0, _HALF_TURN), 1 / 12),
     ("+z", block_pose.TOP, (1.0, 0.0, 0.0, 0.0), 1 / 3),                    # on its studs
 )
-UPRIGHT_TURN: tuple[float, float, float, float] = RESTING_FACES[0][2]
 
 
 @dataclass(frozen=True)
