@@ -125,6 +125,8 @@ FIGURES: dict[str, list[Figure]] = {
         Figure("load", "busy processes beside the episodes"),
         Figure("scenes", "scenes"),
         Figure("failures", "episodes without a report"),
+        Figure("poses", "scene poses"),
+        Figure("start_faces", "blocks at the start by the face they rest on"),
     ],
     "kpi_bench": [
         Figure("scenes_one_block", "scenes of one block"),
