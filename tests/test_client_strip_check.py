@@ -124,6 +124,22 @@ def test_an_unsure_reading_is_the_placed_class_it_may_be():
     assert v.gone == []
 
 
+def test_a_block_right_in_its_slot_is_not_set_again_for_a_neighbour_misread_as_its_class():
+    # Seen once on a loaded machine: the block in slot 6 read (sure) as the class of slot 8,
+    # whose own block, right in its slot, vision was not sure of (8 or 7). The misread block
+    # is the one out of place: slot 6's class is unread there and its block taken off.
+    own = StripBlockView(DetectedBlock(NAMES[8], block_classes.block_class(NAMES[8]).slot_position_m(), 1.5708,
+                                       (NAMES[8], NAMES[7])), 8, 0.001, 0.2)
+    misread = StripBlockView(DetectedBlock(NAMES[8], block_classes.block_class(NAMES[6]).slot_position_m(), 1.5708),
+                             6, 0.001, 0.5)
+    slots = [None] * 11
+    slots[6], slots[7], slots[8] = misread, on_strip(NAMES[7]), own
+    v = judge(StripView(tuple(slots)), {NAMES[6], NAMES[7], NAMES[8]})
+    assert v.to_set_again == []
+    assert v.confirmed == [NAMES[7], NAMES[8]]
+    assert v.unread == [NAMES[6]] and [name for name, _ in v.misplaced] == [NAMES[6]]
+
+
 def test_a_slot_holding_a_block_vision_cannot_read_as_its_class_is_unread_not_gone():
     unknown = StripBlockView(DetectedBlock("", (0.045, 0.075, 1.05), 0.0), 0, 0.004, 0.0)
     v = judge(StripView((unknown,) + (None,) * 10), {NAMES[0]})

@@ -110,6 +110,11 @@ def _could_be(view: StripBlockView, name: str) -> bool:
     return b.class_name == name or (not b.sure and name in b.possible_classes)
 
 
+def _is(view: StripBlockView, name: str) -> bool:
+    """True when vision reads the block as class `name` and is sure of it."""
+    return view.block.class_name == name and view.block.sure
+
+
 def judge(view: StripView, filled: set[str], hidden_slots: set[int] = frozenset(),
           judged: set[str] | None = None) -> StripVerdict:
     """The verdict on the classes in `judged` (default: every filled class) of those the client
@@ -117,9 +122,10 @@ def judge(view: StripView, filled: set[str], hidden_slots: set[int] = frozenset(
     vision saw on them).
 
     The client knows what it placed: a reading of a filled class, or one vision is not sure of
-    whose possible classes hold it, within NEAR_SLOTS of its slot, is that class's block (the
-    nearest to its slot first; each reading serves one class). Readings of classes the client did not place are noted, never
-    acted on (a knocked block seen in part, on its side, reads as a smaller class)."""
+    whose possible classes hold it, within NEAR_SLOTS of its slot, is that class's block (one
+    standing right in its slot first, then one vision is sure of, then the nearest to the slot;
+    each reading serves one class). Readings of classes the client did not place are noted,
+    never acted on (a knocked block seen in part, on its side, reads as a smaller class)."""
     judged = set(filled) if judged is None else set(judged) & set(filled)
     verdict = StripVerdict()
     index = {name: k for k, name in enumerate(block_classes.CLASS_NAMES)}
@@ -132,9 +138,7 @@ def judge(view: StripView, filled: set[str], hidden_slots: set[int] = frozenset(
             continue
         cands = [i for i, b in enumerate(readings) if i not in used and b.block.class_name and _could_be(b, name)
                  and abs(b.nearest_slot - k) <= NEAR_SLOTS]
-        sure = [i for i in cands if readings[i].block.class_name == name and readings[i].block.sure]
-        pool = sure or cands
-        if not pool:
+        if not cands:
             on_slot = view.slots[k]
             if on_slot is not None:
                 # Something stands on its slot that vision does not read as the class: neither
@@ -147,7 +151,12 @@ def judge(view: StripView, filled: set[str], hidden_slots: set[int] = frozenset(
             else:
                 verdict.gone.append(name)
             continue
-        best = min(pool, key=lambda i: (readings[i].nearest_slot != k, readings[i].offset_m))
+        # A block standing right in the class's slot is the class's block before any reading
+        # elsewhere, even one vision is sure of: a neighbour misread as this class beside it
+        # must not send the arm to "set again" a block that stands where it should. Then sure
+        # readings before unsure ones, the slot's own before its neighbours'.
+        best = min(cands, key=lambda i: (not in_place(readings[i], k), not _is(readings[i], name),
+                                         readings[i].nearest_slot != k, readings[i].offset_m))
         used.add(best)
         if in_place(readings[best], k):
             verdict.confirmed.append(name)
