@@ -17,8 +17,8 @@ set_again_per_block (the client's own settings again after it looked at the stri
 camera_agrees (the share of blocks whose camera confirmation, in the client's summary, says what
 the ground truth says: in the slot or not). --poses any starts each scene with blocks lying on a
 side or upside down (start_system --poses); start_faces counts the blocks by the face they rested
-on at the start (ground truth: bottom, side, top), and a block counts as placed only upright in
-its slot. --load N runs N busy processes (one core each)
+on at the start (ground truth: bottom, side, top), success_by_start_face the share of each
+placed, and a block counts as placed only upright in its slot. --load N runs N busy processes (one core each)
 beside the episodes, to see whether the outcome depends on the machine's load. Times are
 those of the episodes: the client's cascade from its first move to its end; the client
 process's own start-up (imports, before its first move) is given apart, per episode, as
@@ -108,6 +108,19 @@ def start_faces(reports: list[dict]) -> dict[str, int]:
     return counts
 
 
+def success_by_start_face(reports: list[dict]) -> dict[str, float | None]:
+    """Per face a block rested on at the start (bottom, side, top): the share of those blocks
+    placed (upright in their slot at the end); None for a face no block started on."""
+    from ur5_block_sorter.block_pose import FACES
+    started, placed = dict.fromkeys(FACES, 0), dict.fromkeys(FACES, 0)
+    for r in reports:
+        for b in r.get("blocks", []):
+            face = b.get("true_start", {}).get("face", "")
+            started[face] = started.get(face, 0) + 1
+            placed[face] = placed.get(face, 0) + bool(b.get("success"))
+    return {face: (placed[face] / n if n else None) for face, n in started.items()}
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--seed", type=int, default=0)
@@ -185,6 +198,7 @@ def main() -> None:
                           if sum(o["camera_checked"] for o in outcomes) else None),
         "poses": args.poses,
         "start_faces": start_faces(reports),
+        "success_by_start_face": success_by_start_face(reports),
         "load": args.load,
         "scenes": args.scenes,
         "block_meshes": str(args.block_meshes) if args.block_meshes else None,

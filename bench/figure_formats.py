@@ -127,6 +127,7 @@ FIGURES: dict[str, list[Figure]] = {
         Figure("failures", "episodes without a report"),
         Figure("poses", "scene poses"),
         Figure("start_faces", "blocks at the start by the face they rest on"),
+        Figure("success_by_start_face", "success by that face"),
     ],
     "kpi_bench": [
         Figure("scenes_one_block", "scenes of one block"),
