@@ -17,7 +17,7 @@ import pytest
 import rosgraph
 
 from ur5_block_sorter.testing.ros_harness import REPO_ROOT, NodeProcess, RosMaster, python_node, script
-from ur5_block_sorter import block_classes
+from ur5_block_sorter import block_classes, paths
 from ur5_block_sorter.evaluation import TruePose, judge_block, true_poses
 
 pytestmark = pytest.mark.timeout(600)
@@ -305,18 +305,13 @@ def test_rviz_with_the_shipped_setup_shows_the_robot_and_the_markers(rospy_node,
     answer = rospy_node.ServiceProxy("/vision", GetBlocks)()
     rospy_node.ServiceProxy("/movement_handler", MovementHandler)(pose=answer.poses[0], block_id=answer.blocks_id[0])
     config = tmp_path / "sorter_without_cloud.rviz"
-    text = paths_rviz_config().read_text()
+    text = paths.rviz_config_path().read_text()
     cloud = text.index("Class: rviz/PointCloud2")
     enabled = text.index("Enabled: true", cloud)
     config.write_text(text[:enabled] + "Enabled: false" + text[enabled + len("Enabled: true"):])
     image = rviz.capture_rviz(tmp_path / "rviz.png", wait_s=25.0, env=system.master.env, config=config)
     check = rviz.check_view(image)
     assert check.problems() == [], f"{check}; capture in {tmp_path / 'rviz.png'}"
-
-
-def paths_rviz_config():
-    from ur5_block_sorter import paths
-    return paths.rviz_config_path()
 
 def _listening_sockets(pids: set[int]) -> list:
     return [c for c in psutil.net_connections(kind="inet")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import select
 import shutil
 import subprocess
 import sys
@@ -82,7 +83,6 @@ class VirtualDisplay:
 
 def _read_line(fd: int, timeout_s: float) -> str:
     """What a child writes to fd up to its first newline, within timeout_s (then what came)."""
-    import select
     out = b""
     deadline = time.monotonic() + timeout_s
     try:

@@ -112,10 +112,10 @@ def _text(ids: _Ids, ns: str, text: str, xy_m, z_m: float, rgb=(1.0, 1.0, 1.0)) 
                  text=_cut(text), size_m=TEXT_HEIGHT_M)
 
 
-def block_shapes(result, ids: _Ids | None = None) -> list[Shape]:
+def block_shapes(result) -> list[Shape]:
     """The shapes of one /vision answer (a vision.pipeline.VisionResult): every returned block
     (outline, label, and ring when not sure) and every object held back (circle and why)."""
-    ids = ids or _Ids()
+    ids = _Ids()
     out: list[Shape] = []
     for block in result.blocks:
         cls = block_classes.block_class(block.class_name)
@@ -140,11 +140,11 @@ def block_shapes(result, ids: _Ids | None = None) -> list[Shape]:
     return out
 
 
-def strip_shapes(result, ids: _Ids | None = None) -> list[Shape]:
+def strip_shapes(result) -> list[Shape]:
     """The shapes of one vision/strip answer (a vision.strip.StripResult): each block read on
     the strip, outlined in its class's colour when it fits its slot, in red when it stands off
     every slot or fits no class (then a circle, its class unknown)."""
-    ids = ids or _Ids()
+    ids = _Ids()
     out: list[Shape] = []
     for block in [b for b in result.slots if b is not None] + list(result.off_slot):
         ok = block.fits_slot
@@ -162,12 +162,11 @@ def strip_shapes(result, ids: _Ids | None = None) -> list[Shape]:
 
 
 def place_shapes(look_spots_xy_m: Iterable[Sequence[float]] = (),
-                 reject_spots_xy_m: Iterable[Sequence[float]] = world.REJECT_SPOTS_XY_M,
-                 ids: _Ids | None = None) -> list[Shape]:
+                 reject_spots_xy_m: Iterable[Sequence[float]] = world.REJECT_SPOTS_XY_M) -> list[Shape]:
     """The places that do not change: the strip's slots (each class's outline at its slot, in
     its colour, with its name) and the spots where the client sets a block down to look at it
     again or to reject it (circles on the table)."""
-    ids = ids or _Ids()
+    ids = _Ids()
     out: list[Shape] = []
     for cls in block_classes.BLOCK_CLASSES:
         pos = cls.slot_position_m()
