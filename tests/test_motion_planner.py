@@ -343,9 +343,12 @@ def test_world_yaw_becomes_minus_yaw_about_the_base_z():
 
 def test_near_the_base_axis_the_tool_leans_just_enough_and_reaches_the_block():
     """A vertical tool keeps the wrist centre d4 = 0.133 m off the axis: a block 0.11 m from the
-    axis is grasped with the tool leaning asin((0.16 - 0.11) / (d6 + tool)) towards it."""
+    axis is grasped with the tool leaning asin((0.16 - 0.11) / (d6 + tool)) towards it (here
+    with no limit on the pads' tilt: the next test has the default)."""
     x, y = 0.5 + 0.11 * 0.6, 0.35 + 0.11 * 0.8
-    path = plan(x, y, 0.3, "X1-Y1-Z2")
+    unlimited = m.PlannerParams()
+    unlimited.max_pad_tilt_rad = math.pi / 2
+    path = plan(x, y, 0.3, "X1-Y1-Z2", params=unlimited)
     i = rows(path, "down_to_block")[-1]
     lean = math.acos(m.direct_kinematics(path.positions[i, :6])[2, 2])
     expected = math.asin((PARAMS.near_axis_wrist_radius_m - 0.11) / (MODEL.d[5] + gripper.TOOL_LENGTH_M))
@@ -354,6 +357,19 @@ def test_near_the_base_axis_the_tool_leans_just_enough_and_reaches_the_block():
     far = plan(0.2, 0.6, 0.3, "X1-Y1-Z2")  # away from the axis the tool points straight down
     j = rows(far, "down_to_block")[-1]
     assert m.direct_kinematics(far.positions[j, :6])[2, 2] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_near_the_base_axis_the_pads_stay_upright_at_the_grasp():
+    """Leaning towards the axis tilts the line the fingers close along unless it is tangential;
+    squeezed between tilted pads a block turns to them, one edge off the table. By default the
+    tool leans about the closing line instead, and still reaches the block."""
+    x, y = 0.5 + 0.11 * 0.6, 0.35 + 0.11 * 0.8
+    path = plan(x, y, 0.3, "X1-Y1-Z2")
+    i = rows(path, "close")[0]
+    closing = m.direct_kinematics(path.positions[i, :6])[:3, 1]
+    assert math.asin(abs(closing[2])) <= PARAMS.max_pad_tilt_rad + 1e-6
+    assert math.acos(m.direct_kinematics(path.positions[i, :6])[2, 2]) > 0.1   # it leans all the same
+    assert tcp_world(path, i)[:2] == pytest.approx([x, y], abs=5e-4)
 
 
 def test_right_under_the_base_is_unreachable():
@@ -468,10 +484,13 @@ def test_a_thin_block_the_single_leans_cannot_take_is_grasped_leaning_less_than_
     the folded arm's elbow needs a lean that would lift the pads off the 18.5 mm body at the
     grasp, and the lean the pads allow brings the elbow too near the wall up there (refused
     before). Held above the block, the lean turns on the way down to what the pads allow; the
-    arm, less folded at the grasp, keeps off the wall there."""
+    arm, less folded at the grasp, keeps off the wall there. (With no limit on the pads' tilt:
+    at some yaws the default finds a plan with upright pads before this one.)"""
     x, y = 0.361, 0.468
     cls = block_classes.block_class(name)
-    path = plan(x, y, yaw, name)
+    unlimited = m.PlannerParams()
+    unlimited.max_pad_tilt_rad = math.pi / 2
+    path = plan(x, y, yaw, name, params=unlimited)
     down, i = rows(path, "down_to_block"), rows(path, "down_to_block")[-1]
     tilt = [math.acos(m.direct_kinematics(path.positions[j, :6])[2, 2]) for j in (down[0], i)]
     assert tilt[0] > tilt[1] + 0.05 and tilt[1] == pytest.approx(path.grasp_tilt, abs=1e-3)

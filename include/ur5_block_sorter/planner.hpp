@@ -73,6 +73,10 @@ struct PlannerParams {
   double near_axis_wrist_radius_m = 0.16;  // the wrist centre (TCP - (d6 + tool) z_tool) kept at
                                      // least this far from the base axis by leaning the tool
   double max_tilt_rad = 0.45;        // at most this lean from vertical (rad)
+  double max_pad_tilt_rad = 0.035;   // at the grasp the fingers' closing line stays within this
+                                     // of level (rad): pads leaning more turn the upright block
+                                     // to them as they squeeze, lifting one edge, and it is
+                                     // carried and released tilted
   double min_pad_overlap_m = 0.004;  // the grasp TCP at least this far below the block's top
   double lean_turn_m = 0.10;         // where the grasp leans less than the tool above the block
                                      // (a thin block near the axis), the tool turns from one lean

@@ -48,9 +48,14 @@ void checkFinite(const Eigen::MatrixXd& m, const char* what) {
 
 class Planner {
  public:
-  Planner(const Ur5Model& model, const PickPlaceRequest& req, const PlannerParams& params)
+  // level_pads: refuse every grasp whose pads lean more than max_pad_tilt_rad (the first pass).
+  Planner(const Ur5Model& model, const PickPlaceRequest& req, const PlannerParams& params,
+          bool level_pads)
       : model_(model), req_(req), params_(params), cls_(blockClass(req.block_class)),
-        started_(std::chrono::steady_clock::now()) {}
+        level_pads_(level_pads), started_(std::chrono::steady_clock::now()) {}
+
+  // Whether the level_pads rule refused some grasp that the plan could otherwise have tried.
+  bool padsRefused() const { return pads_refused_; }
 
   JointPath plan() {
     if (path_.q.empty()) {
@@ -293,6 +298,15 @@ class Planner {
     if (!pads_on_block(grasp_o)) {
       throw PlanningError("unreachable: leaning this far, the pads would pass above the block");
     }
+    if (level_pads_ && padTiltRad(grasp_o) > params_.max_pad_tilt_rad + 1e-9) {
+      pads_refused_ = true;
+      // Squeezed between leaning pads, the block turns to them, one edge lifted off the table,
+      // and stays so in the grasp: carried tilted and released higher than the plan holds it,
+      // it drops and slides in its slot. The lean about the closing line keeps the pads upright.
+      throw PlanningError("unreachable: leaning this way, the pads would stand " +
+                          std::to_string(padTiltRad(grasp_o) * 180.0 / M_PI) +
+                          " deg off upright at the grasp (max_pad_tilt_rad)");
+    }
     gripper(open, Segment::kOpen);                                                  // 8
     if (choice.less_lean_at_grasp) {
       lineTurning(brick_std, g, above_o, grasp_o, Segment::kDownToBlock, "down to the block");
@@ -347,6 +361,8 @@ class Planner {
   const PickPlaceRequest& req_;
   const PlannerParams& params_;
   const BlockClassInfo& cls_;
+  const bool level_pads_;
+  bool pads_refused_ = false;
   const std::chrono::steady_clock::time_point started_;
   FinePath path_;
   // What the last pickAndPlace chose (the output's grasp_yaw, release_yaw, grasp_tilt).
@@ -542,7 +558,15 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
   PickPlaceRequest clamped = request;
   clamped.q_start = request.q_start.cwiseMax(model.q_min).cwiseMin(model.q_max);
   clamped.fingers_start = request.fingers_start.cwiseMax(0.0).cwiseMin(kFingerMaxM);
-  return Planner(model, clamped, params).plan();
+  // First with the pads kept upright at the grasp; where no such plan exists, as before that
+  // rule: a block carried tilted is better than one left on the table.
+  Planner level(model, clamped, params, true);
+  try {
+    return level.plan();
+  } catch (const PlanningError&) {
+    if (!level.padsRefused()) throw;
+  }
+  return Planner(model, clamped, params, false).plan();
 }
 
 }  // namespace ur5

@@ -51,6 +51,11 @@ Orient leanLevel(const Eigen::Vector3d& p, double wrist_radius, double yaw, cons
   return o;
 }
 
+double padTiltRad(const Orient& o) {
+  const Eigen::Vector3d closing = o.quat() * Eigen::Vector3d::UnitY();
+  return std::asin(std::min(1.0, std::abs(closing.z())));
+}
+
 Orient withStripLean(Orient o, int level, const PlannerParams& params) {
   if (level == 0) return o;
   Eigen::Vector3d a;

@@ -60,6 +60,32 @@ TEST(Planner, TheReleaseIsOverTheClassSlot) {
   EXPECT_NEAR(tcp_world.y(), 0.075, 1e-3);
 }
 
+// How far the fingers' closing line (tool y) leans from level at the first point of the close
+// (rad), from the planned joints.
+double padTiltAtGrasp(const ur5::JointPath& path) {
+  const ur5::Ur5Model model = ur5::Ur5Model::course();
+  for (Eigen::Index i = 0; i < path.positions.rows(); ++i) {
+    if (path.segment[i] != static_cast<int>(ur5::Segment::kClose)) continue;
+    const ur5::Vector6d q = path.positions.row(i).head<6>().transpose();
+    const Eigen::Vector3d closing = ur5::directKinematics(model, q).block<3, 1>(0, 1);
+    return std::asin(std::abs(closing.z()));
+  }
+  ADD_FAILURE() << "no close segment";
+  return NAN;
+}
+
+TEST(Planner, NearTheBaseAxisThePadsStayUprightAtTheGraspWhereTheyCan) {
+  // A block near the base axis whose yaw makes the lean towards the axis tilt its pads: 16 deg
+  // from upright, the squeeze turned the block to them (one edge lifted 3.7 mm) and it was
+  // released tilted, dropping 8 mm. The lean about the closing line keeps them upright.
+  const ur5::Ur5Model model = ur5::Ur5Model::course();
+  const ur5::PickPlaceRequest req = requestFor({0.4045, 0.4846, 0.8887}, -2.222, "X1-Y3-Z2");
+  ur5::PlannerParams params;
+  EXPECT_LE(padTiltAtGrasp(ur5::planPickAndPlace(model, req, params)), params.max_pad_tilt_rad + 1e-6);
+  params.max_pad_tilt_rad = M_PI / 2;  // no limit: the lean towards the axis, pads tilted
+  EXPECT_GT(padTiltAtGrasp(ur5::planPickAndPlace(model, req, params)), 0.2);
+}
+
 TEST(Planner, BadInputIsRefused) {
   const ur5::Ur5Model model = ur5::Ur5Model::course();
   ur5::PickPlaceRequest req = requestFor({0.3, 0.55, 0.889}, 0.0, "NO-SUCH-CLASS");

@@ -65,6 +65,19 @@ TEST(PlannerClearance, ALevelLeanKeepsTheFingersLevelAndTheWristAtTheRadius) {
   EXPECT_EQ(ur5::detail::leanLevel(Eigen::Vector3d(0.3, 0.1, 0.85), 0.16, 0.4, model, params).tilt, 0.0);
 }
 
+TEST(PlannerClearance, ThePadTiltIsTheLeanOfTheClosingLineAlone) {
+  Orient down;
+  down.yaw = 0.6;
+  EXPECT_NEAR(ur5::detail::padTiltRad(down), 0.0, 1e-12);  // tool down: pads upright
+  Orient o = down;
+  o.tilt = 0.3;
+  o.axis = down.quat() * Eigen::Vector3d::UnitY();  // leaning about the closing line: upright
+  EXPECT_NEAR(o.axis.z(), 0.0, 1e-12);
+  EXPECT_NEAR(ur5::detail::padTiltRad(o), 0.0, 1e-9);
+  o.axis = Eigen::Vector3d::UnitZ().cross(down.quat() * Eigen::Vector3d::UnitY()).normalized();
+  EXPECT_NEAR(ur5::detail::padTiltRad(o), 0.3, 1e-9);  // leaning across it: the whole lean
+}
+
 TEST(PlannerClearance, StripLeansMoveTheWristAwayFromTheStripWithinTheTiltLimit) {
   const ur5::Ur5Model model = ur5::Ur5Model::course();
   const PlannerParams params;

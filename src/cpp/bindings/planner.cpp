@@ -28,6 +28,7 @@ void bindPlanner(py::module_& m) {
       .def_readwrite("circle_points", &ur5::PlannerParams::circle_points)
       .def_readwrite("near_axis_wrist_radius_m", &ur5::PlannerParams::near_axis_wrist_radius_m)
       .def_readwrite("max_tilt_rad", &ur5::PlannerParams::max_tilt_rad)
+      .def_readwrite("max_pad_tilt_rad", &ur5::PlannerParams::max_pad_tilt_rad)
       .def_readwrite("wall_clearance_m", &ur5::PlannerParams::wall_clearance_m)
       .def_readwrite("gripper_clearance_m", &ur5::PlannerParams::gripper_clearance_m)
       .def_readwrite("min_pad_overlap_m", &ur5::PlannerParams::min_pad_overlap_m)
