@@ -206,6 +206,43 @@ def test_a_block_that_keeps_leaving_its_slot_is_set_again_a_bounded_number_of_ti
     assert NAMES[2] in result.unconfirmed and "set again 2 times" in result.unconfirmed[NAMES[2]]
 
 
+def test_a_block_whose_setting_again_fails_is_judged_again_not_forgotten():
+    # class 2 read 30 mm off its slot once (it stands right in it); the grasp to set it again
+    # closes on nothing. The next look confirms it in its slot; it is neither skipped nor lost.
+    from ur5_block_sorter.client import ExecutionFailed
+    world = StripWorld([NAMES[2], NAMES[1]], knocker=NAMES[1], knock="off")
+    real_execute = world.execute
+    failed = []
+
+    def empty_grasp(block):
+        if block.class_name == NAMES[2] and NAMES[2] in world.strip and world.strip[NAMES[2]].offset_m > 0 and not failed:
+            failed.append(block)
+            world.strip[NAMES[2]] = on_strip(NAMES[2])      # it stood in its slot after all
+            raise ExecutionFailed("the fingers closed to 12.5 / 12.5 mm, where they were sent: no block between the pads")
+        return real_execute(block)
+    world.execute = empty_grasp
+    result, lines = run(world)
+    assert failed and result.finished
+    assert sorted(result.confirmed) == sorted([NAMES[1], NAMES[2]]) and not result.unconfirmed
+    assert not result.lost
+
+
+def test_a_block_whose_setting_again_keeps_failing_is_reported_unconfirmed_with_why():
+    from ur5_block_sorter.client import ExecutionFailed
+    world = StripWorld([NAMES[2], NAMES[1]], knocker=NAMES[1], knock="off")
+    real_execute = world.execute
+
+    def never(block):
+        if block.class_name == NAMES[2] and NAMES[2] in world.strip and world.strip[NAMES[2]].offset_m > 0:
+            raise ExecutionFailed("the fingers stopped at 20.1 / 20.3 mm closing to 12.5 / 12.5 mm")
+        return real_execute(block)
+    world.execute = never
+    result, _ = run(world, max_sets_again=2)
+    assert result.finished and result.confirmed == [NAMES[1]]
+    assert NAMES[2] in result.unconfirmed
+    assert any(f"not confirmed: {NAMES[2]}" in line for line in summary_lines(result))
+
+
 def test_the_final_look_moves_the_arm_out_of_the_way_where_it_hides_a_slot():
     world = StripWorld(NAMES[:2], hidden={0})
     result, _ = run(world)

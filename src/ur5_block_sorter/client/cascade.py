@@ -497,10 +497,18 @@ class Cascade:
     def _set_again(self, round_index: int, block: DetectedBlock) -> bool:
         """Pick a block off its slot from the strip and set it in its class's slot; True when it
         was set (held at the release)."""
-        self._filled.pop(block.class_name, None)
+        filled_in = self._filled.pop(block.class_name, None)
         record = self._move_off_strip(round_index, block, "set again: it stood off its slot")
         if not record.placed:
             self._drop_answer_asked_ahead()
+            if filled_in is not None:
+                # Not carried off (the path let go where the grasp failed, or never started):
+                # the block is still on the strip, where the next look judges it again (it may
+                # stand in its slot after all: the reading that sent the arm was off), or it fell
+                # to the table, where the next round finds it. Either way it is not forgotten.
+                self._filled[block.class_name] = filled_in
+                self._confirmed.discard(block.class_name)
+                self._unconfirmed[block.class_name] = f"setting it again failed: {record.message}"
         return record.placed and record.held_at_release is not False
 
     def _take_off_slot(self, round_index: int, slot_class: str, block: DetectedBlock) -> bool:
