@@ -426,3 +426,16 @@ def test_camera_view_slots_clear_from_finds_where_a_path_leaves_slots_in_view_lo
     # slots the pose above slot 0 does not hide are in view from the start, the others it hides noted
     row, hidden = camera_view.slots_clear_from(rows, times, {0}, hold_s=0.5)
     assert row == 0 and 10 in hidden and 0 not in hidden
+
+
+def test_the_row_the_measured_arm_stands_at_lags_with_it_and_takes_the_earlier_of_a_revisit():
+    from ur5_block_sorter.client.joint_moves import reached_row
+    rows = np.zeros((10, 8))
+    rows[:, 0] = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.4, 0.3, 0.2, 0.1]   # out and back
+    assert reached_row(rows, np.r_[0.21, np.zeros(7)], 0, 10) == 2
+    assert reached_row(rows, np.r_[0.0, np.zeros(7)], 0, 10) == 0      # not started yet: row 0
+    assert reached_row(rows, np.r_[0.3, np.zeros(7)], 0, 10) == 3      # the way out, not back
+    assert reached_row(rows, np.r_[0.3, np.zeros(7)], 5, 10) == 7      # past the turn: the way back
+    assert reached_row(rows, np.r_[0.5, np.zeros(7)], 2, 4) == 3       # within [first, stop) only
+    with pytest.raises(ValueError, match="no rows"):
+        reached_row(rows, np.zeros(8), 4, 4)

@@ -32,6 +32,19 @@ def joint_move(start: np.ndarray, goal: np.ndarray, speed_fraction: float = 0.5,
     return start + np.outer(s, goal - start), times
 
 
+def reached_row(positions: np.ndarray, measured: np.ndarray, first: int, stop: int,
+                tol_rad: float = 1e-3) -> int:
+    """The row of `positions` (N x 6 or more: the arm joints, rad) in [first, stop) that the
+    measured arm joints (6,) stand at: the earliest within tol_rad of the nearest (largest joint
+    difference). How far the arm itself has come along a path, which under a busy CPU lags the
+    path's own times (a trajectory starts when the robot gets it, not when it was sent)."""
+    rows = np.asarray(positions, dtype=float)[first:stop, :6]
+    if rows.shape[0] == 0:
+        raise ValueError(f"no rows in [{first}, {stop})")
+    distance = np.max(np.abs(rows - np.asarray(measured, dtype=float)[:6]), axis=1)
+    return first + int(np.argmax(distance <= distance.min() + tol_rad))
+
+
 def arrived(measured: np.ndarray, target: np.ndarray, arm_tol_rad: float = 0.01,
             finger_tol_m: float = 0.004, velocity: np.ndarray | None = None,
             arm_speed_tol_rad_s: float = 0.05, finger_speed_tol_m_s: float = 0.02) -> bool:

@@ -16,8 +16,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from ur5_block_sorter import gripper
 from ur5_block_sorter.client import Execution, ExecutionFailed, RobotStopped, camera_view
 from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move, lifts_after_close,
-                                                 lifts_after_open, opens_fingers, segment_starts, starts_finger_move,
-                                                 view_clear_from)
+                                                 lifts_after_open, opens_fingers, reached_row, segment_starts,
+                                                 starts_finger_move, view_clear_from)
 from ur5_block_sorter.client.rise import rise_path
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
 from ur5_block_sorter.ros import names
@@ -251,21 +251,27 @@ class RosRobot:
             start = rospy.get_rostime()
             self._traj_pub.publish(trajectory_message(positions[a:b], times[a:b] - base))
             # On the simulation's clock until the segment's end (the next checks then wait for
-            # the arm itself), telling on_view_clear when the arm passes its row.
+            # the arm itself), telling on_view_clear when the arm passes its row: the row the
+            # measured arm stands at, never past the one the path's times give (under load the
+            # trajectory starts later than it was sent, and a view asked for on the schedule
+            # alone would show the arm still over the table).
+            reached = max(a - 1, 0)
             while not rospy.is_shutdown():
                 elapsed = (rospy.get_rostime() - start).to_sec()
                 row = a + int(np.searchsorted(times[a:b] - base, elapsed, side="right")) - 1
-                self._maybe_view_clear(max(row, a - 1))
-                self._maybe_slots_clear(max(row, a - 1))
+                reached = reached_row(positions, self.current_q(), reached, b)
+                row = min(max(row, a - 1), reached)
+                self._maybe_view_clear(row)
+                self._maybe_slots_clear(row)
                 remaining = float(times[b - 1]) - base - elapsed
                 if remaining <= 0:
                     break
                 self._sleep_sim(min(remaining, SEGMENT_POLL_S))
             if rospy.is_shutdown():
                 raise ExecutionFailed("shutting down")
-        self._maybe_view_clear(len(positions))
         streamed = rospy.get_rostime()
         self._wait_arrival(positions[-1])
+        self._maybe_view_clear(len(positions))
         end = rospy.get_rostime()
         rospy.loginfo("client: path of %.2f s sent in %d trajectories, followed in %.2f s (%.2f s of checks "
                       "between them), arrived %.2f s after its last point", float(times[-1]), len(cuts) - 1,
