@@ -181,3 +181,35 @@ def test_held_fingers_read_the_blocks_width_not_how_far_the_squeeze_pressed(sim,
     # never inside the block (a block still turning square in the pads may read a little wide)
     assert cls.width_m - 0.0003 <= fingers.sum() <= cls.width_m + 0.002
     assert holds_block(fingers, closed_f)   # what the client reads at the release
+
+
+def test_pads_stopped_on_a_block_s_end_do_not_grasp_it_nor_carry_it_off(sim):
+    # A X1-Y3-Z2-FILLET misread as an X1-Y1-Z2 32 mm from its centre (e2e seed 217 under load),
+    # the fingers closing along its length: they stop on its end, wider than the block. Formed
+    # there, the grasp turned the block square through the pads; after the let-go the pads,
+    # inside its walls, hooked it and the rise carried it 0.1 m up (0.3 m in the episode).
+    sim.reset(seed=4, classes=["X1-Y3-Z2-FILLET"])
+    sim.place_block(0, 0.3, 0.6, 0.4)
+    sim.step(48)
+    s = sim.ground_truth()[0]
+    read_as = block_classes.block_class("X1-Y1-Z2")
+    x, y, z = s.position_m
+    zg = oracle.grasp_tcp_z(read_as, z)
+    along = 0.032
+    gx, gy = x + np.cos(s.yaw_rad) * along, y + np.sin(s.yaw_rad) * along
+    q, _ = sim.arm_state()
+    open_f = np.full(2, gripper.finger_position_open(read_as.width_m))
+    closed_f = np.full(2, gripper.finger_position_closed(read_as.width_m))
+    yaw = s.yaw_rad + np.pi / 2 - 0.04            # closing along the block's length
+    above = oracle.tool_down_ik(gx, gy, zg + 0.1, yaw, q)
+    oracle.move_to(sim, above, open_f)
+    down = oracle.tool_down_ik(gx, gy, zg, yaw, above)
+    oracle.move_to(sim, down, open_f)
+    oracle.move_to(sim, down, closed_f, settle_steps=48)
+    assert sim.grasped_block() is None
+    fingers = sim.arm_state()[1]
+    let_go = np.minimum(fingers + gripper.OPEN_MARGIN_M, gripper.FINGER_MAX_M)
+    oracle.move_to(sim, down, let_go, settle_steps=48)
+    oracle.move_to(sim, above, let_go, settle_steps=120)
+    assert sim.grasped_block() is None
+    assert sim.ground_truth()[0].position_m[2] == pytest.approx(z, abs=0.01)   # still on the table

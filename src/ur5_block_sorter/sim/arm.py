@@ -38,6 +38,9 @@ GRASP_ERP = 0.8                # error reduction of the grasp constraint (stiff 
 RECOLLIDE_GAP_M = 0.003        # pads this far open past their grasp position collide again
 OPEN_RELEASE_M = 0.001          # a finger target this much beyond its grasp position releases
 SQUARE_SNAP_MAX_RAD = 0.2      # a grasped block this close to square to the pads is held square
+#: The grasp forms only with the pads at most this much wider apart than the block's width: pads
+#: stopped wider hold it across a corner or an end, not squeezed on two faces (m)
+ATTACH_SLACK_M = 0.003
 
 
 class CommandError(ValueError):
@@ -202,6 +205,11 @@ class SimArm:
             pts = pb.getContactPoints(bodyA=self.body, linkIndexA=link, physicsClientId=self.client)
             touching.append({p[2] for p in pts if p[2] in block_bodies})
         both = touching[0] & touching[1]
+        # Pads stopped wider than the block touch it across a corner or an end (a block misread
+        # as a narrower class, grasped off its centre): no firm hold. Formed there, the grasp
+        # squared the block to the pads through them (its collisions off), and the pads, inside
+        # its walls when the release gave them back, hooked it and carried it off on the rise.
+        both = {b for b in both if float(pos[6:].sum()) <= block_bodies[b] + ATTACH_SLACK_M}
         # Attach once both pads have touched the block for a moment, so that the squeeze has
         # turned it square to the pads first. The steps count while the fingers close: a light
         # squeeze's contact comes and goes from step to step, and counting only unbroken runs
