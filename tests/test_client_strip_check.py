@@ -314,6 +314,47 @@ def test_a_block_set_in_another_class_slot_is_taken_off_and_looked_at_again():
 
 
 
+class StripMisreadWorld(StripWorld):
+    """Vision reads the table right; on the strip it reads the X1-Y3-Z2-FILLET standing right in
+    its slot as an X1-Y4-Z2, sure of it, until the block has been looked at again on the table."""
+
+    def __init__(self):
+        super().__init__(["X1-Y3-Z2-FILLET"])
+        self.looked_again = False
+
+    def strip_view(self):
+        view = super().strip_view()
+        k = NAMES.index("X1-Y3-Z2-FILLET")
+        if self.looked_again or view.slots[k] is None:
+            return view
+        slots = list(view.slots)
+        slots[k] = dataclasses.replace(slots[k], block=dataclasses.replace(slots[k].block, class_name="X1-Y4-Z2"),
+                                       offset_m=0.019)
+        return StripView(tuple(slots), view.off_slot)
+
+    def execute(self, block):
+        if not block.sure:                                # to a look-again spot on the table
+            self.calls.append(f"look again {block.class_name}")
+            self.strip.pop("X1-Y3-Z2-FILLET", None)
+            self.table.append("X1-Y3-Z2-FILLET")
+            self.looked_again = True
+            return Execution(5.0, held_at_release=True)
+        return super().execute(block)
+
+
+def test_a_right_block_the_strip_misreads_as_another_class_goes_to_look_again_not_to_that_slot():
+    world = StripMisreadWorld()
+    lines: list[str] = []
+    result = Cascade(world.vision, world.plan, world, CascadeConfig(vision_retry_wait_s=0), log=lines.append,
+                     sleep=lambda s: None, strip=world.strip_view,
+                     plan_place=lambda block, place: block).run()
+    assert result.finished, lines
+    assert "execute X1-Y4-Z2" not in world.calls            # never carried to the class read on the strip
+    assert "look again X1-Y4-Z2" in world.calls
+    assert result.confirmed == ["X1-Y3-Z2-FILLET"], lines
+    assert [r.destination for r in result.placed] == ["slot", "look_again", "slot"]
+
+
 class MisreadAheadWorld(MisreadWorld):
     """MisreadWorld whose robot asks vision as each path leaves the camera's view."""
 

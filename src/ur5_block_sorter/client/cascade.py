@@ -512,15 +512,18 @@ class Cascade:
         return record.placed and record.held_at_release is not False
 
     def _take_off_slot(self, round_index: int, slot_class: str, block: DetectedBlock) -> bool:
-        """A block that vision rules out of the class of the slot it stands on (misread on the
-        table): the slot is free again; the block goes to its own slot when vision is sure of
-        its class and that slot is free, else to a look-again spot. True when it was moved."""
+        """A block that vision on the strip rules out of the class of the slot it stands on
+        (misread on the table, or misread now): the slot is free again; the block goes to a
+        look-again spot, where vision reads it from the table's view before it is placed. Never
+        straight to the class the strip reading names, even a sure one: the strip is read from
+        afar, over the slot's edge, and a sure misreading there (an X1-Y3-Z2-FILLET in its slot
+        read as an X1-Y4-Z2, a class not in the scene) carried a right block to a wrong slot.
+        True when it was moved."""
         self._filled.pop(slot_class, None)
         self._confirmed.discard(slot_class)
-        self._unconfirmed[slot_class] = "the block set in its slot was another class; taken off"
-        if not (block.sure and block.class_name not in self._filled):
-            block = dataclasses.replace(block, possible_classes=tuple(dict.fromkeys(
-                (block.possible_classes or (block.class_name,)) + (slot_class,))))
+        self._unconfirmed[slot_class] = "the block set in its slot was read as another class; taken off"
+        block = dataclasses.replace(block, possible_classes=tuple(dict.fromkeys(
+            (block.possible_classes or (block.class_name,)) + (slot_class,))))
         record = self._move_off_strip(round_index, block, f"taken off the {slot_class} slot: vision rules that class out")
         # A view of the table asked before this move does not show the block where it is now.
         self._drop_answer_asked_ahead()

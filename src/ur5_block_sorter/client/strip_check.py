@@ -11,9 +11,9 @@ on no slot) and judges each slot it has filled:
 - gone: the slot is empty and no block of its class is on the strip: it fell to the table,
   where the next round finds it, or off the table (reported by name at the end);
 - unread: a block stands on its slot that vision does not read as the class: not confirmed;
-  misplaced when vision rules the class out (the block was misread on the table): the client
-  takes it off the slot, to its own free slot when vision is sure of its class, else to a
-  look-again spot on the table.
+  misplaced when vision rules the class out (the block was misread on the table, or is
+  misread on the strip): the client takes it off the slot to a look-again spot on the table,
+  where vision reads it again before it is placed.
 
 A slot the arm hides from the camera (camera_view.hidden_slots of the pose it stands in) is not
 judged. World frame, metres and radians; no ROS here.
