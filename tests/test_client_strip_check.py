@@ -84,10 +84,13 @@ class StripWorld:
         return Execution(5.0, held_at_release=True)
 
 
-def run(model, **config):
+def run(model, look_again=False, **config):
+    """The episode over `model`; with look_again, blocks vision is not sure of go to a look-again
+    spot (the plan of such a move is the block itself, as the model's plan is)."""
     lines: list[str] = []
+    plan_place = (lambda block, place: block) if look_again else None
     cascade = Cascade(model.vision, model.plan, model, CascadeConfig(vision_retry_wait_s=0, **config),
-                      log=lines.append, sleep=lambda s: None, strip=model.strip_view)
+                      log=lines.append, sleep=lambda s: None, strip=model.strip_view, plan_place=plan_place)
     return cascade.run(), lines
 
 
@@ -303,15 +306,11 @@ class MisreadWorld(StripWorld):
 
 def test_a_block_set_in_another_class_slot_is_taken_off_and_looked_at_again():
     world = MisreadWorld()
-    lines: list[str] = []
-    result = Cascade(world.vision, world.plan, world, CascadeConfig(vision_retry_wait_s=0), log=lines.append,
-                     sleep=lambda s: None, strip=world.strip_view,
-                     plan_place=lambda block, place: block).run()
+    result, lines = run(world, look_again=True)
     assert result.finished, lines
     assert result.confirmed == ["X1-Y3-Z2"], lines
     assert [r.destination for r in result.placed] == ["slot", "look_again", "slot"]
     assert "X1-Y2-Z2" not in result.confirmed
-
 
 
 class StripMisreadWorld(StripWorld):
@@ -344,10 +343,7 @@ class StripMisreadWorld(StripWorld):
 
 def test_a_right_block_the_strip_misreads_as_another_class_goes_to_look_again_not_to_that_slot():
     world = StripMisreadWorld()
-    lines: list[str] = []
-    result = Cascade(world.vision, world.plan, world, CascadeConfig(vision_retry_wait_s=0), log=lines.append,
-                     sleep=lambda s: None, strip=world.strip_view,
-                     plan_place=lambda block, place: block).run()
+    result, lines = run(world, look_again=True)
     assert result.finished, lines
     assert "execute X1-Y4-Z2" not in world.calls            # never carried to the class read on the strip
     assert "look again X1-Y4-Z2" in world.calls
@@ -369,10 +365,7 @@ def test_a_view_of_the_table_asked_ahead_is_dropped_once_a_block_is_taken_off_th
     """Vision asked while the last path left the view says the table is empty; the block then
     taken off the wrong slot to a look-again spot must still be found there."""
     world = MisreadAheadWorld(others=["X1-Y2-Z1"])      # placed first, beside the X1-Y2-Z2 slot
-    lines: list[str] = []
-    result = Cascade(world.vision, world.plan, world, CascadeConfig(vision_retry_wait_s=0, vision_ahead=True),
-                     log=lines.append, sleep=lambda s: None, strip=world.strip_view,
-                     plan_place=lambda block, place: block).run()
+    result, lines = run(world, look_again=True, vision_ahead=True)
     assert result.finished and sorted(result.confirmed) == ["X1-Y2-Z1", "X1-Y3-Z2"], lines
     assert not world.table
 

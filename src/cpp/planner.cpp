@@ -298,13 +298,14 @@ class Planner {
     if (!pads_on_block(grasp_o)) {
       throw PlanningError("unreachable: leaning this far, the pads would pass above the block");
     }
-    if (level_pads_ && padTiltRad(grasp_o) > params_.max_pad_tilt_rad + 1e-9) {
+    const double pad_tilt = padTiltRad(grasp_o);
+    if (level_pads_ && pad_tilt > params_.max_pad_tilt_rad + 1e-9) {
       pads_refused_ = true;
       // Squeezed between leaning pads, the block turns to them, one edge lifted off the table,
       // and stays so in the grasp: carried tilted and released higher than the plan holds it,
       // it drops and slides in its slot. The lean about the closing line keeps the pads upright.
       throw PlanningError("unreachable: leaning this way, the pads would stand " +
-                          std::to_string(padTiltRad(grasp_o) * 180.0 / M_PI) +
+                          std::to_string(pad_tilt * 180.0 / M_PI) +
                           " deg off upright at the grasp (max_pad_tilt_rad)");
     }
     gripper(open, Segment::kOpen);                                                  // 8

@@ -109,12 +109,12 @@ bool blockOnStrip(const Eigen::Vector3d& block_position);
 // Base z of the top the block stands on: the table's, or the strip's.
 double surfaceBaseZ(const Eigen::Vector3d& block_position);
 
-// The TCP's least height (m) over that top at the grasp: grasp_min_above_table_m, and on the
-// strip as much as keeps the pads' lower ends gripper_clearance_m (and 0.5 mm) above it, as the
-// gripper check asks of every sample.
 // How far the fingers' closing line (tool y) leans from level at orientation o (rad).
 double padTiltRad(const Orient& o);
 
+// The TCP's least height (m) over that top at the grasp: grasp_min_above_table_m, and on the
+// strip as much as keeps the pads' lower ends gripper_clearance_m (and 0.5 mm) above it, as the
+// gripper check asks of every sample.
 double graspMinAboveSurfaceM(const Eigen::Vector3d& block_position, const PlannerParams& params);
 
 // Lowest TCP (largest base z) at the grasp that keeps the lower finger pad, open to
