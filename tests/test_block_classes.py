@@ -44,12 +44,28 @@ def test_yaw_error_modulo_symmetry():
     assert bc.yaw_error_rad(0.0, 0.3, math.pi) == pytest.approx(0.3)
 
 
-def test_longest_alike_is_the_longest_possible_class_of_the_same_width_height_and_top():
+def test_longest_alike_is_the_longest_possible_class_of_the_same_width_and_height_whatever_its_top():
     from ur5_block_sorter.block_classes import longest_alike
 
     assert longest_alike("X1-Y1-Z2", ["X1-Y1-Z2", "X1-Y3-Z2", "X1-Y2-Z2"]) == "X1-Y3-Z2"
-    assert longest_alike("X1-Y1-Z2", ["X1-Y2-Z2-CHAMFER", "X2-Y2-Z2", "X1-Y4-Z1"]) == "X1-Y1-Z2"
+    # a far FILLET whose slope faces away reads as the square of its flat end
+    assert longest_alike("X1-Y1-Z2", ["X1-Y1-Z2", "X1-Y2-Z2-CHAMFER", "X1-Y3-Z2-FILLET"]) == "X1-Y3-Z2-FILLET"
+    assert longest_alike("X1-Y1-Z2", ["X2-Y2-Z2", "X1-Y4-Z1"]) == "X1-Y1-Z2"   # other width, other height
     assert longest_alike("X1-Y2-Z2", ["X1-Y4-Z2"]) == "X1-Y4-Z2"
     assert longest_alike("X1-Y4-Z2", ["X1-Y2-Z2"]) == "X1-Y4-Z2"
+
+
+def test_of_two_equal_squares_the_sloped_one_is_grasped_across_its_slope():
+    from ur5_block_sorter.block_classes import longest_alike
+
+    assert longest_alike("X2-Y2-Z2", ["X2-Y2-Z2", "X2-Y2-Z2-FILLET"]) == "X2-Y2-Z2-FILLET"
+    assert longest_alike("X2-Y2-Z2-FILLET", ["X2-Y2-Z2"]) == "X2-Y2-Z2-FILLET"
+    # an equally long non-square sibling changes nothing: its grasp closes across it anyway
+    assert longest_alike("X1-Y2-Z2", ["X1-Y2-Z2-CHAMFER"]) == "X1-Y2-Z2"
+
+
+def test_longest_alike_names_an_unknown_class():
+    from ur5_block_sorter.block_classes import longest_alike
+
     with pytest.raises(ValueError, match="unknown block class"):
         longest_alike("X1-Y1-Z2", ["X9"])

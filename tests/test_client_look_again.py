@@ -203,10 +203,20 @@ def test_a_square_that_may_be_a_longer_block_is_picked_as_the_longest_of_its_wid
     assert result.looks_again[0].block.class_name == "X1-Y1-Z2"
 
 
-def test_grasped_as_keeps_a_block_with_no_longer_class_of_its_shape():
+def test_grasped_as_keeps_a_block_with_no_longer_class_of_its_width_and_height():
     from ur5_block_sorter.client.cascade import grasped_as
 
-    chamfer_or_cube = DetectedBlock("X1-Y1-Z2", (0.5, 0.5, 0.889), 0.0, ("X1-Y1-Z2", "X1-Y2-Z2-CHAMFER"))
-    assert grasped_as(chamfer_or_cube) is chamfer_or_cube
     wider = DetectedBlock("X1-Y1-Z2", (0.5, 0.5, 0.889), 0.0, ("X1-Y1-Z2", "X2-Y2-Z2"))
     assert grasped_as(wider) is wider
+    lower = DetectedBlock("X1-Y2-Z2", (0.5, 0.5, 0.889), 0.0, ("X1-Y2-Z2", "X1-Y4-Z1"))
+    assert grasped_as(lower) is lower
+
+
+def test_a_square_that_may_be_a_longer_sloped_block_is_picked_as_that_block():
+    from ur5_block_sorter.client.cascade import grasped_as
+
+    chamfer_or_cube = DetectedBlock("X1-Y1-Z2", (0.5, 0.5, 0.889), 0.1, ("X1-Y1-Z2", "X1-Y2-Z2-CHAMFER"))
+    picked = grasped_as(chamfer_or_cube)
+    assert picked.class_name == "X1-Y2-Z2-CHAMFER"
+    assert (picked.position_m, picked.yaw_rad, picked.possible_classes) == (
+        chamfer_or_cube.position_m, chamfer_or_cube.yaw_rad, chamfer_or_cube.possible_classes)

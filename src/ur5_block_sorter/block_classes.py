@@ -128,14 +128,26 @@ def yaw_error_rad(yaw_a: float, yaw_b: float, symmetry_rad: float) -> float:
 
 
 def longest_alike(returned: str, possible: Sequence[str]) -> str:
-    """The longest class among `possible` with the same width, height and top as `returned`
-    (`returned` itself when none is longer): the class to grasp a block by when vision is not
-    sure how long it is (its far end may be hidden). Pads closed across its width hold any of
-    them; closed on a quarter turn of a square's grasp, they would meet a longer block's length."""
+    """The class to grasp a block by when vision is not sure which it is (its far end or its
+    slope may be hidden): the longest class among `possible` with the same width and height as
+    `returned`, whatever its top; of equally long ones, a square with a sloped top before a
+    plain one (`returned` itself when none is longer or sloped). Pads closed across that
+    class's width hold any of them. Closed on a quarter turn of a square's grasp, they would
+    meet a longer block's length, or a sloped square's low end (a far X1-Y3-Z2-FILLET whose
+    slope faces away looks like an X1-Y1-Z2 at its flat end)."""
     seen = block_class(returned)
     best = seen
     for name in possible:
         cls = block_class(name)
-        if (cls.nx, cls.nz, cls.top) == (seen.nx, seen.nz, seen.top) and cls.ny > best.ny:
+        if (cls.nx, cls.nz) != (seen.nx, seen.nz):
+            continue
+        if cls.ny > best.ny or (cls.ny == best.ny and _grasped_across_slope(cls)
+                                and not _grasped_across_slope(best)):
             best = cls
     return best.name
+
+
+def _grasped_across_slope(cls: BlockClass) -> bool:
+    """A square with a sloped top: its grasp turns a half turn only (the C++ catalogue's
+    graspSymmetryRad), across the slope, where a plain square's turns a quarter."""
+    return cls.nx == cls.ny and cls.top != "STUDS"
