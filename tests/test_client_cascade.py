@@ -164,6 +164,34 @@ def test_the_grasp_lift_is_the_last_lift_after_a_close_before_the_release():
     assert grasp_lift_row(path[:8]) is None       # no release: the path carries nothing
 
 
+def test_the_client_cuts_a_path_at_its_grasp_lift_and_its_release_the_follower_waits_elsewhere():
+    # the path of the test above, with a rise after the release: wide open, narrowed (row 1),
+    # its lift (2), the grasp's close (4), its lift (6), the release (8), the rise (10)
+    fingers = [0.06, 0.046, 0.046, 0.046, 0.0125, 0.0125, 0.0125, 0.0125, 0.046, 0.046, 0.046]
+    arm = [0.0, 0.0, 0.1, 0.2, 0.2, 0.2, 0.3, 0.4, 0.4, 0.4, 0.5]
+    path = np.zeros((len(fingers), 8))
+    path[:, 0], path[:, 6:] = arm, np.array(fingers)[:, None]
+    from ur5_block_sorter.client.joint_moves import check_rows, hold_rows, segment_starts
+    assert hold_rows(path) == [1, 2, 4, 6, 8, 10]
+    assert check_rows(path) == [6, 8]
+    assert segment_starts(path) == [0, 6, 8, len(path)]
+    assert check_rows(path[:8]) == []             # no release: nothing carried, nothing checked
+
+
+def test_a_path_that_first_opens_the_fingers_still_has_its_grasp_and_release_checked():
+    # a pick from the strip after a park move: the fingers stand closed (12.5 mm) and open to
+    # the descent width first (row 1), then the arm goes down (2), closes (3), lifts (5),
+    # releases (7) and rises (9)
+    fingers = [0.0125, 0.046, 0.046, 0.0125, 0.0125, 0.0125, 0.0125, 0.046, 0.046, 0.046]
+    arm = [0.0, 0.0, 0.1, 0.1, 0.1, 0.2, 0.3, 0.3, 0.3, 0.4]
+    path = np.zeros((len(fingers), 8))
+    path[:, 0], path[:, 6:] = arm, np.array(fingers)[:, None]
+    from ur5_block_sorter.client.joint_moves import check_rows, release_rows
+    assert release_rows(path) == [7]          # the first opening is no release
+    assert grasp_lift_row(path) == 5
+    assert check_rows(path) == [5, 7]
+
+
 def test_no_check_where_the_arm_moves_after_an_opening_or_moved_since_the_close():
     opening = np.zeros((4, 8))
     opening[:, 6:] = np.array([0.0125, 0.03, 0.03, 0.03])[:, None]

@@ -1,11 +1,15 @@
-"""Joint-space moves the client makes itself (to the pose that clears the camera's view), the
-arrival test, where a path's finger moves start, and whether the fingers hold a block.
-Positions: 6 arm joints (rad) then the 2 finger joints (m)."""
+"""Joint-space moves the client makes itself (to the pose that clears the camera's view), where
+the client checks a path (its grasp, its release) and whether the fingers hold a block; the
+arrival test and where a path's finger moves start are ur5_block_sorter.path_events (the
+robot's follower waits at those points too). Positions: 6 arm joints (rad) then the 2 finger
+joints (m)."""
 from __future__ import annotations
 
 import numpy as np
 
 from ur5_block_sorter.gripper import FINGER_SPEED_M_S, SQUEEZE_M
+from ur5_block_sorter.path_events import (arrived, hold_rows, lifts_after_close, lifts_after_open,  # noqa: F401
+                                          opens_fingers, starts_finger_move)
 from ur5_block_sorter.world import MAX_JOINT_SPEED_RAD_S
 
 
@@ -45,96 +49,49 @@ def reached_row(positions: np.ndarray, measured: np.ndarray, first: int, stop: i
     return first + int(np.argmax(distance <= distance.min() + tol_rad))
 
 
-def arrived(measured: np.ndarray, target: np.ndarray, arm_tol_rad: float = 0.01,
-            finger_tol_m: float = 0.004, velocity: np.ndarray | None = None,
-            arm_speed_tol_rad_s: float = 0.05, finger_speed_tol_m_s: float = 0.02) -> bool:
-    """True when the 6 arm joints are within `arm_tol_rad` and the fingers within `finger_tol_m`
-    of `target` and, when `velocity` (8,) is given, every arm joint is slower than
-    `arm_speed_tol_rad_s` and every finger slower than `finger_speed_tol_m_s` (the arm has
-    stopped there, not just passing by). Fingers that close on a block stop at its faces,
-    gripper.SQUEEZE_M short of their target on average, one more and the other less when the
-    block sits off the tool axis: the fingers' mean is compared, and `finger_tol_m` is larger
-    than the squeeze so that a grasp counts as arrived."""
-    measured = np.asarray(measured, dtype=float)
-    target = np.asarray(target, dtype=float)
-    arm_ok = bool(np.all(np.abs(measured[:6] - target[:6]) <= arm_tol_rad))
-    fingers_ok = bool(abs(np.mean(measured[6:8]) - np.mean(target[6:8])) <= finger_tol_m)
-    if velocity is not None:
-        v = np.abs(np.asarray(velocity, dtype=float))
-        arm_ok = arm_ok and bool(np.all(v[:6] <= arm_speed_tol_rad_s))
-        fingers_ok = fingers_ok and bool(np.all(v[6:8] <= finger_speed_tol_m_s))
-    return arm_ok and fingers_ok
+def release_rows(positions: np.ndarray) -> list[int]:
+    """The rows of a path (N x 8) that start a release: an opening of the fingers after a close
+    (an opening before any close only widens open fingers to the width they descend with)."""
+    closed = False
+    rows = []
+    for i in range(1, len(positions)):
+        if starts_finger_move(positions, i):
+            if not opens_fingers(positions, i):
+                closed = True
+            elif closed:
+                rows.append(i)
+    return rows
 
 
-
-def starts_finger_move(positions: np.ndarray, i: int, tol_m: float = 1e-4) -> bool:
-    """True when row i (>= 1) of a path (N x 8) is the first of a finger move: its fingers
-    differ from row i-1's, whose fingers equal row i-2's (or i-1 is the first row)."""
-    changes = bool(np.any(np.abs(positions[i, 6:] - positions[i - 1, 6:]) > tol_m))
-    was_still = i < 2 or not np.any(np.abs(positions[i - 1, 6:] - positions[i - 2, 6:]) > tol_m)
-    return changes and was_still
-
-
-def _first_arm_move_after_fingers(positions: np.ndarray, i: int, opening: bool, tol_m: float = 1e-4,
-                                  tol_rad: float = 1e-6) -> bool:
-    """True when row i of a path (N x 8) is the first whose arm moves after a finger move that
-    opened (opening) or closed the fingers: the fingers still from row i-1 to i, the arm still
-    from the finger move to row i-1."""
-    if i < 2:
-        return False
-    moves = lambda a, b, tol: bool(np.any(np.abs(a - b) > tol))  # noqa: E731
-    if not moves(positions[i, :6], positions[i - 1, :6], tol_rad) or moves(positions[i, 6:], positions[i - 1, 6:], tol_m):
-        return False
-    j = i - 1
-    while j >= 1 and not moves(positions[j, 6:], positions[j - 1, 6:], tol_m):
-        if moves(positions[j, :6], positions[j - 1, :6], tol_rad):
-            return False          # the arm moved after the last finger move: not the first move after it
-        j -= 1
-    change = float(np.mean(positions[j, 6:] - positions[j - 1, 6:])) if j >= 1 else 0.0
-    return j >= 1 and (change > tol_m if opening else change < -tol_m)
-
-
-def lifts_after_close(positions: np.ndarray, i: int) -> bool:
-    """True when row i of a path (N x 8) is the first whose arm moves after a close of the
-    fingers (the lift from a grasp, once the path's settle time after the close is over).
-    Before row i goes out, the fingers must have closed on the block as its class says."""
-    return _first_arm_move_after_fingers(positions, i, opening=False)
-
-
-def lifts_after_open(positions: np.ndarray, i: int) -> bool:
-    """True when row i of a path (N x 8) is the first whose arm moves after an opening of the
-    fingers (the rise from a release). Before row i goes out the fingers must stand open:
-    rising while a pad still touches the block drags it off its slot."""
-    return _first_arm_move_after_fingers(positions, i, opening=True)
+def check_rows(positions: np.ndarray) -> list[int]:
+    """The rows of a path (N x 8) before which the client itself looks at the measured state:
+    the lift from the grasp (grasp_lift_row: fingers stopped wider than the class says, or
+    closed on nothing, fail the path there, before the lift) and every release (release_rows:
+    whether a block is held). The path goes to the robot in segments cut there; at the other
+    hold_rows the robot's follower waits for the arm on its own clock, so that no wall-time
+    latency of the client's lengthens the path there."""
+    lift = grasp_lift_row(positions)
+    return sorted(set(([] if lift is None else [lift]) + release_rows(positions)))
 
 
 def segment_starts(positions: np.ndarray) -> list[int]:
-    """Where a path (N x 8) is cut into segments sent whole, with N last: 0 and every row before
-    which a check needs the measured state (the start of a finger move, the lift from a close,
-    the rise from an opening)."""
-    cuts = [i for i in range(1, len(positions))
-            if starts_finger_move(positions, i) or lifts_after_close(positions, i) or lifts_after_open(positions, i)]
-    return [0] + cuts + [len(positions)]
+    """Where a path (N x 8) is cut into the segments the client sends whole, with N last: 0 and
+    every check row (check_rows)."""
+    return [0] + check_rows(positions) + [len(positions)]
 
 
 def grasp_lift_row(positions: np.ndarray) -> int | None:
     """The row of a path (N x 8) that lifts from its grasp: of the lifts after a close
-    (lifts_after_close), the last one before the path's first release (an opening of the
-    fingers). Earlier closes only narrow open fingers to the width they descend with; after
-    the grasp's close the pads must stand on the block. None when the path releases nothing
-    (then it carries nothing either)."""
-    first_release = next((i for i in range(1, len(positions))
-                          if starts_finger_move(positions, i) and opens_fingers(positions, i)), None)
-    if first_release is None:
+    (lifts_after_close), the last one before the path's first release (release_rows: an
+    opening of the fingers after a close). Earlier closes only narrow open fingers to the width
+    they descend with; after the grasp's close the pads must stand on the block. None when the
+    path releases nothing (then it carries nothing either)."""
+    releases = release_rows(positions)
+    if not releases:
         return None
+    first_release = releases[0]
     lifts = [i for i in range(2, first_release) if lifts_after_close(positions, i)]
     return lifts[-1] if lifts else None
-
-
-def opens_fingers(positions: np.ndarray, i: int, tol_m: float = 1e-3) -> bool:
-    """True when row i (>= 1) of a path (N x 8) moves the fingers outwards from row i-1's (by
-    more than tol_m on average): a release, when row i-1 holds them closed on a block."""
-    return bool(np.mean(positions[i, 6:] - positions[i - 1, 6:]) > tol_m)
 
 
 #: Fingers closed on a block stop at its faces, SQUEEZE_M (3 mm) short of their target; closed

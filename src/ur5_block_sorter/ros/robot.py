@@ -202,10 +202,13 @@ class RosRobot:
 
         Where the robot takes joint trajectories (someone subscribes to JOINT_TRAJECTORY, as
         sim_node does), the path goes out in segments, each a trajectory the robot follows on
-        its own clock, cut where a check needs the measured state first (before a finger move,
-        before the lift from a grasp, before the rise from a release): however late this
-        process runs, the arm moves as the path's times say, and a late check only lengthens
-        the pause where the arm stands still. Elsewhere each point is published at its time."""
+        its own clock, cut where the client checks the measured state first (before the lift
+        from the grasp, before a release: joint_moves.check_rows); within a segment the robot's
+        follower itself waits for the arm at the other points a check needs (path_events.
+        hold_rows: a finger move's start, the rise from an opening). However late this process
+        runs, the arm moves as the path's times say, and a late check only lengthens the pause
+        where the arm stands still. Elsewhere each point is published at its time and every
+        check is the client's."""
         if self._traj_pub.get_num_connections() > 0:
             return self._stream_segments(positions, times)
         return self._stream_rows(positions, times)
@@ -351,7 +354,12 @@ class RosRobot:
                     f"sent ({1e3 * closed[6]:.1f} / {1e3 * closed[7]:.1f} mm): no block between the pads; "
                     "left where it stands")
             return
-        fingers = self.current_q()[6:]
+        q = self.current_q()
+        fingers = q[6:]
+        if not arrived(q, closed, finger_tol_m=np.inf):   # the arm joints alone
+            # the arm itself stopped short of the grasp (the robot's follower waits there for it)
+            raise ExecutionFailed(f"arm did not arrive at {np.round(closed, 3).tolist()} within "
+                                  f"{self._arrival_timeout_s} s; at {np.round(q, 3).tolist()}")
         raise ExecutionFailed(
             f"the fingers stopped at {1e3 * fingers[0]:.1f} / {1e3 * fingers[1]:.1f} mm closing to "
             f"{1e3 * closed[6]:.1f} / {1e3 * closed[7]:.1f} mm: the block is wider than its class "

@@ -23,7 +23,8 @@ import pybullet as pb
 
 from ur5_block_sorter import frames, gripper, paths, ur5_motion, world
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
-from ur5_block_sorter.sim.trajectory import make_trajectory
+from ur5_block_sorter.path_events import arrived
+from ur5_block_sorter.sim.trajectory import Following, make_trajectory
 
 ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits (stiff tracking)
 #: Each finger's force limit. A hollow block's wall is 1.2 mm thick: 25 N drove a pad 2-5 mm into
@@ -126,7 +127,7 @@ class SimArm:
         TrajectoryError (a ValueError) for one it cannot follow (nothing changes then). Returns
         its duration (s)."""
         traj = make_trajectory(self.target, positions, times, lambda row: self.validate(row[:6], row[6:]))
-        self._trajectory = (traj, float(now_s))
+        self._trajectory = Following(traj, now_s)
         return traj.end_s
 
     @property
@@ -162,9 +163,9 @@ class SimArm:
         a trajectory is followed (and now_s, the simulation time, given) its point for now_s is
         the target."""
         if self._trajectory is not None and now_s is not None:
-            traj, start = self._trajectory
-            self.target = traj.at(now_s - start)
-            if now_s - start >= traj.end_s:
+            following = self._trajectory
+            self.target = following.target(now_s, self._stands_at)
+            if following.done(now_s):
                 self._trajectory = None
         err = self._goal() - self.setpoint
         vel = np.zeros(8)
@@ -286,6 +287,12 @@ class SimArm:
         q = np.array([s[0] for s in states])
         q[6:] = np.clip(q[6:], 0.0, gripper.FINGER_MAX_M)
         return q, np.array([s[1] for s in states])
+
+    def _stands_at(self, row: np.ndarray) -> bool:
+        """Whether the measured arm stands at `row` (8,), stopped: where a trajectory's
+        follower waits (sim.trajectory.Following), with the client's own arrival test."""
+        q, v = self.positions_velocities()
+        return arrived(q, row, velocity=v)
 
     def velocities(self) -> np.ndarray:
         states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)

@@ -3,6 +3,12 @@ trajectory controller does): positions at times from its start, interpolated lin
 physics step. A client that sends a path this way cannot bend its motion by sending late: the
 arm moves as the path's times say, in simulated time, however busy the machine is.
 
+The follower waits where the physics must be done before the path goes on, as a robot program
+waits for its gripper: before each finger move, the lift from a close and the rise from an
+opening (path_events.hold_rows), the clock stops at the row before until the measured arm
+stands there, stopped (path_events.arrived). A close whose fingers stop wider than their
+target keeps it waiting; a later command or trajectory replaces it.
+
 Positions: 6 arm joints (rad) then 2 fingers (m), the order of motion.joint_state.JOINT_NAMES;
 times in seconds from the trajectory's start. No ROS here (ros.sim_server converts the message).
 """
@@ -12,6 +18,8 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
+
+from ur5_block_sorter.path_events import hold_rows
 
 #: At most this many points in one trajectory (a planned path has a few hundred) ...
 MAX_POINTS: int = 20000
@@ -31,6 +39,8 @@ class JointTrajectory:
     start_positions: np.ndarray
     positions: np.ndarray
     times: np.ndarray
+    #: rows i before which the follower waits for the arm to stand at row i-1 (hold_rows)
+    holds: tuple[int, ...] = ()
 
     @property
     def end_s(self) -> float:
@@ -70,4 +80,37 @@ def make_trajectory(start_positions: np.ndarray, positions, times,
             validate(row)
         except ValueError as err:
             raise TrajectoryError(f"point {k}: {err}") from None
-    return JointTrajectory(np.asarray(start_positions, dtype=float).copy(), p, t)
+    return JointTrajectory(np.asarray(start_positions, dtype=float).copy(), p, t, tuple(hold_rows(p)))
+
+
+class Following:
+    """A trajectory followed from start_s (simulated s): its clock runs with the simulation's
+    but stops at each hold's row until `stands_at(row)` says the measured arm is there."""
+
+    def __init__(self, trajectory: JointTrajectory, start_s: float) -> None:
+        self.trajectory = trajectory
+        self.start_s = float(start_s)
+        self.waited_s = 0.0       # s the clock has stood at holds
+        self._next_hold = 0       # index in trajectory.holds of the next hold to pass
+
+    def target(self, now_s: float, stands_at: Callable[[np.ndarray], bool]) -> np.ndarray:
+        """The set-point (8,) for now_s; stands_at(row (8,)) -> whether the measured arm stands
+        there (asked only at a hold)."""
+        traj = self.trajectory
+        t = now_s - self.start_s - self.waited_s
+        while self._next_hold < len(traj.holds):
+            row = traj.holds[self._next_hold] - 1
+            t_row = float(traj.times[row])
+            if t < t_row:
+                break
+            if not stands_at(traj.positions[row]):
+                self.waited_s += t - t_row
+                t = t_row
+                break
+            self._next_hold += 1
+        return traj.at(t)
+
+    def done(self, now_s: float) -> bool:
+        """Every hold passed and the clock past the last point."""
+        return (self._next_hold >= len(self.trajectory.holds)
+                and now_s - self.start_s - self.waited_s >= self.trajectory.end_s)
