@@ -175,7 +175,9 @@ def test_course_depth_noise_is_selectable_and_capture_rng_jitters_the_view(sim):
     noisy = SimWorld(SimConfig(depth_noise_sigma_m=0.007, image_width=320, image_height=180, renderer="tiny"))
     try:
         noisy.reset(seed=3, n_blocks=4)
-        a, b = noisy.capture(), noisy.capture()
+        a = noisy.capture()
+        noisy.push_block(0, (0.0, 0.0, 0.0))   # an event of the scene (the block does not move): new noise
+        b = noisy.capture()
         dz = (a.points_cam[..., 2] - b.points_cam[..., 2])[~np.isnan(a.points_cam[..., 2])]
         assert np.std(dz) == pytest.approx(0.007 * math.sqrt(2), rel=0.1)
         r1 = noisy.capture(rng=np.random.default_rng(1))
@@ -233,7 +235,11 @@ def test_a_prepared_render_serves_the_next_capture_until_the_scene_changes(sim):
     assert np.array_equal(np.isnan(fresh.points_cam[..., 2]), np.isnan(moved.points_cam[..., 2]))
 
 
-def test_a_prepared_frame_serves_one_capture_then_fresh_noise(sim):
+def _z(frame) -> np.ndarray:
+    return frame.points_cam[..., 2]
+
+
+def test_a_prepared_frame_serves_a_capture_and_the_noise_follows_the_scene_not_the_frame_count(sim):
     sim.reset(seed=10, n_blocks=3)
     sim.reset_arm(world.HOME_Q_RAD, [0.02, 0.02])
     sim.step(120)
@@ -241,13 +247,35 @@ def test_a_prepared_frame_serves_one_capture_then_fresh_noise(sim):
     sim.step(5)
     first = sim.capture(segmentation=False)            # the prepared frame, stamped now
     assert first.stamp_s == pytest.approx(sim.time_s)
-    second = sim.capture(segmentation=False)           # the same render, new noise
+    second = sim.capture(segmentation=False)           # the same render, the same scene's noise
     assert np.array_equal(first.rgb, second.rgb)
-    z1, z2 = first.points_cam[..., 2], second.points_cam[..., 2]
-    both = np.isfinite(z1) & np.isfinite(z2)
-    assert both.mean() > 0.5 and not np.allclose(z1[both], z2[both])
+    both = np.isfinite(_z(first)) & np.isfinite(_z(second))
+    assert both.mean() > 0.5 and np.array_equal(_z(first)[both], _z(second)[both])
     sim.prepare_render()
     sim.place_block(0, 0.7, 0.35, 0.4)                 # changed after the preparing: not served
     sim.step(60)
     moved = sim.capture(segmentation=False)
     assert not np.array_equal(moved.rgb, first.rgb)
+    # an event (the place) draws new noise: the table far from the moved block differs too
+    table = np.isfinite(_z(first)) & np.isfinite(_z(moved))
+    assert not np.allclose(_z(first)[table], _z(moved)[table])
+
+
+def test_a_frame_s_noise_does_not_depend_on_how_many_frames_came_before(sim):
+    # a busy machine renders fewer frames while the arm moves: the frame after the same
+    # events must show the same noise
+    frames_after = []
+    for frames_before in (1, 4):
+        sim.reset(seed=11, n_blocks=3)
+        for k in range(4):                             # the same physics, more or fewer frames
+            if k < frames_before:
+                sim.capture(segmentation=False)
+            sim.step(12)
+        sim.place_block(1, 0.6, 0.4, 0.2)
+        sim.step(60)
+        frames_after.append(_z(sim.capture(segmentation=False)))
+    a, b = frames_after
+    both = np.isfinite(a) & np.isfinite(b)
+    assert both.mean() > 0.5 and np.array_equal(a[both], b[both])
+
+

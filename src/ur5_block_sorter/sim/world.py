@@ -106,7 +106,8 @@ class SimWorld:
         self._watch_every = max(1, round(WATCH_PERIOD_S * self.cfg.physics_hz))   # steps
         self._seg_lut = np.full(1, -1, np.int32)
         self._steps = 0
-        self._noise_rng = np.random.default_rng(0)
+        self._noise_base = 0        # the scene's depth-noise seed (see _frame_noise_rng)
+        self._scene_events = 0      # grasps, releases, pushes and places since the reset
         self._noise_table: np.ndarray | None = None
         self._render_cache_key: tuple | None = None
         self._render_cache: tuple | None = None
@@ -240,7 +241,8 @@ class SimWorld:
             self.arm.reset(np.asarray(world.HOME_Q_RAD), np.full(2, gripper.FINGER_MAX_M))
         self.seed = seed
         self._scene_serial += 1
-        self._noise_rng = np.random.default_rng(None if seed is None else seed + 7919)
+        self._noise_base = (int(np.random.default_rng().integers(2**62)) if seed is None else seed + 7919)
+        self._scene_events = 0
         self._settle()
         return self.ground_truth()
 
@@ -295,11 +297,14 @@ class SimWorld:
         """Watch block i for RELEASE_WATCH_S after the gripper lets go of it; a knock when it
         moved over RELEASE_MOVE_M meanwhile."""
         if held:
+            if self._held_index != i:
+                self._scene_events += 1
             self._held_index = i
             self._released.pop(i, None)
             return
         if self._held_index == i:
             self._held_index = None
+            self._scene_events += 1
             self._released[i] = (np.array(pos), yaw, self.time_s, [])
         watch = self._released.get(i)
         if watch is None:
@@ -421,6 +426,7 @@ class SimWorld:
         held = self.arm is not None and self.arm.grasped_body == body
         if held:
             self.arm.release(collide_now=True)
+        self._scene_events += 1
         pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
         pb.resetBaseVelocity(body, v.tolist(), [0, 0, 0], physicsClientId=self.client)
 
@@ -444,6 +450,7 @@ class SimWorld:
         if int(index) in self._pins:
             self._unfreeze(int(index))
         self._states[int(index)] = IN_PLAY      # every place is above the table top
+        self._scene_events += 1
         self._in_slot[int(index)] = None        # moved by hand: not a knock
         cls = block_classes.block_class(self._blocks[index][1])
         lift = world.STRIP_TOP_Z_M - world.TABLE_TOP_Z_M if world.over_strip(float(x_m), float(y_m)) else 0.0
@@ -562,8 +569,9 @@ class SimWorld:
         light is randomised on the image (_relight: colour gains, brightness, a directional
         gradient); the tiny renderer takes them as they are. Depth noise
         (cfg.depth_noise_sigma_m on camera z) is always applied, drawn from rng when given,
-        else from the world's own seeded generator. A scene that has not changed since the
-        last capture is not rendered again (same image, fresh noise). segmentation=False skips
+        else from the scene's seed and its events so far (_frame_noise_rng: the same on any
+        machine). A scene that has not changed since the last capture is not rendered again
+        (same image; without rng, the same noise until the next event). segmentation=False skips
         the segmentation pass (about 20 % of the render; sim_node does not need it): the
         frame's segmentation is then None; such a capture of the nominal camera returns the
         frame prepare_render made, if the scene has not changed since, stamped now."""
@@ -587,7 +595,7 @@ class SimWorld:
             rgb = _relight(rgb, rng)
         else:
             rgb = rgb.copy()
-        return self._compose_frame(rgb, z_clean, seg, rng if rng is not None else self._noise_rng)
+        return self._compose_frame(rgb, z_clean, seg, rng if rng is not None else self._frame_noise_rng())
 
     def _compose_frame(self, rgb: np.ndarray, z_clean: np.ndarray, seg: np.ndarray | None,
                        noise_rng: np.random.Generator) -> CameraFrame:
@@ -623,7 +631,7 @@ class SimWorld:
         before = self._render_cache
         rgb, z_clean, _ = self._render(*self.camera_pose(None), NOMINAL_LIGHT, False)
         if self._prepared_frame is None:
-            self._prepared_frame = self._compose_frame(rgb.copy(), z_clean, None, self._noise_rng)
+            self._prepared_frame = self._compose_frame(rgb.copy(), z_clean, None, self._frame_noise_rng())
         return self._render_cache is not before
 
     def _render(self, r: np.ndarray, t: np.ndarray, light: dict, segmentation: bool
@@ -669,6 +677,16 @@ class SimWorld:
             return False
         a, b = key[1], self._render_cache_key[1]
         return a.shape == b.shape and (a.size == 0 or float(np.abs(a - b).max()) < RENDER_REUSE_TOL)
+
+    def _frame_noise_rng(self) -> np.random.Generator:
+        """The depth noise of a frame of the nominal camera: drawn from the scene's seed and the
+        number of its events so far (grasps and releases of a block, pushes, places), never from
+        how many frames came before. While the arm moves, the camera renders at most once per
+        min_wall_s of wall time (sim.pacing), so the count of frames before a vision request
+        depends on the machine; keyed so, the same scene at the same stage of an episode shows
+        the same noise on an idle and on a busy machine. Frames between two events repeat their
+        noise, as they repeat their render."""
+        return np.random.default_rng([self._noise_base, self._scene_events])
 
     def _noise_field(self, rng: np.random.Generator) -> np.ndarray:
         """(H, W) float32 standard normal noise: a window at a random offset into a long table of
