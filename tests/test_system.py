@@ -200,12 +200,13 @@ def test_a_placed_block_knocked_off_its_slot_is_seen_on_the_strip_and_set_again(
     assert_all_in_slots(rospy_node, client)
 
 
-def test_a_loaded_machine_gives_the_same_outcome(rospy_node, system, tmp_path):
-    """Two processes keep both cores of a small machine busy: the paths, sent as trajectories
-    followed on the simulation's clock, still stand every block in its slot."""
-    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+def _episode(rospy_node, system, tmp_path: Path, seed: int, busy_processes: int) -> tuple[dict, list[TruePose]]:
+    """One episode of a 3-block scene with `busy_processes` spinning beside it: (the client's
+    result, the blocks' final poses)."""
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    busy = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(busy_processes)]
     try:
-        reset_scene(rospy_node, seed=105, n_blocks=3)
+        reset_scene(rospy_node, seed=seed, n_blocks=3)
         client, result_path = start_client(system, tmp_path)
         assert wait_exit(client, EPISODE_TIMEOUT_S) == 0, client.log()
     finally:
@@ -215,7 +216,28 @@ def test_a_loaded_machine_gives_the_same_outcome(rospy_node, system, tmp_path):
     result = json.loads(result_path.read_text())
     assert result["finished"] and len(result["confirmed"]) == 3, client.log()
     assert_all_in_slots(rospy_node, client)
+    return result, ground_truth(rospy_node)
 
+
+def test_a_loaded_machine_gives_the_same_outcome(rospy_node, system, tmp_path):
+    """The same scene idle and with two processes keeping both cores of a small machine busy:
+    the paths (followed on the simulation's clock, the robot waiting for the measured arm
+    itself) and the frames (their noise drawn from the scene's events, not from the count of
+    frames a busy camera renders) give the same blocks read, the same moves and the same final
+    poses."""
+    idle, idle_end = _episode(rospy_node, system, tmp_path / "idle", seed=105, busy_processes=0)
+    busy, busy_end = _episode(rospy_node, system, tmp_path / "busy", seed=105, busy_processes=2)
+
+    def moves(result):
+        return [(r["block"]["class_name"], r["destination"], r["placed"]) for r in result["records"]]
+    assert moves(busy) == moves(idle)
+    for a, b in zip(idle["records"], busy["records"]):
+        assert math.dist(a["block"]["position_m"], b["block"]["position_m"]) < 0.001, (a, b)
+        # each path's simulated time: only its two checks by the client (the grasp's lift, the
+        # release) cost wall-time latency; a path cut at every wait took 1.8 s longer loaded
+        assert abs(a["motion_s"] - b["motion_s"]) < 0.5, (a, b)
+    for a, b in zip(idle_end, busy_end):
+        assert a.class_name == b.class_name and math.dist(a.position_m, b.position_m) < 0.001, (a, b)
 
 
 # ---- what a viewer sees: vision/markers, movement/tool_path and RViz itself ----------------------
