@@ -269,3 +269,17 @@ def test_the_command_prints_the_blocks_in_build_order_or_the_refusal(tmp_path):
     bad.write_text(text([block("b1", "X9-Y2-Z2", 0, 0, 0)]))
     out = subprocess.run([sys.executable, "-m", "ur5_block_sorter.design", str(bad)], capture_output=True, text=True)
     assert out.returncode == 1 and "block 'b1', field 'class'" in out.stderr
+
+
+def test_a_design_the_planner_cannot_set_from_the_table_is_refused_naming_the_block_and_why():
+    # the shipped castle as it first stood (x 0.30): its right tower's centres lie 0.20 m from
+    # the base axis, off the unreachable disc, but from most of the table the forearm would fold
+    # towards the back wall on the way there
+    from ur5_block_sorter.design import design_path
+    castle = yaml.safe_load(design_path("castle").read_text())
+    castle["stands_at"] = {"x": 0.30, "y": 0.50, "yaw": 0}
+    with pytest.raises(DesignError) as e:
+        load_design(yaml.safe_dump(castle))
+    msg = str(e.value)
+    assert "block 'tower-b-1'" in msg and "field 'at'" in msg
+    assert "the forearm would come within" in msg and "back wall" in msg and "picked at world" in msg

@@ -3,7 +3,7 @@
 # block spans two. See docs/designs.md.
 name: castle
 description: two towers of two blocks, a bridge resting on both over a two-cell gap, crowns, a front wall
-stands_at: {x: 0.30, y: 0.50, yaw: 0}
+stands_at: {x: 0.20, y: 0.50, yaw: 0}
 blocks:
   # first course (level 0)
   - {id: tower-a-1, class: X1-Y2-Z2, at: {x: 0, y: 0, level: 0}, yaw: 1}

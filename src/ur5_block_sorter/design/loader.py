@@ -4,7 +4,8 @@ Each refusal is a DesignError whose message names the design, the block, the fie
 and what is allowed. The checks, in order: the file's fields and their types; the classes; the
 blocks' cells against each other (no two bodies in one cell at one height unit); what each block
 above the table rests on; the reach (every footprint on the free table, every centre off the
-disc under the arm's base); and, apart, check_materials against the blocks a scene has.
+disc under the arm's base, and a path the planner makes to set each block at its pose); and,
+apart, check_materials against the blocks a scene has.
 """
 from __future__ import annotations
 
@@ -227,12 +228,46 @@ def _check_reach(design: Design) -> None:
                              f"{world.BASE_AXIS_XY_M} (this one is {d:.3f} m: the arm pointing down does not reach it)")
 
 
+#: Where _check_planned picks each block from (world x, y, m): spread over the part of the table
+#: where the scene's blocks lie (sim.config's spawn ranges), one to each side of the base axis,
+#: two at the front corners and one in front of it. A build picks its materials wherever they
+#: lie; a pose the arm reaches only from some of them is refused.
+PROBE_PICKS_XY_M: tuple[tuple[float, float], ...] = ((0.15, 0.30), (0.15, 0.70), (0.85, 0.30), (0.85, 0.70),
+                                                   (0.50, 0.70))
+
+
+def _check_planned(design: Design) -> None:
+    """The planner itself reaches every placement: for each block, a path from the home
+    configuration that picks it, upright, from each of PROBE_PICKS_XY_M and sets it at its
+    design pose. The footprint checks above cannot see the arm: near the base axis the
+    forearm folds towards the back wall on the way from most of the table (the shipped castle
+    at x 0.30 was refused so for 17 of its 60 pairs). The refusal names the block, the pick
+    and the planner's words."""
+    from ur5_block_sorter import frames, gripper, ur5_motion
+    from ur5_block_sorter.motion import planning
+
+    fingers = (gripper.FINGER_MAX_M, gripper.FINGER_MAX_M)
+    for b in structure.resolve(design):
+        cls = block_class(b.class_name)
+        (x, y, z), yaw = b.centre_m, b.yaw_rad
+        for px, py in PROBE_PICKS_XY_M:
+            try:
+                planning.plan_for_world_pose(world.HOME_Q_RAD, fingers, (px, py, cls.rest_centre_z_m),
+                                             frames.yaw_to_quaternion(0.0), cls.name, place_world=(x, y, z, yaw))
+            except (ValueError, ur5_motion.PlanningError) as e:
+                raise _Where(design.name, b.id).fail(
+                    "at", {"centre_world_m": (round(x, 4), round(y, 4), round(z, 4))},
+                    f"a pose the arm can set the block at from the table (picked at world ({px}, {py}) "
+                    f"the planner says: {e})") from None
+
+
 def check_structure(design: Design) -> None:
     """DesignError unless the blocks stand apart, each rests on the table or on blocks, and the
-    arm reaches every one."""
+    arm reaches every one (its footprint on the free table, and a path the planner makes)."""
     _check_overlaps(design)
     _check_support(design)
     _check_reach(design)
+    _check_planned(design)
 
 
 def load_design(path_or_text: str | Path) -> Design:
