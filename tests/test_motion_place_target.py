@@ -187,3 +187,34 @@ def test_a_plan_to_a_place_chains_from_the_last_one():
     second = planning.plan_for_world_pose(q, fingers, [0.2, 0.6, rest_z(name)],
                                           frames.yaw_to_quaternion(1.0), name)
     assert second.positions[0, :6] == pytest.approx(q)
+
+
+def _release_tool_yaw_world(path) -> float:
+    """World yaw (rad, modulo pi) of the TCP's x at the release: the row where the fingers open."""
+    k = rows(path, "release")[0]
+    t = tcp_world_pose(np.asarray(path.positions)[k, :6])
+    return math.atan2(t[1, 0], t[0, 0]) % math.pi
+
+
+@pytest.mark.parametrize("quarter", [0, 1])
+def test_a_required_tool_yaw_at_the_place_picks_that_side_of_a_square_for_the_fingers(quarter):
+    # a design's square block whose one side stands against a neighbour: the opened fingers must
+    # come down across the other side (PlacedBlock.grasp_yaw_rad)
+    place_yaw = 0.3
+    tool_yaw = place_yaw + quarter * math.pi / 2
+    path = planning.plan_for_world_pose(HOME, [0, 0], [0.15, 0.30, rest_z("X1-Y1-Z2")], frames.yaw_to_quaternion(0.0),
+                                        "X1-Y1-Z2", place_world=(0.30, 0.60, rest_z("X1-Y1-Z2"), place_yaw),
+                                        place_tool_yaw_world=tool_yaw)
+    got = _release_tool_yaw_world(path)
+    assert abs(math.remainder(got - tool_yaw % math.pi, math.pi)) < math.radians(1.0)
+
+
+def test_a_tool_yaw_the_place_does_not_allow_or_without_a_place_is_refused():
+    pick = ([0.15, 0.30, rest_z("X1-Y2-Z2")], frames.yaw_to_quaternion(0.0), "X1-Y2-Z2")
+    place = (0.30, 0.60, rest_z("X1-Y2-Z2"), 0.3)
+    with pytest.raises(ValueError, match="place_tool_yaw .* is not allowed: allowed the place's yaw"):
+        planning.plan_for_world_pose(HOME, [0, 0], *pick, place_world=place, place_tool_yaw_world=0.3 + math.pi / 2)
+    with pytest.raises(ValueError, match="place_tool_yaw_world goes with place_world"):
+        planning.plan_for_world_pose(HOME, [0, 0], *pick, place_tool_yaw_world=0.3)
+    with pytest.raises(ValueError, match="must be finite"):
+        planning.plan_for_world_pose(HOME, [0, 0], *pick, place_world=place, place_tool_yaw_world=float("inf"))

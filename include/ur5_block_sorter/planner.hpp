@@ -46,6 +46,7 @@
 // point wherever a joint's speed has changed by out_max_speed_change.
 #pragma once
 
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -162,6 +163,11 @@ struct PickPlaceRequest {
                                      // place, base frame (m)
   double place_yaw = 0.0;            // the block's local x there about base z (rad), modulo the
                                      // class's yawSymmetryRad() (world yaw w: base yaw -w)
+  // Optional, with a place: the TCP's yaw at the release (flange x about base z, rad, modulo
+  // pi; the fingers close across it), one the place's yaw allows (place_yaw plus a multiple of
+  // the footprint's symmetry). Where blocks stand beside the place (a structure), the opened
+  // fingers must come down on the side clear of them; NaN: any the class allows.
+  double place_tool_yaw = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The planned path: N points of 8 joints (6 arm in rad, 2 fingers in m) with strictly increasing

@@ -324,7 +324,12 @@ class Planner {
     // (base: minus), the place's a base yaw already. The block keeps the tilt it was grasped
     // with: lean the tool alike so that it stands upright (at a place too: a lean of the place's
     // own would tip the block).
-    const double release_yaw_target = req_.has_place ? req_.place_yaw : -kSlotYawRad;
+    // With a required tool yaw at the place, the transfer's candidates are that yaw modulo pi
+    // alone (a square's quarter turns, which would swing the opened fingers onto the blocks
+    // standing beside the place, are left out).
+    const bool tool_yaw_given = req_.has_place && std::isfinite(req_.place_tool_yaw);
+    const double release_yaw_target =
+        tool_yaw_given ? req_.place_tool_yaw : (req_.has_place ? req_.place_yaw : -kSlotYawRad);
     // Only the slot has neighbours for a square block's opened fingers to push.
     std::function<bool(double)> avoid_at_release = nullptr;
     if (!req_.has_place) {
@@ -342,7 +347,7 @@ class Planner {
                                                  grasp_o.axis;
                                         return o;
                                       },
-                                      cls_.yawSymmetryRad(), avoid_at_release);
+                                      tool_yaw_given ? M_PI : cls_.yawSymmetryRad(), avoid_at_release);
     // The block centre, held where it was at the grasp relative to the tool, goes to the slot
     // (place) centre + release_above_slot_m (`release` is the TCP there for a TCP grasping the
     // centre).
@@ -542,6 +547,17 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
     if (!std::isfinite(request.place_yaw)) {
       throw std::invalid_argument("place_yaw (the block's yaw at the place) must be finite");
     }
+    if (std::isfinite(request.place_tool_yaw)) {
+      const double sym = blockClass(request.block_class).yawSymmetryRad();
+      if (std::abs(std::remainder(request.place_tool_yaw - request.place_yaw, sym)) > 1e-6) {
+        std::ostringstream msg;
+        msg << "place_tool_yaw " << request.place_tool_yaw << " rad is not allowed: allowed the place's yaw "
+            << request.place_yaw << " rad plus a multiple of " << sym << " rad (the footprint's symmetry)";
+        throw std::invalid_argument(msg.str());
+      }
+    }
+  } else if (!std::isnan(request.place_tool_yaw)) {
+    throw std::invalid_argument("place_tool_yaw goes with a place: the slot's release yaw is the planner's");
   }
   Vector6d lo = model.q_min.array() - 1e-3, hi = model.q_max.array() + 1e-3;
   if ((request.q_start.array() < lo.array()).any() || (request.q_start.array() > hi.array()).any()) {

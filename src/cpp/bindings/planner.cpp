@@ -109,7 +109,8 @@ void bindPlanner(py::module_& m) {
          const std::string& block_class, const ur5::Ur5Model& model,
          const ur5::PlannerParams& params,
          const std::optional<Eigen::VectorXd>& place_position_base,
-         const std::optional<double>& place_yaw_base) {
+         const std::optional<double>& place_yaw_base,
+         const std::optional<double>& place_tool_yaw_base) {
         if (fingers_start.size() != 2) {
           throw std::invalid_argument("expected 2 finger positions (m)");
         }
@@ -132,6 +133,12 @@ void bindPlanner(py::module_& m) {
           req.place_position = *place_position_base;
           req.place_yaw = *place_yaw_base;
         }
+        if (place_tool_yaw_base) {
+          if (!std::isfinite(*place_tool_yaw_base)) {
+            throw std::invalid_argument("place_tool_yaw_base must be finite (or None)");
+          }
+          req.place_tool_yaw = *place_tool_yaw_base;
+        }
         py::gil_scoped_release release;
         return ur5::planPickAndPlace(model, req, params);
       },
@@ -139,11 +146,14 @@ void bindPlanner(py::module_& m) {
       py::arg("block_yaw_base"), py::arg("block_class"),
       py::arg("model") = ur5::Ur5Model::course(), py::arg("params") = ur5::PlannerParams(),
       py::arg("place_position_base") = py::none(), py::arg("place_yaw_base") = py::none(),
+      py::arg("place_tool_yaw_base") = py::none(),
       "Plan the pick-and-place of one block (base frame). The block is released in its class's "
       "slot, or with place_position_base (block centre resting there, m) and place_yaw_base (its "
       "yaw about base z, rad, modulo the footprint's symmetry) at that place instead (both or "
-      "neither). Raises ValueError for bad input and PlanningError when the block or where it "
-      "goes is unreachable.");
+      "neither). place_tool_yaw_base (with a place; rad about base z, modulo pi): the TCP's yaw "
+      "at the release, the fingers closing across it, one the place's yaw allows. Raises "
+      "ValueError for bad input and PlanningError when the block or where it goes is "
+      "unreachable.");
 
 }
 

@@ -7,7 +7,7 @@ quaternion x y z w) and segment (N indices into ur5_motion.SEGMENT_NAMES).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -19,10 +19,12 @@ from ur5_block_sorter.motion.request import BlockTarget, block_target_from_world
 class PlaceTarget:
     """Where to set a block down instead of its slot, in the base frame: the block centre
     resting there (m) and its yaw about base z (rad; the planner takes it modulo the class's
-    footprint symmetry)."""
+    footprint symmetry); tool_yaw_base: None, or the TCP's yaw at the release (flange x about
+    base z, rad, modulo pi; the fingers close across it), one yaw_base allows."""
 
     position_base: np.ndarray
     yaw_base: float
+    tool_yaw_base: float | None = None
 
 
 def place_target_from_world(place_world) -> PlaceTarget:
@@ -40,7 +42,7 @@ def place_target_from_world(place_world) -> PlaceTarget:
 
 
 def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_name: str,
-                        model=None, params=None, place_world=None):
+                        model=None, params=None, place_world=None, place_tool_yaw_world=None):
     """Validate the world pose, convert it to the base frame and plan.
 
     place_world: None to release the block in its class's slot, or (x, y, z, yaw) in the world
@@ -48,9 +50,20 @@ def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_n
     free spot on the table or a reject tray. Only finiteness is checked here; the planner
     refuses a place it cannot reach.
 
+    place_tool_yaw_world: None (the planner chooses), or with place_world the yaw about world z
+    (rad, modulo pi) of the tool's flange x at the release, the fingers closing across it: of a
+    square's quarter turns, the one whose opened fingers come down clear of the blocks standing
+    beside the place (a design's PlacedBlock.grasp_yaw_rad).
+
     Raises ValueError for a bad request, ur5_motion.PlanningError for an unreachable one."""
     target: BlockTarget = block_target_from_world(position_world, quaternion_xyzw, class_name)
     place = None if place_world is None else place_target_from_world(place_world)
+    if place_tool_yaw_world is not None:
+        if place is None:
+            raise ValueError("place_tool_yaw_world goes with place_world: the slot's release yaw is the planner's")
+        if not np.isfinite(place_tool_yaw_world):
+            raise ValueError(f"place_tool_yaw_world must be finite, got {place_tool_yaw_world!r}")
+        place = replace(place, tool_yaw_base=-float(place_tool_yaw_world))
     return plan_for_target(q_arm, fingers, target, model, params, place)
 
 
@@ -62,9 +75,10 @@ def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None
     params = params or ur5_motion.PlannerParams()
     place_position = None if place is None else np.asarray(place.position_base, dtype=float)
     place_yaw = None if place is None else float(place.yaw_base)
+    tool_yaw = None if place is None else place.tool_yaw_base
     return ur5_motion.plan_pick_and_place(
         np.asarray(q_arm, dtype=float), np.asarray(fingers, dtype=float), target.position_base,
-        target.yaw_base, target.class_name, model, params, place_position, place_yaw)
+        target.yaw_base, target.class_name, model, params, place_position, place_yaw, tool_yaw)
 
 
 @dataclass(frozen=True)
