@@ -7,9 +7,9 @@ import pytest
 from ur5_block_sorter.client import (Cascade, CascadeConfig, DetectedBlock, Execution, ExecutionFailed,
                                      PlanFailed, VisionAnswer, VisionFailed)
 from ur5_block_sorter.client.cascade import summary_lines
-from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move,
-                                                 lifts_after_close, lifts_after_open, opens_fingers,
-                                                 starts_finger_move)
+from ur5_block_sorter.client.joint_moves import grasp_lift_row, holds_block, joint_move
+from ur5_block_sorter.path_events import (arrived, hold_rows, lifts_after_close, lifts_after_open, opens_fingers,
+                                          starts_finger_move)
 
 
 class TableModel:
@@ -171,7 +171,7 @@ def test_the_client_cuts_a_path_at_its_grasp_lift_and_its_release_the_follower_w
     arm = [0.0, 0.0, 0.1, 0.2, 0.2, 0.2, 0.3, 0.4, 0.4, 0.4, 0.5]
     path = np.zeros((len(fingers), 8))
     path[:, 0], path[:, 6:] = arm, np.array(fingers)[:, None]
-    from ur5_block_sorter.client.joint_moves import check_rows, hold_rows, segment_starts
+    from ur5_block_sorter.client.joint_moves import check_rows, segment_starts
     assert hold_rows(path) == [1, 2, 4, 6, 8, 10]
     assert check_rows(path) == [6, 8]
     assert segment_starts(path) == [0, 6, 8, len(path)]

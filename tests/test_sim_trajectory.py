@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ur5_block_sorter import block_classes, frames
+from ur5_block_sorter import frames
 from ur5_block_sorter.evaluation import TruePose, judge_block
 from ur5_block_sorter.motion import planning
 from ur5_block_sorter.sim.trajectory import MAX_POINTS, Following, TrajectoryError, make_trajectory

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+
 def arrived(measured: np.ndarray, target: np.ndarray, arm_tol_rad: float = 0.01,
             finger_tol_m: float = 0.004, velocity: np.ndarray | None = None,
             arm_speed_tol_rad_s: float = 0.05, finger_speed_tol_m_s: float = 0.02) -> bool:

@@ -8,8 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from ur5_block_sorter.gripper import FINGER_SPEED_M_S, SQUEEZE_M
-from ur5_block_sorter.path_events import (arrived, hold_rows, lifts_after_close, lifts_after_open,  # noqa: F401
-                                          opens_fingers, starts_finger_move)
+from ur5_block_sorter.path_events import lifts_after_close, opens_fingers, starts_finger_move
 from ur5_block_sorter.world import MAX_JOINT_SPEED_RAD_S
 
 
@@ -68,8 +67,8 @@ def check_rows(positions: np.ndarray) -> list[int]:
     the lift from the grasp (grasp_lift_row: fingers stopped wider than the class says, or
     closed on nothing, fail the path there, before the lift) and every release (release_rows:
     whether a block is held). The path goes to the robot in segments cut there; at the other
-    hold_rows the robot's follower waits for the arm on its own clock, so that no wall-time
-    latency of the client's lengthens the path there."""
+    path_events.hold_rows the robot's follower waits for the arm on its own clock, so that no
+    wall-time latency of the client's lengthens the path there."""
     lift = grasp_lift_row(positions)
     return sorted(set(([] if lift is None else [lift]) + release_rows(positions)))
 

@@ -15,11 +15,11 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from ur5_block_sorter import gripper
 from ur5_block_sorter.client import Execution, ExecutionFailed, RobotStopped, camera_view
-from ur5_block_sorter.client.joint_moves import (arrived, grasp_lift_row, holds_block, joint_move, lifts_after_close,
-                                                 lifts_after_open, opens_fingers, reached_row, segment_starts,
-                                                 starts_finger_move, view_clear_from)
+from ur5_block_sorter.client.joint_moves import (grasp_lift_row, holds_block, joint_move, reached_row,
+                                                 segment_starts, view_clear_from)
 from ur5_block_sorter.client.rise import rise_path
 from ur5_block_sorter.motion.joint_state import JOINT_NAMES
+from ur5_block_sorter.path_events import arrived, lifts_after_close, lifts_after_open, opens_fingers, starts_finger_move
 from ur5_block_sorter.ros import names
 
 LATE_TOLERANCE = rospy.Duration(0.02)   # s of sim time a set-point may be late before the
