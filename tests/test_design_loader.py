@@ -282,4 +282,5 @@ def test_a_design_the_planner_cannot_set_from_the_table_is_refused_naming_the_bl
         load_design(yaml.safe_dump(castle))
     msg = str(e.value)
     assert "block 'tower-b-1'" in msg and "field 'at'" in msg
-    assert "the forearm would come within" in msg and "back wall" in msg and "picked at world" in msg
+    assert "the forearm would come within" in msg and "back wall setting it down at the place" in msg
+    assert "picked at world" in msg

@@ -206,7 +206,8 @@ class Planner {
           if (gripper_ok) {
             const double forearm_y = forearmMaxBaseY(model_, path_, w.mark);
             if (forearmClearsWall(forearm_y, params_)) return true;
-            failure = wallMessage(forearm_y, req_.block_position);
+            failure = wallMessage(forearm_y, req_.block_position,
+                                  wallWhere(forearmNearestWallSample(model_, path_, w.mark)));
           } else {
             failure = "unreachable: the gripper would hit the strip or the back wall next to " +
                       std::string(hitNearRelease(path_, hit) ? releaseName() : "the block");
@@ -382,6 +383,14 @@ class Planner {
 
   // Where the block is released, for messages.
   std::string releaseName() const { return req_.has_place ? "the place" : "the slot"; }
+  // Where along the path sample k lies, for a refusal's message: at the block, on the way, or
+  // at the release (a place near the base axis folds the forearm towards the wall there).
+  std::string wallWhere(size_t k) const {
+    const int s = path_.segment[k];
+    if (s <= static_cast<int>(Segment::kUpFromBlock)) return "at the block";
+    if (s < static_cast<int>(Segment::kDownToSlot)) return "on the way to " + releaseName();
+    return "setting it down at " + releaseName();
+  }
 
   // Appends a joint-space move from the current q to params.home_q (labelled up_to_std);
   // false (appending nothing) if the TCP would pass lower than 5 cm above the table.

@@ -142,16 +142,29 @@ double forearmMaxBaseY(const Ur5Model& model, const FinePath& path, size_t from)
   return y;
 }
 
+size_t forearmNearestWallSample(const Ur5Model& model, const FinePath& path, size_t from) {
+  size_t best = from;
+  double y = -std::numeric_limits<double>::infinity();
+  for (size_t k = from; k < path.q.size(); ++k) {
+    const double yk = forearmMaxBaseY(model, path.q[k]);
+    if (yk > y) {
+      y = yk;
+      best = k;
+    }
+  }
+  return best;
+}
+
 double wallBaseY() { return worldToBase(Eigen::Vector3d(0.5, kBackWallYM, 1.0)).y(); }
 
 bool forearmClearsWall(double forearm_y, const PlannerParams& params) {
   return forearm_y <= wallBaseY() - params.wall_clearance_m;
 }
 
-std::string wallMessage(double forearm_y, const Eigen::Vector3d& block_position) {
+std::string wallMessage(double forearm_y, const Eigen::Vector3d& block_position, const std::string& where) {
   std::ostringstream msg;
   msg << "unreachable: the forearm would come within "
-      << (wallBaseY() - forearm_y) * 1000 << " mm of the back wall"
+      << (wallBaseY() - forearm_y) * 1000 << " mm of the back wall " << where
       << " (block at base (" << block_position.transpose() << ") m)";
   return msg.str();
 }

@@ -91,6 +91,9 @@ bool housingOverStrip(const Eigen::Vector3d& block_position, double yaw,
 // none).
 double forearmMaxBaseY(const Ur5Model& model, const Vector6d& q);
 double forearmMaxBaseY(const Ur5Model& model, const FinePath& path, size_t from);
+// The sample of `path` from `from` on where the forearm comes nearest the wall (from itself
+// for no later sample).
+size_t forearmNearestWallSample(const Ur5Model& model, const FinePath& path, size_t from);
 
 // Base y (m) of the back wall's front face.
 double wallBaseY();
@@ -98,8 +101,9 @@ double wallBaseY();
 // True when a forearm reaching base y forearm_y keeps wall_clearance_m off the wall.
 bool forearmClearsWall(double forearm_y, const PlannerParams& params);
 
-// The planner's message for a forearm reaching base y forearm_y, the block at block_position.
-std::string wallMessage(double forearm_y, const Eigen::Vector3d& block_position);
+// The planner's message for a forearm reaching base y forearm_y, the block at block_position;
+// `where` says where along the path (e.g. "while setting it down at the place").
+std::string wallMessage(double forearm_y, const Eigen::Vector3d& block_position, const std::string& where);
 
 // True when the block (centre block_position, base frame) stands on the strip (its centre over
 // the strip's footprint and above its top): a client picks a block knocked off its slot there

@@ -170,8 +170,9 @@ TEST(PlannerClearance, TheForearmCheckTakesTheFarthestSampleTowardsTheWall) {
   params.wall_clearance_m = 0.065;
   EXPECT_TRUE(ur5::detail::forearmClearsWall(ur5::detail::wallBaseY() - 0.065, params));
   EXPECT_FALSE(ur5::detail::forearmClearsWall(ur5::detail::wallBaseY() - 0.064, params));
-  EXPECT_NE(ur5::detail::wallMessage(ur5::detail::wallBaseY() - 0.01, Eigen::Vector3d(0.1, 0.2, 0.8))
-                .find("within 10 mm of the back wall"),
+  EXPECT_NE(ur5::detail::wallMessage(ur5::detail::wallBaseY() - 0.01, Eigen::Vector3d(0.1, 0.2, 0.8),
+                                     "setting it down at the place")
+                .find("within 10 mm of the back wall setting it down at the place (block at base"),
             std::string::npos);
 }
 
