@@ -556,7 +556,10 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
     if (!std::isfinite(request.place_yaw)) {
       throw std::invalid_argument("place_yaw (the block's yaw at the place) must be finite");
     }
-    if (std::isfinite(request.place_tool_yaw)) {
+    if (!std::isnan(request.place_tool_yaw)) {
+      if (!std::isfinite(request.place_tool_yaw)) {
+        throw std::invalid_argument("place_tool_yaw must be finite (NaN: any the class allows)");
+      }
       const double sym = blockClass(request.block_class).yawSymmetryRad();
       if (std::abs(std::remainder(request.place_tool_yaw - request.place_yaw, sym)) > 1e-6) {
         std::ostringstream msg;

@@ -137,9 +137,8 @@ double forearmMaxBaseY(const Ur5Model& model, const Vector6d& q) {
 }
 
 double forearmMaxBaseY(const Ur5Model& model, const FinePath& path, size_t from) {
-  double y = -std::numeric_limits<double>::infinity();
-  for (size_t k = from; k < path.q.size(); ++k) y = std::max(y, forearmMaxBaseY(model, path.q[k]));
-  return y;
+  if (from >= path.q.size()) return -std::numeric_limits<double>::infinity();
+  return forearmMaxBaseY(model, path.q[forearmNearestWallSample(model, path, from)]);
 }
 
 size_t forearmNearestWallSample(const Ur5Model& model, const FinePath& path, size_t from) {

@@ -16,13 +16,14 @@ from typing import Any, Mapping
 
 import yaml
 
-from ur5_block_sorter import world
+from ur5_block_sorter import frames, gripper, ur5_motion, world
 from ur5_block_sorter.block_classes import CLASS_NAMES, SIDE_GAP_M, UNIT_XY_M, UNIT_Z_M, block_class
 from ur5_block_sorter.design import structure
 from ur5_block_sorter.design.bill import bill_of_materials
 from ur5_block_sorter.design.format import (AT_CELL_FIELDS, AT_FIELDS, AT_M_FIELDS, AT_M_TOLERANCE_M, BLOCK_FIELDS,
                                             OPTIONAL_TOP_FIELDS, STANDS_AT_FIELDS, TOP_FIELDS, Design, DesignBlock,
                                             DesignError, StandsAt)
+from ur5_block_sorter.motion import planning
 
 __all__ = ["DesignError", "load_design", "check_materials", "check_structure"]
 
@@ -243,9 +244,6 @@ def _check_planned(design: Design) -> None:
     forearm folds towards the back wall on the way from most of the table (the shipped castle
     at x 0.30 was refused so for 17 of its 60 pairs). The refusal names the block, the pick
     and the planner's words."""
-    from ur5_block_sorter import frames, gripper, ur5_motion
-    from ur5_block_sorter.motion import planning
-
     fingers = (gripper.FINGER_MAX_M, gripper.FINGER_MAX_M)
     for b in structure.resolve(design):
         cls = block_class(b.class_name)

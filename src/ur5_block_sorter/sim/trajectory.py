@@ -15,6 +15,7 @@ times in seconds from the trajectory's start. No ROS here (ros.sim_server conver
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
@@ -39,8 +40,12 @@ class JointTrajectory:
     start_positions: np.ndarray
     positions: np.ndarray
     times: np.ndarray
-    #: rows i before which the follower waits for the arm to stand at row i-1 (hold_rows)
-    holds: tuple[int, ...] = ()
+
+    @cached_property
+    def holds(self) -> tuple[int, ...]:
+        """The rows i before which the follower waits for the arm to stand at row i-1
+        (hold_rows), found when a follower first asks (not for a trajectory only checked)."""
+        return tuple(hold_rows(self.positions))
 
     @property
     def end_s(self) -> float:
@@ -80,7 +85,7 @@ def make_trajectory(start_positions: np.ndarray, positions, times,
             validate(row)
         except ValueError as err:
             raise TrajectoryError(f"point {k}: {err}") from None
-    return JointTrajectory(np.asarray(start_positions, dtype=float).copy(), p, t, tuple(hold_rows(p)))
+    return JointTrajectory(np.asarray(start_positions, dtype=float).copy(), p, t)
 
 
 class Following:
