@@ -1,5 +1,5 @@
 """sim.spawner without physics: upright scenes as they always were, lying blocks' footprints
-apart and reachable, repeated classes."""
+apart and reachable, repeated classes, keep_clear rectangles no block spawns over."""
 from __future__ import annotations
 
 import collections
@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ur5_block_sorter import block_classes, block_pose, world
+from ur5_block_sorter import block_classes, block_pose, design, world
 from ur5_block_sorter.sim import SimConfig, spawner
 
 #: The upright layouts of seeds 0-20 (8, 11 and 15 blocks) as the spawner made them before it
@@ -114,4 +114,86 @@ def test_bad_poses_are_refused_before_anything_is_drawn():
     state = rng.bit_generator.state
     with pytest.raises(ValueError, match=r"poses = 'sideways' is not allowed; allowed: upright \| any"):
         spawner.layout(rng, 8, None, CFG, "sideways")
+    assert rng.bit_generator.state == state
+
+
+def _castle_site_m() -> tuple[float, float, float, float]:
+    return design.site_rectangle_m(design.load_design(design.design_path("castle")))
+
+
+def _clip(poly: list[np.ndarray], axis: int, bound: float, keep_below: bool) -> list[np.ndarray]:
+    """Sutherland-Hodgman: the part of a convex polygon on one side of x_axis = bound."""
+    out = []
+    inside = (lambda p: p[axis] <= bound) if keep_below else (lambda p: p[axis] >= bound)
+    for k, a in enumerate(poly):
+        b = poly[(k + 1) % len(poly)]
+        if inside(a):
+            out.append(a)
+        if inside(a) != inside(b):
+            out.append(a + (b - a) * (bound - a[axis]) / (b[axis] - a[axis]))
+    return out
+
+
+def _overlap_area_m2(corners: np.ndarray, rect: tuple[float, float, float, float]) -> float:
+    """Area shared by a footprint and an axis-aligned rectangle, found apart from the spawner's
+    own separating-axis test."""
+    poly = list(corners)
+    for axis, bound, below in ((0, rect[0], False), (0, rect[2], True), (1, rect[1], False), (1, rect[3], True)):
+        poly = _clip(poly, axis, bound, below)
+        if len(poly) < 3:
+            return 0.0
+    xs, ys = np.array([p[0] for p in poly]), np.array([p[1] for p in poly])
+    return float(abs(np.dot(xs, np.roll(ys, 1)) - np.dot(ys, np.roll(xs, 1))) / 2)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_no_footprint_enters_a_keep_clear_rectangle_the_size_of_the_castles_site(seed):
+    site = _castle_site_m()
+    for poses in block_pose.POSES:
+        placements = spawner.layout(np.random.default_rng(seed), 11, None, CFG, poses, keep_clear=[site])
+        assert len(placements) == 11
+        for p in placements:
+            c = _corners(p)
+            strictly_inside = ((c[:, 0] > site[0]) & (c[:, 0] < site[2]) & (c[:, 1] > site[1]) & (c[:, 1] < site[3]))
+            assert not strictly_inside.any(), f"seed {seed}, {poses}: a corner of {p.class_name} in the site"
+            assert _overlap_area_m2(c, site) < 1e-12, f"seed {seed}, {poses}: {p.class_name} over the site"
+
+
+def test_the_castles_site_is_where_blocks_land_when_nothing_keeps_it_clear():
+    # Otherwise the test above would pass without keep_clear doing anything.
+    site = _castle_site_m()
+    over = sum(_overlap_area_m2(_corners(p), site) > 0.0 for seed in range(20) for p in _layout(seed, 11, "any"))
+    assert over >= 10
+
+
+def test_an_empty_keep_clear_gives_the_scene_of_no_keep_clear():
+    for seed, poses in itertools.product(range(5), block_pose.POSES):
+        without = _layout(seed, 11, poses)
+        assert spawner.layout(np.random.default_rng(seed), 11, None, CFG, poses, keep_clear=()) == without
+        assert spawner.layout(np.random.default_rng(seed), 11, None, CFG, poses, keep_clear=[]) == without
+
+
+def test_a_keep_clear_rectangle_over_the_whole_table_leaves_no_room():
+    with pytest.raises(ValueError, match=r"could not place 3 blocks .* clear of 1 keep_clear rectangle"):
+        spawner.layout(np.random.default_rng(0), 3, None, CFG, keep_clear=[(-1.0, -1.0, 2.0, 2.0)])
+
+
+@pytest.mark.parametrize("rect, shown", [
+    ((0.1, 0.3, math.nan, 0.5), "nan"),
+    ((0.1, 0.3, 0.2, math.inf), "inf"),
+    ((0.2, 0.3, 0.2, 0.5), r"0\.2, 0\.3, 0\.2, 0\.5"),      # x_min == x_max
+    ((0.3, 0.3, 0.2, 0.5), r"0\.3, 0\.3, 0\.2, 0\.5"),      # x_min > x_max
+    ((0.1, 0.5, 0.2, 0.4), r"0\.1, 0\.5, 0\.2, 0\.4"),      # y_min > y_max
+    ((0.1, 0.3, 0.2), r"0\.1, 0\.3, 0\.2"),                 # 3 numbers
+    ((0.1, 0.3, 0.2, 0.5, 0.6), r"0\.1, 0\.3, 0\.2, 0\.5, 0\.6"),
+    (("a", 0.3, 0.2, 0.5), "'a'"),
+    ("1234", "'1234'"),
+    (0.5, r"0\.5"),
+])
+def test_bad_keep_clear_rectangles_are_refused_before_anything_is_drawn(rect, shown):
+    rng = np.random.default_rng(1)
+    state = rng.bit_generator.state
+    good = (0.6, 0.5, 0.7, 0.6)
+    with pytest.raises(ValueError, match=rf"keep_clear\[1\] = .*{shown}.* is not allowed; allowed: 4 finite numbers"):
+        spawner.layout(rng, 8, None, CFG, keep_clear=[good, rect])
     assert rng.bit_generator.state == state

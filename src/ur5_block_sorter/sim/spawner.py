@@ -7,7 +7,9 @@ stands on its bottom; with "any" each one rests on a face drawn with the seed (i
 of its four lateral faces or its top: block_pose.FACES a third each), and its footprint and
 height are then another pair of its three sizes (its studs included). All draws come from one
 numpy Generator in a fixed order (classes, colours, [faces,] poses), so a seed fixes the scene;
-"upright" draws exactly what it drew before faces existed.
+"upright" draws exactly what it drew before faces existed. Given keep_clear rectangles (world,
+axis-aligned: a structure's site) no footprint overlaps any of them: a pose over one is a failed
+try like the other checks, so without rectangles the draws and the scene are the same as before.
 """
 from __future__ import annotations
 
@@ -180,6 +182,34 @@ def _pose_ok(corners: np.ndarray, x: float, y: float, cfg: SimConfig) -> bool:
     return math.hypot(x - bx, y - by) >= cfg.base_clearance_m
 
 
+def check_keep_clear(keep_clear: Sequence[Sequence[float]]) -> list[np.ndarray]:
+    """The keep_clear rectangles (x_min, y_min, x_max, y_max), world metres, as (4, 2) corner
+    arrays for rectangles_apart. ValueError naming the field, the index, the value and what is
+    allowed for a rectangle that is not 4 finite numbers with x_min < x_max and y_min < y_max."""
+    allowed = ("allowed: 4 finite numbers (x_min, y_min, x_max, y_max) in metres with x_min < x_max "
+               "and y_min < y_max")
+    polygons = []
+    for index, rect in enumerate(keep_clear):
+        try:
+            if isinstance(rect, (str, bytes)):   # "1234" would iterate as four digits
+                raise TypeError
+            values = [float(v) for v in rect]
+        except (TypeError, ValueError):
+            raise ValueError(f"keep_clear[{index}] = {rect!r} is not allowed; {allowed}") from None
+        if len(values) != 4 or not all(math.isfinite(v) for v in values) \
+                or not (values[0] < values[2] and values[1] < values[3]):
+            raise ValueError(f"keep_clear[{index}] = {rect!r} is not allowed; {allowed}")
+        x0, y0, x1, y1 = values
+        polygons.append(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]))
+    return polygons
+
+
+def _clear_of(corners: np.ndarray, keep_clear: Sequence[np.ndarray]) -> bool:
+    """True when the footprint does not overlap any keep_clear rectangle. No gap is added: the
+    caller's rectangle already holds its own margin, and touching counts as clear."""
+    return all(rectangles_apart(corners, rect, 0.0) for rect in keep_clear)
+
+
 #: The most blocks a scene may ask for: the spawner fits 40 blocks of random classes in the
 #: reachable part of the table (seeds 0-4, 0.4 s each); a larger count is refused at once, before
 #: any class is drawn (2**31 - 1 blocks once took 4 GB and the node).
@@ -187,13 +217,17 @@ MAX_BLOCKS: int = 40
 
 
 def layout(rng: np.random.Generator, n_blocks: int, classes: Sequence[str] | None,
-           cfg: SimConfig, poses: str = block_pose.UPRIGHT) -> list[Placement]:
+           cfg: SimConfig, poses: str = block_pose.UPRIGHT,
+           keep_clear: Sequence[tuple[float, float, float, float]] = ()) -> list[Placement]:
     """A random scene of n_blocks (or of the given classes, which may repeat; then n_blocks is
-    ignored), every block upright (poses "upright") or each on a face drawn with the seed ("any").
+    ignored), every block upright (poses "upright") or each on a face drawn with the seed ("any"),
+    no footprint overlapping a keep_clear rectangle (world x_min, y_min, x_max, y_max, metres).
 
-    Raises ValueError for bad poses, an unknown class or when the blocks do not fit; a count
-    above MAX_BLOCKS and bad poses are refused before anything is drawn."""
+    Raises ValueError for bad poses, bad keep_clear rectangles, an unknown class or when the
+    blocks do not fit; a count above MAX_BLOCKS, bad poses and bad rectangles are refused before
+    anything is drawn."""
     block_pose.check_poses(poses)
+    clear_rects = check_keep_clear(keep_clear)
     if classes is None:
         if not 0 <= n_blocks <= MAX_BLOCKS:
             raise ValueError(f"n_blocks = {n_blocks} is out of range; allowed 0 .. {MAX_BLOCKS} "
@@ -216,7 +250,7 @@ def layout(rng: np.random.Generator, n_blocks: int, classes: Sequence[str] | Non
                 y = float(rng.uniform(*cfg.spawn_y_range_m))
                 yaw = float(rng.uniform(-math.pi, math.pi))
                 corners = footprint_corners(shape.length_m, shape.width_m, x, y, yaw, shape.offset_m)
-                if not _pose_ok(corners, x, y, cfg):
+                if not _pose_ok(corners, x, y, cfg) or not _clear_of(corners, clear_rects):
                     continue
                 if all(rectangles_apart(corners, other, gap) for other, _ in placed):
                     placed.append((corners, Placement(name, x, y, yaw, colour, shape.face, shape.turn_xyzw,
@@ -226,5 +260,6 @@ def layout(rng: np.random.Generator, n_blocks: int, classes: Sequence[str] | Non
                 break
         if len(placed) == len(names):
             return [p for _, p in placed]
+    clear = f" clear of {len(clear_rects)} keep_clear rectangle(s)" if clear_rects else ""
     raise ValueError(f"could not place {len(names)} blocks with gaps >= {cfg.hard_min_gap_m} m "
-                     f"in the reachable part of the table")
+                     f"in the reachable part of the table{clear}")

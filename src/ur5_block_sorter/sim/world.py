@@ -179,7 +179,8 @@ class SimWorld:
 
     # --- scene --------------------------------------------------------------------------
     def reset(self, seed: int | None = 0, n_blocks: int = 8,
-              classes: Sequence[str] | None = None, poses: str = block_pose.UPRIGHT) -> list[BlockState]:
+              classes: Sequence[str] | None = None, poses: str = block_pose.UPRIGHT,
+              keep_clear: Sequence[tuple[float, float, float, float]] = ()) -> list[BlockState]:
         """A new random scene; returns ground_truth().
 
         Classes: `classes` (names, may repeat: each block is its own entry of ground_truth) or,
@@ -188,16 +189,17 @@ class SimWorld:
         spawner.PALETTE per block. Blocks upright (poses "upright") or each on a face drawn with
         the seed ("any": bottom, a lateral face or top, see spawner), footprints >= cfg.min_gap_m
         apart (>= cfg.hard_min_gap_m when crowded), at random yaw, in the reachable part of the
-        table. Each block is put just above the table in its pose and let settle (_settle):
-        ground truth is the pose it comes to rest in, which may be another face than the one
-        drawn (an upside-down block on one stud tips over). The arm goes home with the gripper
-        open. The same seed gives the same scene. ValueError on bad input (nothing is changed
-        then)."""
+        table, no footprint over a keep_clear rectangle (world x_min, y_min, x_max, y_max, metres:
+        areas to keep free, such as a structure's site). Each block is put just above the table
+        in its pose and let settle (_settle): ground truth is the pose it comes to rest in,
+        which may be another face than the one drawn (an upside-down block on one stud tips
+        over). The arm goes home with the gripper open. The same seed gives the same scene.
+        ValueError on bad input (nothing is changed then)."""
         self._check_open()
         if seed is not None and (not isinstance(seed, (int, np.integer)) or seed < 0):
             raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
         rng = np.random.default_rng(seed)
-        placements = spawner.layout(rng, int(n_blocks), classes, self.cfg, poses)
+        placements = spawner.layout(rng, int(n_blocks), classes, self.cfg, poses, keep_clear)
         if self.broken_reason() is not None:
             self._rebuild()          # a sane world whatever came before
         c = self.client
