@@ -258,6 +258,45 @@ def test_reset_with_poses_any_reports_each_blocks_face_and_bad_poses_are_refused
     assert reset(seed=1, n_blocks=2, classes=[], poses="upright").ok   # and the node keeps serving
 
 
+def _over_the_rectangle(truth, rect) -> list[str]:
+    """The blocks of a ground truth (upright) whose footprint overlaps rect, shrunk by 2 mm on
+    every side for what settling moves a block."""
+    from ur5_block_sorter.sim import spawner
+    x0, y0, x1, y1 = rect[0] + 0.002, rect[1] + 0.002, rect[2] - 0.002, rect[3] - 0.002
+    inner = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    over = []
+    for name, pose in zip(truth.class_names, truth.poses):
+        cls = block_classes.block_class(name)
+        q = pose.orientation
+        yaw = frames.quaternion_to_yaw(q.x, q.y, q.z, q.w)
+        corners = spawner.footprint_corners(cls.length_m, cls.width_m, pose.position.x, pose.position.y, yaw)
+        if not spawner.rectangles_apart(corners, inner, 0.0):
+            over.append(name)
+    return over
+
+
+def test_reset_keeps_a_keep_clear_rectangle_free_and_a_bad_length_is_refused(rospy_node, start_node):
+    rospy = rospy_node
+    from ur5_block_sorter import design
+    from ur5_block_sorter.srv import SimGroundTruth, SimReset
+    _start_sim(start_node, "_seed:=0", "_blocks:=2", "_image_width:=320", "_image_height:=180")
+    reset = rospy.ServiceProxy("/sim/reset", SimReset)
+    truth = rospy.ServiceProxy("/sim/ground_truth", SimGroundTruth)
+    site = design.site_rectangle_m(design.load_design(design.design_path("castle")))
+    assert reset(seed=1, n_blocks=8, classes=[], poses="upright").ok
+    assert _over_the_rectangle(truth(), site)          # seed 1 puts blocks on the castle's site ...
+    res = reset(seed=1, n_blocks=8, classes=[], poses="upright", keep_clear_xy_m=list(site))
+    assert res.ok, res.message
+    kept = truth()
+    assert len(kept.class_names) == 8 and _over_the_rectangle(kept, site) == []   # ... unless kept clear
+    bad = reset(seed=2, n_blocks=3, classes=[], poses="upright", keep_clear_xy_m=list(site) + [0.5])
+    assert not bad.ok and "keep_clear_xy_m" in bad.message and "length of 5" in bad.message
+    assert "multiple of 4" in bad.message
+    upside_down = reset(seed=2, n_blocks=3, classes=[], poses="upright", keep_clear_xy_m=[0.4, 0.5, 0.3, 0.6])
+    assert not upside_down.ok and "keep_clear[0]" in upside_down.message and "x_min < x_max" in upside_down.message
+    assert truth().class_names == kept.class_names          # nothing changed
+
+
 def test_a_block_knocked_off_the_table_is_reported_and_the_scene_goes_on(rospy_node, start_node, ros_master):
     # The simulation never resets a scene by itself: a block on the floor is a fact of the
     # episode (a warning, its state in ground truth), and the clock and every other block go on.
@@ -320,7 +359,8 @@ def test_a_broken_world_stops_the_node_loudly_until_a_reset(monkeypatch):
         assert gt.broken_reason == node.broken and len(gt.states) == 3
         pushed = node._srv_push_block(types.SimpleNamespace(index=0, mode="velocity", velocity=None))
         assert not pushed.ok and "the simulation is broken" in pushed.message
-        assert node._srv_reset(types.SimpleNamespace(seed=4, n_blocks=3, classes=[], poses="")).ok
+        assert node._srv_reset(types.SimpleNamespace(seed=4, n_blocks=3, classes=[], poses="",
+                                                     keep_clear_xy_m=[])).ok
         assert node.broken is None and world.broken_reason() is None
         assert node._srv_ground_truth(None).broken_reason == ""
     finally:

@@ -57,6 +57,17 @@ def parse_classes(value) -> list[str] | None:
     return items or None
 
 
+def keep_clear_rectangles(values_m) -> list[tuple[float, float, float, float]]:
+    """SimReset.keep_clear_xy_m (flat, 4 values a rectangle: x_min y_min x_max y_max, world
+    metres) as 4-tuples for SimWorld.reset, which checks each rectangle. ValueError naming the
+    field, its length and what is allowed when the length is not a multiple of 4."""
+    flat = [float(v) for v in values_m]
+    if len(flat) % 4:
+        raise ValueError(f"keep_clear_xy_m: a length of {len(flat)} is not allowed; allowed: a multiple of 4 "
+                         "(x_min y_min x_max y_max per rectangle, metres; empty: none)")
+    return [tuple(flat[i:i + 4]) for i in range(0, len(flat), 4)]
+
+
 class NewListeners(rospy.SubscribeListener):
     """Counts the subscribers that connect to a publisher (rospy calls peer_subscribe from its
     connection threads)."""
@@ -226,9 +237,15 @@ class SimNode:
         except ValueError as exc:
             rospy.logwarn("sim_node: %s refused: %s", rospy.resolve_name(names.SIM_RESET), exc)
             return SimResetResponse(ok=False, message=f"{exc} (or empty: the node's ~poses)")
+        try:
+            keep_clear = keep_clear_rectangles(req.keep_clear_xy_m)
+        except ValueError as exc:
+            rospy.logwarn("sim_node: %s refused: %s", rospy.resolve_name(names.SIM_RESET), exc)
+            return SimResetResponse(ok=False, message=str(exc))
 
         def do():
-            states = self.world.reset(seed, int(req.n_blocks), classes, poses)   # rebuilds a broken world
+            # rebuilds a broken world; bad rectangles are refused before anything changes
+            states = self.world.reset(seed, int(req.n_blocks), classes, poses, keep_clear)
             if self.broken is not None:
                 rospy.loginfo("sim_node: the world broken earlier (%s) was rebuilt for the new scene",
                               self.broken)
