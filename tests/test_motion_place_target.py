@@ -218,3 +218,23 @@ def test_a_tool_yaw_the_place_does_not_allow_or_without_a_place_is_refused():
         planning.plan_for_world_pose(HOME, [0, 0], *pick, place_tool_yaw_world=0.3)
     with pytest.raises(ValueError, match="must be finite"):
         planning.plan_for_world_pose(HOME, [0, 0], *pick, place_world=place, place_tool_yaw_world=float("inf"))
+
+
+@pytest.mark.parametrize("above_m", [0.0, 0.0015, 0.012])
+def test_the_release_height_can_be_asked_for(above_m):
+    # a block set on blocks is let go just above them (design.RELEASE_ABOVE_BLOCKS_M)
+    name, block = "X1-Y2-Z2", (0.7, 0.5, 0.3)
+    place = (0.2, 0.6, rest_z(name) + 0.0375, 0.0)       # on a Z2 body: one level up
+    path = planning.plan_for_world_pose(HOME, [0, 0], [*block[:2], rest_z(name)], frames.yaw_to_quaternion(block[2]),
+                                        name, place_world=place, release_above_m=above_m)
+    b = block_world_at_release(path, block, name)
+    assert b[:3, 3] == pytest.approx([place[0], place[1], place[2] + above_m], abs=2e-3)
+    assert b[2, 3] == pytest.approx(place[2] + above_m, abs=3e-4)
+
+
+@pytest.mark.parametrize("above_m", [-0.001, m.MAX_RELEASE_ABOVE_M + 0.001, float("nan")])
+def test_a_release_height_out_of_range_is_refused_naming_it(above_m):
+    pick = ([0.7, 0.5, rest_z("X1-Y2-Z2")], frames.yaw_to_quaternion(0.0), "X1-Y2-Z2")
+    place = (0.2, 0.6, rest_z("X1-Y2-Z2"), 0.0)
+    with pytest.raises(ValueError, match="release_above_m"):
+        planning.plan_for_world_pose(HOME, [0, 0], *pick, place_world=place, release_above_m=above_m)

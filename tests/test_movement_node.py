@@ -232,7 +232,7 @@ def test_a_bad_start_fails_with_what_is_wrong_and_the_node_keeps_serving(rospy_n
 
 
 def request_to(rospy_node, place_xyz, place_yaw, block_id="X1-Y2-Z2", block_xy=(0.7, 0.5), start=(),
-               place_quat=None):
+               place_quat=None, **building):
     from geometry_msgs.msg import Pose
     from ur5_block_sorter.srv import MovementHandlerTo
 
@@ -244,7 +244,7 @@ def request_to(rospy_node, place_xyz, place_yaw, block_id="X1-Y2-Z2", block_xy=(
     (place.orientation.x, place.orientation.y, place.orientation.z,
      place.orientation.w) = place_quat or frames.yaw_to_quaternion(place_yaw)
     return rospy_node.ServiceProxy("/movement_handler_to", MovementHandlerTo)(
-        pose=pose, block_id=block_id, place=place, start_positions=list(start))
+        pose=pose, block_id=block_id, place=place, start_positions=list(start), **building)
 
 
 @pytest.mark.parametrize("place", [(0.13, 0.59), world.REJECT_SPOTS_XY_M[0]])
@@ -274,6 +274,40 @@ def test_a_bad_place_fails_with_what_is_wrong_and_the_node_keeps_serving(rospy_n
     movement.wait_for_service("/movement_handler_to")
     with pytest.raises(rospy_node.ServiceException, match=message):
         request_to(rospy_node, xyz, 0.0, place_quat=quat)
+    assert movement.running()
+
+
+def test_a_place_on_blocks_is_served_with_its_tool_yaw_and_release_height(rospy_node, movement):
+    # a structure's second level: a square on a Z2 body, the tool turned a quarter from the
+    # block's yaw (its other pair of sides between the fingers), let go 1.5 mm up
+    movement.wait_for_service("/movement_handler_to")
+    z = block_classes.block_class("X1-Y1-Z2").rest_centre_z_m + 0.0375
+    path = request_to(rospy_node, (0.25, 0.55, z), 0.0, block_id="X1-Y1-Z2", on_blocks=True,
+                      place_tool_yaw=[math.pi / 2], release_above_m=[0.0015]).path
+    q = np.array([p.positions for p in path.points])
+    opening = int(np.flatnonzero(np.diff(q[:, 6]) > 0)[-1])
+    tcp, quat = ur5_motion.tool_pose(q[opening, :6])
+    tcp = frames.base_to_world(tcp)
+    assert math.hypot(tcp[0] - 0.25, tcp[1] - 0.55) < 0.003
+    assert tcp[2] == pytest.approx(z + 0.0015, abs=0.002)    # the TCP holds the block at its centre
+    flange_x_world = frames.WORLD_T_BASE[:3, :3] @ (frames.rotation_from_quaternion(*quat) @ [1.0, 0.0, 0.0])
+    assert abs(math.remainder(math.atan2(flange_x_world[1], flange_x_world[0]) - math.pi / 2, math.pi)) < 0.02
+
+
+@pytest.mark.parametrize("z_above_rest, building, message", [
+    (0.0375, {}, "place.position.z = .* is out of range"),                      # on blocks, not said
+    (0.30, {"on_blocks": True}, "resting on blocks, on_blocks true"),           # above any design
+    (0.0, {"on_blocks": True}, "resting on blocks, on_blocks true"),            # on the table
+    (0.0375, {"on_blocks": True, "release_above_m": [0.001, 0.002]}, "release_above_m holds 2 values"),
+    (0.0375, {"on_blocks": True, "release_above_m": [0.05]}, "release_above_m = 0.05 m is out of range"),
+    (0.0375, {"on_blocks": True, "place_tool_yaw": [0.3]}, "place_tool_yaw .* is not allowed"),
+])
+def test_a_bad_place_on_blocks_fails_saying_which_field_and_the_node_keeps_serving(rospy_node, movement, z_above_rest,
+                                                                                  building, message):
+    movement.wait_for_service("/movement_handler_to")
+    z = block_classes.block_class("X1-Y2-Z2").rest_centre_z_m + z_above_rest
+    with pytest.raises(rospy_node.ServiceException, match=message):
+        request_to(rospy_node, (0.25, 0.55, z), 0.0, **building)
     assert movement.running()
 
 

@@ -157,7 +157,8 @@ struct PickPlaceRequest {
   std::string block_class;           // class name, e.g. "X1-Y2-Z2"
   // Optional explicit place, instead of the class's slot (members last, with defaults, so that
   // {q, fingers, position, yaw, class} still means "to the slot"). Like the slot's, the release
-  // holds the block centre release_above_slot_m above place_position (world up = base -z).
+  // holds the block centre release_above_slot_m (or release_above_m) above place_position
+  // (world up = base -z).
   bool has_place = false;
   Eigen::Vector3d place_position = Eigen::Vector3d::Zero();  // block centre resting at the
                                      // place, base frame (m)
@@ -168,7 +169,17 @@ struct PickPlaceRequest {
   // the footprint's symmetry). Where blocks stand beside the place (a structure), the opened
   // fingers must come down on the side clear of them; NaN: any the class allows.
   double place_tool_yaw = std::numeric_limits<double>::quiet_NaN();
+  // Optional: how far above where it rests the block's centre is let go (m, world up), instead
+  // of params.release_above_slot_m; 0 .. kMaxReleaseAboveM. A block set on hollow blocks is let
+  // go just above them: dropped from the slot's 5 mm, its walls land fast enough to sink into
+  // the lower block's 1.2 mm top plate in one physics step, and the contact pushes it sideways
+  // (into its neighbours). NaN: params.release_above_slot_m.
+  double release_above_m = std::numeric_limits<double>::quiet_NaN();
 };
+
+// The highest release_above_m a request may ask (m): above this a block falls too far to land
+// where it was set.
+constexpr double kMaxReleaseAboveM = 0.02;
 
 // The planned path: N points of 8 joints (6 arm in rad, 2 fingers in m) with strictly increasing
 // times, and for evaluation the desired TCP pose at every point (base frame).

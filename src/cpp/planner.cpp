@@ -70,12 +70,14 @@ class Planner {
                                         graspMinAboveSurfaceM(req_.block_position, params_));
     const Eigen::Vector3d grasp(req_.block_position.x(), req_.block_position.y(), grasp_z);
     // Where the block is set down (its centre resting there, world frame): the class's slot, or
-    // the request's place. The release holds it release_above_slot_m higher (world +z; base z
-    // points down, so the offset is added in world terms for either).
+    // the request's place. The release holds it release_above_slot_m (or the request's
+    // release_above_m) higher (world +z; base z points down, so the offset is added in world
+    // terms for either).
     const Eigen::Vector3d place_world =
         req_.has_place ? baseToWorld(req_.place_position) : cls_.slotPositionWorld();
     const Eigen::Vector3d release = worldToBase(
-        place_world + Eigen::Vector3d(0, 0, params_.release_above_slot_m));
+        place_world + Eigen::Vector3d(0, 0, std::isnan(req_.release_above_m) ? params_.release_above_slot_m
+                                                                               : req_.release_above_m));
     const double z_travel = tcpTravelZ(params_);
     const Eigen::Vector3d brick_std(grasp.x(), grasp.y(), z_travel);
     const Eigen::Vector3d release_std(release.x(), release.y(), z_travel);
@@ -570,6 +572,13 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
     }
   } else if (!std::isnan(request.place_tool_yaw)) {
     throw std::invalid_argument("place_tool_yaw goes with a place: the slot's release yaw is the planner's");
+  }
+  if (!std::isnan(request.release_above_m) &&
+      !(request.release_above_m >= 0.0 && request.release_above_m <= kMaxReleaseAboveM)) {
+    std::ostringstream msg;
+    msg << "release_above_m = " << request.release_above_m << " m is out of range; allowed 0 .. "
+        << kMaxReleaseAboveM << " m (NaN: the planner's release_above_slot_m)";
+    throw std::invalid_argument(msg.str());
   }
   Vector6d lo = model.q_min.array() - 1e-3, hi = model.q_max.array() + 1e-3;
   if ((request.q_start.array() < lo.array()).any() || (request.q_start.array() > hi.array()).any()) {

@@ -59,6 +59,7 @@ void bindPlanner(py::module_& m) {
       .def_readwrite("track_tolerance_rad", &ur5::PlannerParams::track_tolerance_rad)
       .def_readwrite("home_q", &ur5::PlannerParams::home_q)
       .def_readwrite("clik", &ur5::PlannerParams::clik);
+  m.attr("MAX_RELEASE_ABOVE_M") = ur5::kMaxReleaseAboveM;
   m.attr("SEGMENT_NAMES") = py::cast(std::vector<std::string>(
       ur5::kSegmentNames, ur5::kSegmentNames + static_cast<int>(ur5::Segment::kCount)));
   m.attr("SEGMENT_REPORT_STEPS") = py::cast(std::vector<int>(
@@ -110,7 +111,8 @@ void bindPlanner(py::module_& m) {
          const ur5::PlannerParams& params,
          const std::optional<Eigen::VectorXd>& place_position_base,
          const std::optional<double>& place_yaw_base,
-         const std::optional<double>& place_tool_yaw_base) {
+         const std::optional<double>& place_tool_yaw_base,
+         const std::optional<double>& release_above_m) {
         if (fingers_start.size() != 2) {
           throw std::invalid_argument("expected 2 finger positions (m)");
         }
@@ -139,6 +141,12 @@ void bindPlanner(py::module_& m) {
           }
           req.place_tool_yaw = *place_tool_yaw_base;
         }
+        if (release_above_m) {
+          if (!std::isfinite(*release_above_m)) {
+            throw std::invalid_argument("release_above_m must be finite (or None)");
+          }
+          req.release_above_m = *release_above_m;   // its range is checked by the planner
+        }
         py::gil_scoped_release release;
         return ur5::planPickAndPlace(model, req, params);
       },
@@ -146,12 +154,14 @@ void bindPlanner(py::module_& m) {
       py::arg("block_yaw_base"), py::arg("block_class"),
       py::arg("model") = ur5::Ur5Model::course(), py::arg("params") = ur5::PlannerParams(),
       py::arg("place_position_base") = py::none(), py::arg("place_yaw_base") = py::none(),
-      py::arg("place_tool_yaw_base") = py::none(),
+      py::arg("place_tool_yaw_base") = py::none(), py::arg("release_above_m") = py::none(),
       "Plan the pick-and-place of one block (base frame). The block is released in its class's "
       "slot, or with place_position_base (block centre resting there, m) and place_yaw_base (its "
       "yaw about base z, rad, modulo the footprint's symmetry) at that place instead (both or "
       "neither). place_tool_yaw_base (with a place; rad about base z, modulo pi): the TCP's yaw "
-      "at the release, the fingers closing across it, one the place's yaw allows. Raises "
+      "at the release, the fingers closing across it, one the place's yaw allows. release_above_m "
+      "(m, 0 .. MAX_RELEASE_ABOVE_M): how far above where it rests the block is let go, instead "
+      "of params.release_above_slot_m. Raises "
       "ValueError for bad input and PlanningError when the block or where it goes is "
       "unreachable.");
 

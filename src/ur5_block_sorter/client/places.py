@@ -33,10 +33,15 @@ CLEARANCE_M: float = 0.02
 @dataclass(frozen=True)
 class Place:
     """Where a block is set down: its centre (world x, y, z; z its resting height) and yaw
-    about world z (radians)."""
+    about world z (radians). For a structure's block: on_blocks (it rests on blocks, not on the
+    table), the tool's yaw there (world z, radians, modulo pi; None: the planner's choice) and how
+    far above its rest it is let go (metres; None: the planner's 5 mm)."""
 
     position_m: tuple[float, float, float]
     yaw_rad: float
+    on_blocks: bool = False
+    tool_yaw_rad: float | None = None
+    release_above_m: float | None = None
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,14 @@ from ur5_block_sorter import gripper, world
 from ur5_block_sorter.design import clearance, structure
 from ur5_block_sorter.design.format import Design, DesignError, PlacedBlock
 
+#: How far above where it will rest each block of a structure is let go (m; the planner's
+#: release_above_m), not at the slots' 5 mm. Dropped 5 mm, a block's walls land at 0.3 m/s,
+#: 1.3 mm a physics step, and sink into the lower block's 1.2 mm top plate; the contact there
+#: pushes the block sideways, and it tilts and shoves its neighbours, 0.75 mm away. The grasp's
+#: height is exact (vision gives a table block's centre height from its class), so 1.5 mm clears
+#: the blocks below.
+RELEASE_ABOVE_BLOCKS_M: float = 0.0015
+
 #: Sets of placed blocks the search may visit before it gives up (a design of a few dozen blocks
 #: needs a few hundred at most; the limit only bounds an adversarial one).
 MAX_SEARCH_STATES = 20000

@@ -42,7 +42,8 @@ def place_target_from_world(place_world) -> PlaceTarget:
 
 
 def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_name: str,
-                        model=None, params=None, place_world=None, place_tool_yaw_world=None):
+                        model=None, params=None, place_world=None, place_tool_yaw_world=None,
+                        release_above_m=None):
     """Validate the world pose, convert it to the base frame and plan.
 
     place_world: None to release the block in its class's slot, or (x, y, z, yaw) in the world
@@ -55,6 +56,11 @@ def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_n
     square's quarter turns, the one whose opened fingers come down clear of the blocks standing
     beside the place (a design's PlacedBlock.grasp_yaw_rad).
 
+    release_above_m: None (params.release_above_slot_m, 5 mm), or how far above where it will
+    rest the block's centre is let go (m, 0 .. ur5_motion.MAX_RELEASE_ABOVE_M): a block set on
+    hollow blocks is let go just above them (design.RELEASE_ABOVE_BLOCKS_M), since one dropped
+    5 mm sinks into the lower top plate and is pushed sideways.
+
     Raises ValueError for a bad request, ur5_motion.PlanningError for an unreachable one."""
     target: BlockTarget = block_target_from_world(position_world, quaternion_xyzw, class_name)
     place = None if place_world is None else place_target_from_world(place_world)
@@ -64,13 +70,13 @@ def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_n
         if not np.isfinite(place_tool_yaw_world):
             raise ValueError(f"place_tool_yaw_world must be finite, got {place_tool_yaw_world!r}")
         place = replace(place, tool_yaw_base=-float(place_tool_yaw_world))
-    return plan_for_target(q_arm, fingers, target, model, params, place)
+    return plan_for_target(q_arm, fingers, target, model, params, place, release_above_m)
 
 
 def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None,
-                    place: PlaceTarget | None = None):
+                    place: PlaceTarget | None = None, release_above_m: float | None = None):
     """Plan for an already converted BlockTarget (base frame), released in its slot or, with
-    `place`, there (base frame)."""
+    `place`, there (base frame); release_above_m as plan_for_world_pose's."""
     model = model or ur5_motion.Ur5Model.course()
     params = params or ur5_motion.PlannerParams()
     place_position = None if place is None else np.asarray(place.position_base, dtype=float)
@@ -78,7 +84,8 @@ def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None
     tool_yaw = None if place is None else place.tool_yaw_base
     return ur5_motion.plan_pick_and_place(
         np.asarray(q_arm, dtype=float), np.asarray(fingers, dtype=float), target.position_base,
-        target.yaw_base, target.class_name, model, params, place_position, place_yaw, tool_yaw)
+        target.yaw_base, target.class_name, model, params, place_position, place_yaw, tool_yaw,
+        None if release_above_m is None else float(release_above_m))
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,9 @@ TABLE_Y_RANGE_M: tuple[float, float] = world.TABLE_Y_RANGE_M
 #: ... at the height of a block of its class resting on it, within this (metres): vision
 #: returns that height exactly; a block 1.5 m up or under the table is not a block to grasp.
 REST_Z_TOL_M: float = 0.005
+#: A place on blocks (a structure's upper level) may stand this far (m) above the height of a
+#: block of its class resting on the table: higher than any design the loader accepts reaches.
+MAX_ON_BLOCKS_RISE_M: float = 0.25
 
 
 @dataclass(frozen=True)
@@ -88,11 +91,14 @@ def block_target_from_world(position_world, quaternion_xyzw, class_name: str) ->
     return BlockTarget(frames.world_to_base(p), yaw_base, cls.name)
 
 
-def place_from_world(position_world, quaternion_xyzw, class_name: str) -> tuple[float, float, float, float]:
+def place_from_world(position_world, quaternion_xyzw, class_name: str,
+                     on_blocks: bool = False) -> tuple[float, float, float, float]:
     """Validate where a block is to be set down instead of its slot and return it as
     (x, y, z, yaw) in the world frame (m, rad). The place must lie over the table or the reject
     tray (world.REJECT_TRAY_*), at the height of a block of its class resting there, upright;
-    ValueError saying which field is wrong, its value and what is allowed."""
+    with on_blocks (a structure's upper level) at a height from one Z1 body above that up to
+    MAX_ON_BLOCKS_RISE_M above it. ValueError saying which field is wrong, its value and what
+    is allowed."""
     cls = block_classes.block_class(class_name)
     p, quat = _pose_arrays(position_world, quaternion_xyzw, "place")
     on_table = (TABLE_X_RANGE_M[0] <= p[0] <= TABLE_X_RANGE_M[1] and TABLE_Y_RANGE_M[0] <= p[1] <= TABLE_Y_RANGE_M[1])
@@ -102,7 +108,13 @@ def place_from_world(position_world, quaternion_xyzw, class_name: str) -> tuple[
                          f"{TABLE_Y_RANGE_M[1]:.2f}) nor over the reject tray (centre {world.REJECT_TRAY_CENTRE_M}, "
                          f"size {world.REJECT_TRAY_SIZE_M})")
     z_rest = cls.rest_centre_z_m
-    if abs(p[2] - z_rest) > REST_Z_TOL_M:
+    if on_blocks:
+        lo = z_rest + block_classes.UNIT_Z_M - block_classes.HEIGHT_GAP_M - REST_Z_TOL_M
+        hi = z_rest + MAX_ON_BLOCKS_RISE_M
+        if not lo <= p[2] <= hi:
+            raise ValueError(f"place.position.z = {p[2]:.6g} m is out of range: allowed {lo:.4f} .. {hi:.4f} m "
+                             f"(the centre of a {cls.name} resting on blocks, on_blocks true)")
+    elif abs(p[2] - z_rest) > REST_Z_TOL_M:
         raise ValueError(f"place.position.z = {p[2]:.6g} m is out of range: allowed {z_rest - REST_Z_TOL_M:.4f} .. "
                          f"{z_rest + REST_Z_TOL_M:.4f} m (the centre of a {cls.name} resting there)")
     if not np.all(np.isfinite(quat)) or abs(float(np.linalg.norm(quat)) - 1.0) > QUATERNION_NORM_TOLERANCE:

@@ -112,9 +112,16 @@ def call_movement_to(proxy, block: DetectedBlock, place: Place):
     (target.orientation.x, target.orientation.y, target.orientation.z,
      target.orientation.w) = frames.yaw_to_quaternion(place.yaw_rad)
     try:
-        return proxy(pose=pose, block_id=block.class_name, place=target, start_positions=[]).path
+        return proxy(pose=pose, block_id=block.class_name, place=target, start_positions=[],
+                     on_blocks=place.on_blocks, place_tool_yaw=_optional(place.tool_yaw_rad),
+                     release_above_m=_optional(place.release_above_m)).path
     except (rospy.ServiceException, rospy.ROSException) as err:
         raise PlanFailed(str(err)) from err
+
+
+def _optional(value: float | None) -> list[float]:
+    """An optional request value as its float64[]: empty for None."""
+    return [] if value is None else [float(value)]
 
 
 def call_movement_from(proxy, block: DetectedBlock, after_path):

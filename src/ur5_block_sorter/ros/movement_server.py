@@ -123,22 +123,29 @@ class MovementServer:
     def handle_to(self, req) -> MovementHandlerToResponse:
         pp, po = req.place.position, req.place.orientation
         try:
-            place = request.place_from_world((pp.x, pp.y, pp.z), (po.x, po.y, po.z, po.w), req.block_id)
+            place = request.place_from_world((pp.x, pp.y, pp.z), (po.x, po.y, po.z, po.w), req.block_id,
+                                             on_blocks=bool(req.on_blocks))
+            tool_yaw = _optional_one(req.place_tool_yaw, "place_tool_yaw")
+            release_above = _optional_one(req.release_above_m, "release_above_m")
         except ValueError as exc:
             rospy.logwarn("movement_handler_to: bad request: %s", exc)
             raise rospy.ServiceException(f"bad request: {exc}") from None
         q_arm, fingers = self._start(req.start_positions) if len(req.start_positions) else self._current()
-        return MovementHandlerToResponse(path=self._plan(req, q_arm, fingers, place))
+        return MovementHandlerToResponse(path=self._plan(req, q_arm, fingers, place, tool_yaw, release_above))
 
-    def _plan(self, req, q_arm, fingers, place_world=None) -> Path:
+    def _plan(self, req, q_arm, fingers, place_world=None, place_tool_yaw_world=None,
+              release_above_m=None) -> Path:
         """The Path for req (pose, block_id) from q_arm / fingers, to its slot or to place_world
-        (x, y, z, yaw; world); ServiceException saying why not."""
+        (x, y, z, yaw; world), with the optional tool yaw there and release height
+        (planning.plan_for_world_pose); ServiceException saying why not."""
         p, o = req.pose.position, req.pose.orientation
         try:
             t0 = time.perf_counter()
             path = planning.plan_for_world_pose(q_arm, fingers, (p.x, p.y, p.z),
                                                 (o.x, o.y, o.z, o.w), req.block_id,
-                                                self.model, self.params, place_world=place_world)
+                                                self.model, self.params, place_world=place_world,
+                                                place_tool_yaw_world=place_tool_yaw_world,
+                                                release_above_m=release_above_m)
         except ValueError as exc:
             rospy.logwarn("movement_handler: bad request: %s", exc)
             raise rospy.ServiceException(f"bad request: {exc}") from None
@@ -182,6 +189,17 @@ class MovementServer:
 
 #: The kernel caps a listen backlog at net.core.somaxconn (4096 here) anyway.
 MAX_LISTEN_BACKLOG = node_params.MAX_LISTEN_BACKLOG
+
+
+def _optional_one(values, field: str) -> float | None:
+    """An optional request value sent as a float64[]: None when empty, its one value, else
+    ValueError naming the field."""
+    values = list(values)
+    if not values:
+        return None
+    if len(values) != 1:
+        raise ValueError(f"{field} holds {len(values)} values; allowed: none or one")
+    return float(values[0])
 
 
 def widen_listen_backlog(backlog: int) -> bool:
