@@ -32,6 +32,10 @@ class SimConfig:
     far_m: float = 6.0
     physics_hz: float = 240.0              # physics steps per second of simulation time
     solver_iterations: int = 50
+    # Bullet's friction anchors on the blocks' contacts: a block resting on another does not
+    # creep. Without them the contacts' solver error let an awake structure (a bridge on two
+    # towers, crowns beside it) turn by 3-4 deg in 10 s while the arm worked beside it.
+    block_friction_anchor: bool = True
     with_arm: bool = True                  # load the UR5 + gripper
     ur5_model: str = "course"              # DH set of the arm: "course" or "cb3"
     grasp_constraint: bool = True          # hold a block by a fixed constraint while both pads touch it

@@ -222,6 +222,8 @@ class SimWorld:
             # millimetres a minute. A touch (finger, arm, another block) wakes them.
             pb.changeDynamics(body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING,
                               physicsClientId=c)
+            if self.cfg.block_friction_anchor:      # see SimConfig: resting contacts hold
+                pb.changeDynamics(body, -1, frictionAnchor=1, physicsClientId=c)
             # (Bullet's ~1 mm margin around convex hulls: the models' hulls are inset by it,
             # sim.convex; it is left as it is, margin 0 would reach only some shapes.)
             self._blocks.append((body, cls.name, p.colour_rgba))
