@@ -25,6 +25,7 @@ class ClientParams:
     result_path: str
     config: CascadeConfig
     verify_strip: bool = True
+    design: str = ""              # a design file or a shipped design's name to build; "": sort
 
 
 CLIENT_PARAMS: tuple[Param, ...] = (
@@ -46,6 +47,8 @@ CLIENT_PARAMS: tuple[Param, ...] = (
           "(client.strip_check)"),
     Param("~max_sets_again", 2, "int", "a class's block picked off the strip and set again at most",
           lo=0, hi=MAX_SETS_AGAIN),
+    Param("~design", "", "text", "build this structure (a design file, docs/designs.md, or a shipped "
+          "design's name) with the blocks on the table instead of sorting them; empty: sort"),
 )
 
 
@@ -63,4 +66,5 @@ def read_params(get: Callable[[str, Any], Any]) -> ClientParams:
         max_rounds_without_progress=p["max_rounds_without_progress"], max_rounds=p["max_rounds"],
         vision_attempts=p["vision_attempts"], vision_ahead=p["vision_ahead"], max_looks=p["max_looks"],
         max_sets_again=p["max_sets_again"])
-    return ClientParams(np.r_[park, 0.0, 0.0], p["arrival_timeout_s"], p["result_path"], config, p["verify_strip"])
+    return ClientParams(np.r_[park, 0.0, 0.0], p["arrival_timeout_s"], p["result_path"], config, p["verify_strip"],
+                        p["design"])

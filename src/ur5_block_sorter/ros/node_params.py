@@ -31,6 +31,9 @@ SIM_PARAMS: tuple[Param, ...] = (
     Param("~poses", "upright", "choice", "how the blocks of a scene rest: upright, or any (each on its "
           "bottom, a lateral side or its top, drawn with the seed, then settled by the physics)",
           choices=block_pose.POSES),
+    Param("~keep_clear_xy_m", [], "custom", "world rectangles no block of the first scene spawns over, 4 "
+          "values each (x_min y_min x_max y_max; a design's site)", "m",
+          allowed_text="a list of 4 finite numbers per rectangle, min < max, or empty"),
     Param("~noise", 0.002, "number", "sigma of the depth noise (camera z); the course's value is 0.007",
           "m", lo=0.0, hi=0.05),
     Param("~realtime", False, "bool", "time at real time always (false: as fast as the CPU allows while "

@@ -95,6 +95,10 @@ class SimNode:
         self.seed, self.blocks = p["seed"], p["blocks"]
         self.classes = parse_classes(p["classes"])
         self.poses = p["poses"]
+        try:
+            self.keep_clear = keep_clear_rectangles(p["keep_clear_xy_m"] or [])
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"~keep_clear_xy_m: {exc}") from None
         self.realtime = p["realtime"]
         # A frame costs the loop ~70 ms of wall time (render, cloud, serialization): at a
         # real-time factor of 30 a 1 Hz camera would take most of it, and a listener that waits
@@ -116,7 +120,7 @@ class SimNode:
         # the robot model it loads, for RViz's RobotModel and other robot tools (TF gives the links)
         if self.world.arm is not None:
             rospy.set_param(names.ROBOT_DESCRIPTION, self.world.arm.urdf_path.read_text())
-        self.world.reset(self.seed, self.blocks, self.classes, self.poses)
+        self.world.reset(self.seed, self.blocks, self.classes, self.poses, keep_clear=self.keep_clear)
         self.broken: str | None = None   # why the physics broke, until sim/reset
         self.publish_period = 1.0 / p["publish_rate"]
         self.tf_period = 1.0 / p["tf_rate"]

@@ -244,3 +244,54 @@ def write_sim_episode(run_dir: Path, meta: dict, start_truth, final, times: dict
         say(f"error: {verdict['error']}; the episode failed")
         return 1
     return 0 if report["finished"] and ok == len(report["blocks"]) else 2
+
+
+def design_verdicts(design, final) -> list:
+    """design.evaluate's verdict for each block of `design` (in build order) against a
+    sim/ground_truth answer."""
+    from ur5_block_sorter.design import build_order
+    from ur5_block_sorter.design.evaluate import BlockPose, compare
+    from ur5_block_sorter.evaluation import true_poses
+    truths = true_poses(final.class_names, final.poses)
+    standing = [BlockPose(t.class_name, tuple(t.position_m), t.yaw_rad, float(tilt))
+                for t, tilt in zip(truths, final.tilt_rad)]
+    return compare(build_order(design), standing)
+
+
+def write_design_episode(run_dir: Path, meta: dict, design, final, times: dict, pictures: list[str], say) -> int:
+    """report.json of a build (client ~design): per design block its design pose, where the block
+    of its class nearest it stands (`final`: the sim/ground_truth answer taken meta's settle_s
+    after the client ended), how far off, and whether the whole structure stands as designed.
+    Exit status: 0 built as designed, 2 not, 1 the simulation broke."""
+    result_path = run_dir / "client_result.json"
+    episode = json.loads(result_path.read_text()) if result_path.exists() else {}
+    times = episode_span(times, episode)
+    verdict = sim_verdict(final)
+    verdicts = design_verdicts(design, final)
+    blocks = [{"id": v.block_id, "class": v.class_name, "design_m": list(v.design_m),
+               "final_m": None if v.final_m is None else list(v.final_m),
+               "off_mm": None if v.final_m is None else round(v.off_m * 1e3, 2),
+               "yaw_off_deg": None if v.final_m is None else round(math.degrees(v.yaw_off_rad), 2),
+               "tilt_deg": None if v.final_m is None else round(math.degrees(v.tilt_rad), 2),
+               "as_designed": v.as_designed} for v in verdicts]
+    steps = episode.get("steps", [])
+    built = bool(blocks) and all(b["as_designed"] for b in blocks)
+    report = {**meta, **times, **verdict, "design": design.name, "finished": bool(episode.get("finished")),
+              "reason": episode.get("reason", "no client result"), "built": built, "blocks": blocks,
+              "steps": steps, "vision_rounds": episode.get("vision_rounds", 0),
+              "sim_s_per_block": times["episode_sim_s"] / max(1, len(blocks))}
+    write_report(report, run_dir / "report.json")
+    good = sum(b["as_designed"] for b in blocks)
+    say(f"design {design.name}: {good}/{len(blocks)} blocks as designed (3 mm, 3 deg) {meta.get('settle_s', 0):.0f} s "
+        f"after the end; {'BUILT' if built else 'not built'}; client: {report['reason']}; episode "
+        f"{times['episode_sim_s']:.0f} s sim ({report['sim_s_per_block']:.1f} s a block), "
+        f"{times['episode_wall_s']:.0f} s wall")
+    for b in blocks:
+        if not b["as_designed"]:
+            say(f"  {b['id']} ({b['class']}): " + ("no block of its class left" if b["final_m"] is None else
+                f"{b['off_mm']} mm, {b['yaw_off_deg']} deg off, tilted {b['tilt_deg']} deg"))
+    say(f"report: {run_dir / 'report.json'}; pictures: {', '.join(pictures) or 'none'}")
+    if "error" in verdict:
+        say(f"error: {verdict['error']}; the episode failed")
+        return 1
+    return 0 if built else 2
