@@ -23,6 +23,12 @@ beside the episodes, to see whether the outcome depends on the machine's load. T
 those of the episodes: the client's cascade from its first move to its end; the client
 process's own start-up (imports, before its first move) is given apart, per episode, as
 client_startup_sim_s_mean.
+
+--design FILE builds that structure in each scene instead (start_system --design: its materials
+and --distractors more blocks, none over its site). The figures then: built_rate (scenes whose
+every block stood within 3 mm and 3 deg of its design pose 10 s after the end),
+blocks_as_designed, how far off the blocks stood, sim_s_per_block and sim_s_per_scene (the
+course's KPI: the whole build), and the client's stops with their reasons.
 """
 from __future__ import annotations
 
@@ -30,6 +36,7 @@ import argparse
 import contextlib
 import json
 import os
+import statistics
 import socket
 import subprocess
 import sys
@@ -47,12 +54,15 @@ def _free_port() -> int:
 
 
 def run_scene(seed: int, blocks: int, out_dir: Path, noise: float, timeout_s: float,
-              block_meshes: Path | None = None, bag: bool = False, poses: str = "upright") -> dict:
+              block_meshes: Path | None = None, bag: bool = False, poses: str = "upright",
+              design: str | None = None, distractors: int = 2) -> dict:
     run_dir = out_dir / f"seed_{seed}"
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{_free_port()}")
-    argv = [sys.executable, str(ROOT / "scripts" / "start_system"), "--seed", str(seed),
-            "--blocks", str(blocks), "--noise", str(noise), "--run-dir", str(run_dir),
-            "--timeout", str(timeout_s), "--poses", poses] + (["--block-meshes", str(block_meshes)] if block_meshes else []) \
+    scene = (["--design", design, "--distractors", str(distractors)] if design
+             else ["--blocks", str(blocks), "--poses", poses])
+    argv = [sys.executable, str(ROOT / "scripts" / "start_system"), "--seed", str(seed), *scene,
+            "--noise", str(noise), "--run-dir", str(run_dir),
+            "--timeout", str(timeout_s)] + (["--block-meshes", str(block_meshes)] if block_meshes else []) \
         + (["--record", str(out_dir / f"seed_{seed}.bag")] if bag else [])
     with open(out_dir / f"seed_{seed}.out", "w") as log:
         subprocess.run(argv, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=timeout_s + 120)
@@ -121,6 +131,39 @@ def success_by_start_face(reports: list[dict]) -> dict[str, float | None]:
     return {face: (placed[face] / n if n else None) for face, n in started.items()}
 
 
+def design_figures(reports: list[dict], design: str, distractors: int) -> dict:
+    """The figures of a build benchmark (--design): scenes whose structure stood as designed
+    (every block within 3 mm and 3 deg, start_system --settle-s after the end), the share of
+    design blocks so, how far off they stood, the time per block and per scene (the course's
+    KPI: the whole build), and the client's refusals."""
+    blocks = [b for r in reports for b in r.get("blocks", [])]
+    matched = [b for b in blocks if b["final_m"] is not None]
+    n = len(blocks)
+    sim_s = sum(r.get("episode_sim_s", 0.0) for r in reports)
+    wall_s = sum(r.get("episode_wall_s", 0.0) for r in reports)
+    return {
+        "built_rate": sum(bool(r.get("built")) for r in reports) / len(reports) if reports else 0.0,
+        "built": sum(bool(r.get("built")) for r in reports),
+        "blocks_as_designed": sum(b["as_designed"] for b in blocks) / n if n else 0.0,
+        "blocks": n,
+        "off_mm_median": statistics.median(b["off_mm"] for b in matched) if matched else None,
+        "off_mm_max_built": max((b["off_mm"] for r in reports if r.get("built") for b in r["blocks"]), default=None),
+        "yaw_off_deg_max_built": max((b["yaw_off_deg"] for r in reports if r.get("built") for b in r["blocks"]),
+                                     default=None),
+        "sim_s_per_block": sim_s / n if n else None,
+        "sim_s_per_scene": sim_s / len(reports) if reports else None,
+        "wall_s_per_scene": wall_s / len(reports) if reports else None,
+        "vision_rounds_per_scene": sum(r.get("vision_rounds", 0) for r in reports) / len(reports) if reports else None,
+        "client_finished": sum(bool(r.get("finished")) for r in reports),
+        "client_stops": [f"seed {r.get('seed')}: {r.get('reason')}" for r in reports if not r.get("finished")][:10],
+        "knocks": sum(len(r.get("knocks", [])) for r in reports),
+        "design": design,
+        "distractors": distractors,
+        "scenes": len(reports),
+        "failures": sum("error" in r for r in reports),
+    }
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--seed", type=int, default=0)
@@ -138,6 +181,10 @@ def main() -> None:
                    help="the simulation's blocks from these STL files (locosim's layout or flat)")
     p.add_argument("--load", type=int, default=0, metavar="N",
                    help="N busy processes (one core each) beside the episodes")
+    p.add_argument("--design", default=None, metavar="FILE",
+                   help="build this structure in each scene (a design file or a shipped design's name; "
+                        "start_system --design) instead of sorting; --blocks and --poses are then unused")
+    p.add_argument("--distractors", type=int, default=2, help="with --design: blocks beside the materials")
     record.add_option(p)
     args = p.parse_args()
     recording = record.begin(__file__, args.record, sys.argv[1:])
@@ -152,6 +199,21 @@ def main() -> None:
             sys.exit(f"e2e_bench: --block-meshes: {exc}")
 
     reports = []
+    if args.design:
+        with busy_processes(args.load):
+            for i in range(args.scenes):
+                report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes,
+                                   args.bag, design=args.design, distractors=args.distractors)
+                reports.append(report)
+                good = sum(b["as_designed"] for b in report.get("blocks", []))
+                print(f"seed {args.seed + i}: {good}/{len(report.get('blocks', []))} blocks as designed; "
+                      f"{'BUILT' if report.get('built') else 'not built'}; {report.get('reason', '')}"
+                      f"{'  ERROR ' + report['error'] if 'error' in report else ''}", flush=True)
+        figures = {**design_figures(reports, args.design, args.distractors), "load": args.load}
+        print(json.dumps(figures))
+        if recording:
+            recording.write(figures)
+        return
     with busy_processes(args.load):
         for i in range(args.scenes):
             report = run_scene(args.seed + i, args.blocks, args.out, args.noise, args.timeout, args.block_meshes,
