@@ -4,6 +4,7 @@
        roslaunch ur5_block_sorter sorter.launch seed:=3 blocks:=8
        roslaunch ur5_block_sorter sorter.launch client:=false   (services up for rosservice call)
        roslaunch ur5_block_sorter sorter.launch rviz:=true      (and RViz: robot, cloud, markers, path)
+       roslaunch ur5_block_sorter sorter.launch design:=castle  (build a structure instead of sorting)
 
      scripts/start_system does the same without roslaunch, and adds the episode's report.
      Their private parameters are documented at the top of each script in scripts/.
@@ -27,6 +28,8 @@
   <arg name="block_meshes" default="" doc="a folder of the 11 classes' STL files (locosim's layout or flat); empty: the project's models"/>
   <arg name="use_sim_time" default="true" doc="every node on the simulation's /clock"/>
   <arg name="realtime" default="false" doc="run the simulation at real time"/>
+  <arg name="design" default="" doc="build this structure (a design file or a shipped design's name: castle, wall, staircase) instead of sorting: the scene holds its materials and distractors"/>
+  <arg name="distractors" default="2" doc="with design: blocks of random classes beside the materials"/>
   <arg name="client" default="true" doc="start the client (it ends the launch when the table is empty)"/>
   <arg name="rviz" default="false" doc="start RViz with rviz/sorter.rviz (scripts/setup --rviz installs it)"/>
 
@@ -40,11 +43,15 @@
     <param name="noise" value="$(arg noise)"/>
     <param name="block_meshes" value="$(arg block_meshes)"/>
     <param name="realtime" value="$(arg realtime)"/>
+    <param name="design" value="$(arg design)"/>
+    <param name="distractors" value="$(arg distractors)"/>
   </node>
   <node pkg="ur5_block_sorter" type="movement_node" name="movement_node" output="screen"/>
   <node pkg="ur5_block_sorter" type="vision_node" name="vision_node" output="screen"/>
   <node if="$(arg client)" pkg="ur5_block_sorter" type="client_node" name="client" output="screen"
-        required="true"/>
+        required="true">
+    <param name="design" value="$(arg design)"/>
+  </node>
   <!-- RViz's topics in rviz/sorter.rviz are the root namespace's: under __ns set them in RViz -->
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find ur5_block_sorter)/rviz/sorter.rviz"/>
 </launch>

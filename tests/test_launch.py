@@ -55,3 +55,17 @@ def test_rviz_starts_only_when_asked_and_with_the_shipped_setup(ros_master):
                           env=env, capture_output=True, text=True, timeout=60)
     assert args.returncode == 0, args.stderr
     assert f"-d {paths.rviz_config_path()}" in args.stdout
+
+
+def test_design_goes_to_the_simulation_and_the_client(ros_master):
+    """roslaunch --dump-params reads the launch without starting anything."""
+    import yaml
+    dump = subprocess.run(["roslaunch", "--dump-params", "ur5_block_sorter", "sorter.launch", "design:=castle",
+                           "distractors:=3"], env=ros_master.env, capture_output=True, text=True, timeout=60)
+    assert dump.returncode == 0, dump.stderr
+    params = yaml.safe_load(dump.stdout)
+    assert params["/sim_node/design"] == "castle" and params["/sim_node/distractors"] == 3
+    assert params["/client/design"] == "castle"
+    plain = yaml.safe_load(subprocess.run(["roslaunch", "--dump-params", "ur5_block_sorter", "sorter.launch"],
+                                          env=ros_master.env, capture_output=True, text=True, timeout=60).stdout)
+    assert plain["/client/design"] == ""       # sorting, as before

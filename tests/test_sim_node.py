@@ -451,3 +451,16 @@ def test_node_publishes_the_camera_info_and_the_tf_frames_of_spec(rospy_node, st
         listener.unregister()
         info_sub.close()
         cloud_sub.close()
+
+
+def test_a_design_scene_is_its_bill_of_materials_and_distractors_clear_of_its_site():
+    from collections import Counter
+
+    from ur5_block_sorter.design import bill_of_materials, design_path, load_design, site_rectangle_m
+    from ur5_block_sorter.ros.sim_server import design_scene
+    castle = load_design(design_path("castle"))
+    classes, site = design_scene("castle", 2, seed=5)
+    assert Counter(classes[:-2]) == bill_of_materials(castle) and len(classes) == 14
+    assert site == site_rectangle_m(castle)
+    with pytest.raises(ValueError, match="~design: "):
+        design_scene("no-such-design", 2, seed=5)

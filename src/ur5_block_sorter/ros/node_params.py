@@ -31,6 +31,11 @@ SIM_PARAMS: tuple[Param, ...] = (
     Param("~poses", "upright", "choice", "how the blocks of a scene rest: upright, or any (each on its "
           "bottom, a lateral side or its top, drawn with the seed, then settled by the physics)",
           choices=block_pose.POSES),
+    Param("~design", "", "text", "the first scene holds this design's bill of materials (a design file, "
+          "docs/designs.md, or a shipped design's name) and ~distractors more blocks, none over its site; "
+          "~blocks and ~classes are then unused; empty: none"),
+    Param("~distractors", 2, "int", "with ~design: blocks of random classes (drawn with the seed) beside the "
+          "materials", lo=0, hi=10),
     Param("~keep_clear_xy_m", [], "custom", "world rectangles no block of the first scene spawns over, 4 "
           "values each (x_min y_min x_max y_max; a design's site)", "m",
           allowed_text="a list of 4 finite numbers per rectangle, min < max, or empty"),

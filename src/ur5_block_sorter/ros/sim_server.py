@@ -68,6 +68,19 @@ def keep_clear_rectangles(values_m) -> list[tuple[float, float, float, float]]:
     return [tuple(flat[i:i + 4]) for i in range(0, len(flat), 4)]
 
 
+def design_scene(name_or_path: str, distractors: int, seed: int) -> tuple[list[str], tuple[float, float, float, float]]:
+    """The classes of a scene to build a design in (its bill of materials and the distractors,
+    design.bill.scene_classes) and its site to keep clear; ValueError naming ~design for a design
+    the loader refuses."""
+    from ur5_block_sorter.design import DesignError, design_path, load_design, site_rectangle_m
+    from ur5_block_sorter.design.bill import scene_classes
+    try:
+        design = load_design(design_path(name_or_path))
+    except DesignError as exc:
+        raise ValueError(f"~design: {exc}") from None
+    return scene_classes(design, distractors, seed), site_rectangle_m(design)
+
+
 class NewListeners(rospy.SubscribeListener):
     """Counts the subscribers that connect to a publisher (rospy calls peer_subscribe from its
     connection threads)."""
@@ -99,6 +112,9 @@ class SimNode:
             self.keep_clear = keep_clear_rectangles(p["keep_clear_xy_m"] or [])
         except (TypeError, ValueError) as exc:
             raise ValueError(f"~keep_clear_xy_m: {exc}") from None
+        if p["design"]:
+            self.classes, site = design_scene(p["design"], p["distractors"], self.seed)
+            self.keep_clear = self.keep_clear + [site]
         self.realtime = p["realtime"]
         # A frame costs the loop ~70 ms of wall time (render, cloud, serialization): at a
         # real-time factor of 30 a 1 Hz camera would take most of it, and a listener that waits
