@@ -1,6 +1,7 @@
 """The shipped castle, set block by block by the planner's paths in the simulation, stands as
 designed: each block is let go just above the blocks it rests on
-(design.RELEASE_ABOVE_BLOCKS_M) and the blocks' contacts hold (SimConfig.block_friction_anchor).
+(design.RELEASE_ABOVE_BLOCKS_M), the blocks' contacts hold (SimConfig.block_friction_anchor), and
+a block picked a millimetre off slides in the grasp into nesting (sim.arm.GRASP_MAX_FORCE_N).
 
 Let go 5 mm up (the slots' release), a block's walls land at 0.3 m/s, 1.3 mm a physics step,
 and sink into the lower block's 1.2 mm top plate; the contact there pushes sideways, the block
@@ -37,9 +38,11 @@ def _follow(world: SimWorld, path) -> None:
     world.step(48)
 
 
-def build_castle(release_above_m: float | None):
+def build_castle(release_above_m: float | None, pick_error_m: float = 0.0, pick_error_rad: float = 0.0):
     """The castle built from teleported materials; (build order, material index of each block id,
-    ground truth 10 s after the last placement)."""
+    ground truth 10 s after the last placement). With pick errors each material is picked where
+    ground truth has it plus a normal error of that sigma (x, y; yaw), as from vision's reading."""
+    rng = np.random.default_rng(0)
     design = load_design(design_path("castle"))
     order = build_order(design)
     classes = [c for c, n in sorted(bill_of_materials(design).items()) for _ in range(n)]
@@ -57,8 +60,10 @@ def build_castle(release_above_m: float | None):
             used[block.id] = index
             material = truth[index]
             q, fingers = world.arm_state()
-            path = planning.plan_for_world_pose(q, fingers, material.position_m,
-                                                frames.yaw_to_quaternion(material.yaw_rad), block.class_name,
+            seen_xy = np.asarray(material.position_m[:2]) + rng.normal(0.0, pick_error_m, 2)
+            seen_yaw = material.yaw_rad + rng.normal(0.0, pick_error_rad)
+            path = planning.plan_for_world_pose(q, fingers, [*seen_xy, material.position_m[2]],
+                                                frames.yaw_to_quaternion(seen_yaw), block.class_name,
                                                 place_world=(*block.centre_m, block.yaw_rad),
                                                 place_tool_yaw_world=block.grasp_yaw_rad,
                                                 release_above_m=release_above_m)
@@ -85,3 +90,11 @@ def _off_design(order, used, final) -> list[str]:
 def test_every_block_of_the_castle_stands_within_3_mm_and_3_deg_of_its_design_pose_10_s_on():
     assert _off_design(*build_castle(RELEASE_ABOVE_BLOCKS_M)) == []
 
+
+
+def test_picked_with_vision_s_errors_the_castle_still_stands_as_designed():
+    """Vision reads a block's centre within about a millimetre: each pick 1 mm (sigma) off along
+    x and y and 0.3 deg in yaw. Held rigidly (300 N) such blocks landed on the studs and shoved
+    the structure apart; held as the pads' friction holds them they slide into place."""
+    assert _off_design(*build_castle(RELEASE_ABOVE_BLOCKS_M, pick_error_m=0.001,
+                                     pick_error_rad=math.radians(0.3))) == []

@@ -24,11 +24,24 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+import numpy as np
+
+from ur5_block_sorter import frames, world
 from ur5_block_sorter.client import places
 from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, PlanFailed, Robot, VisionAnswer,
                                              VisionFailed, grasped_as)
 from ur5_block_sorter.client.places import Obstacle, Place
 from ur5_block_sorter.design import RELEASE_ABOVE_BLOCKS_M, Design, PlacedBlock, build_order, site_rectangle_m
+
+
+#: Where a block vision is not sure of may be set down to be looked at again (world x, y, m),
+#: nearest the camera first: the sorting client's spots, then a grid over the table's reachable
+#: part, since a structure's site and its materials may cover the spots near the camera.
+BUILD_LOOK_SPOTS_XY_M: tuple[tuple[float, float], ...] = tuple(sorted(
+    set(places.LOOK_SPOTS_XY_M) | {(float(round(x, 2)), float(round(y, 2))) for x in np.arange(0.10, 0.91, 0.08)
+                                    for y in np.arange(0.30, 0.71, 0.08)
+                                    if math.hypot(x - world.BASE_AXIS_XY_M[0], y - world.BASE_AXIS_XY_M[1]) > 0.25},
+    key=lambda p: math.hypot(p[0] - frames.WORLD_P_CAMERA[0], p[1] - frames.WORLD_P_CAMERA[1])))
 
 
 @dataclass(frozen=True)
@@ -38,7 +51,7 @@ class BuildConfig:
     vision_retry_wait_s: float = 1.0  # wall seconds between vision attempts
     site_margin_m: float = 0.03       # the site: the structure's footprint grown by this (m)
     max_looks: int = 2                # blocks set down to be looked at again, for one design block
-    look_spots: tuple[tuple[float, float], ...] = places.LOOK_SPOTS_XY_M
+    look_spots: tuple[tuple[float, float], ...] = BUILD_LOOK_SPOTS_XY_M
 
 
 @dataclass
@@ -209,22 +222,25 @@ class Builder:
                 b.class_name, b.possible_classes or (b.class_name,))) for b in answer.blocks]
             mine = [o for o in seen if math.hypot(o.centre_xy_m[0] - candidate.position_m[0],
                                                   o.centre_xy_m[1] - candidate.position_m[1]) > 0.01]
-            spot = places.choose_look_spot(mine + [site_obstacle(self._site)], radius, self._config.look_spots)
-            if spot is None:
-                continue
-            place = places.rest_place(spot, candidate.class_name, places.look_yaw_rad(spot, 0))
-            line = (f"[build {self._design.name}] {candidate.class_name} (not sure: "
-                    f"{' | '.join(candidate.possible_classes)}) from ({candidate.position_m[0]:.3f}, "
-                    f"{candidate.position_m[1]:.3f}) to look again at ({spot[0]:.3f}, {spot[1]:.3f})")
-            try:
-                done = self._robot.execute(self._plan_place(grasped_as(candidate), place))
-            except (PlanFailed, ExecutionFailed) as err:
-                self._log(f"{line}  FAILED ({err})")
-                self._answer = None
-                return True        # it may have moved: the next look says
-            self._log(f"{line}  {done.motion_s:5.2f} s")
-            self._answer = None
-            return True
+            keep_clear = mine + [site_obstacle(self._site)]
+            free = [xy for xy in self._config.look_spots if places.choose_look_spot(keep_clear, radius, [xy])]
+            for spot in free:
+                place = places.rest_place(spot, candidate.class_name, places.look_yaw_rad(spot, 0))
+                try:
+                    path = self._plan_place(grasped_as(candidate), place)
+                except PlanFailed:
+                    continue            # that spot out of reach from here: the next one
+                line = (f"[build {self._design.name}] {candidate.class_name} (not sure: "
+                        f"{' | '.join(candidate.possible_classes)}) from ({candidate.position_m[0]:.3f}, "
+                        f"{candidate.position_m[1]:.3f}) to look again at ({spot[0]:.3f}, {spot[1]:.3f})")
+                self._answer = None     # whatever happens, the next look says where it is
+                try:
+                    done = self._robot.execute(path)
+                except ExecutionFailed as err:
+                    self._log(f"{line}  FAILED ({err})")
+                    return True
+                self._log(f"{line}  {done.motion_s:5.2f} s")
+                return True
         return False
 
     def _candidates(self, block: PlacedBlock, result: BuildResult) -> list[DetectedBlock] | None:

@@ -33,7 +33,14 @@ ARM_FORCE_NM = (330.0, 330.0, 330.0, 120.0, 120.0, 120.0)   # servo force limits
 #: alike (measured: the fingers' deepest squeeze before the grasp forms the same in 36 grasps)
 #: and still pushes a 30 g block across the table 20 times over.
 FINGER_FORCE_N = 5.0
-GRASP_MAX_FORCE_N = 300.0
+#: The most the grasp constraint pushes a held block back to where the pads hold it (N): what two
+#: pads squeezing at FINGER_FORCE_N hold by friction (mu about 1), and some 30 times a block's
+#: weight, so that it follows the arm's accelerations. A block set on studs a millimetre off
+#: (vision's error along its length) is pushed by their chamfers and slides in the grasp into
+#: nesting, as a block held by friction does; at 300 N the grasp held it rigidly and it shoved
+#: the structure instead (the castle with 1 mm of pick error: every block off; at 10 N: all
+#: within 1.1 mm).
+GRASP_MAX_FORCE_N = 10.0
 SQUEEZE_STEPS = 24             # physics steps (0.1 s) of two-pad contact, while closing, before the constraint forms
 GRASP_ERP = 0.8                # error reduction of the grasp constraint (stiff hold)
 RECOLLIDE_GAP_M = 0.003        # pads this far open past their grasp position collide again
