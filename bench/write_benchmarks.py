@@ -191,7 +191,9 @@ KPIS = (("1-1", "time to detect one block: the client's first /vision call on a 
          "kpi_1_2_move_one_block", ("scenes_one_block", 1)),
         ("2-1", "time to move one block of each class: the client's episode, the strip checked",
          "kpi_2_1_move_one_of_each_class", ("scenes_each_class", EACH_CLASS_BLOCKS)))
-NOT_BUILT = (("3-1", "the third assignment's KPI"), ("-", "the fourth assignment"))
+NOT_BUILT = (("3-1", "the third assignment's KPI"),)
+#: The fourth assignment's line: a structure built, from the newest `e2e_bench --design` row.
+BUILD_KPI = ("-", "the fourth assignment: the time to build a structure (the client's build, means)")
 
 
 def _seconds(times: dict, which: str) -> str:
@@ -208,9 +210,21 @@ def _placed(kpi: dict, figures: dict, count) -> str:
     return f"{round(kpi['success'] * total)} of {total}"
 
 
-def kpi_table(row: dict | None) -> str:
+def build_kpi_line(row: dict | None) -> str:
+    """The fourth assignment's line of the KPI table, from an e2e_bench --design row (None: not
+    measured yet)."""
+    number, words = BUILD_KPI
+    if row is None:
+        return f"| {number} | {words} | not measured yet | | | | |"
+    f = row["figures"]
+    return (f"| {number} | {words}: {f['design']} | {f['sim_s_per_scene']:.3g} s (mean) | | "
+            f"{f['wall_s_per_scene']:.3g} s (mean) | | {f['built']} of {f['scenes']} built as designed |")
+
+
+def kpi_table(row: dict | None, build_row: dict | None = None) -> str:
     """The course's KPIs, simulated and wall seconds apart, median and worst, from kpi_bench's
-    row; the KPIs of the assignments not built yet say so."""
+    row, and the fourth assignment's from the newest build row; the KPIs of the assignments not
+    built yet say so."""
     if row is None:
         return "kpi_bench has no row in the results file yet."
     figures = row["figures"]
@@ -223,6 +237,7 @@ def kpi_table(row: dict | None) -> str:
                      f"| {_seconds(wall, 'median')} | {_seconds(wall, 'worst')} | {_placed(kpi, figures, count)} |")
     for number, words in NOT_BUILT:
         lines.append(f"| {number} | {words} | not built yet | | | | |")
+    lines.append(build_kpi_line(build_row))
     lines.append("")
     lines.append(f"From `{_cell(row['command'])}`, measured {measured_cell(row)}.")
     return "\n".join(lines)
@@ -231,7 +246,13 @@ def kpi_table(row: dict | None) -> str:
 def render(rows: list[dict], template: str) -> str:
     """The page: the template with its {{figures}} and {{kpis}} filled."""
     return (template.replace("{{figures}}", figures_table(rows))
-            .replace("{{kpis}}", kpi_table(newest_of(rows, "kpi_bench"))))
+            .replace("{{kpis}}", kpi_table(newest_of(rows, "kpi_bench"), newest_build(rows))))
+
+
+def newest_build(rows: list[dict]) -> dict | None:
+    """The newest e2e_bench row that built a structure (--design), if any."""
+    builds = [r for r in rows if r["benchmark"] == "e2e_bench" and "design" in r["figures"]]
+    return builds[-1] if builds else None
 
 
 def main(argv: list[str] | None = None) -> int:
