@@ -176,3 +176,16 @@ def test_a_material_vision_is_not_sure_of_is_looked_at_again_clear_of_the_site()
     looks = [place for _, place in table.executed if place.position_m not in design_places]
     assert len(looks) == 1 and not in_site(looks[0].position_m, site_rectangle_m(CASTLE, 0.03))
     assert any("(not sure: X1-Y1-Z2 | X1-Y2-Z2-CHAMFER)" in line and "to look again at" in line for line in lines)
+
+
+def test_a_robot_that_stops_ends_the_build_saying_so():
+    from ur5_block_sorter.client.cascade import RobotStopped
+    table = Table(castle_materials())
+
+    def stopped(path):
+        raise RobotStopped("no joint states for 10 s")
+
+    table.execute = stopped
+    result, _ = build(table)
+    assert not result.finished and len(result.steps) == 1
+    assert "the robot stopped: no joint states for 10 s" in result.reason

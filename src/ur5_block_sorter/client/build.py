@@ -28,8 +28,8 @@ import numpy as np
 
 from ur5_block_sorter import frames, world
 from ur5_block_sorter.client import places
-from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, PlanFailed, Robot, VisionAnswer,
-                                             VisionFailed, grasped_as)
+from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, PlanFailed, Robot, RobotStopped,
+                                             VisionAnswer, VisionFailed, grasped_as)
 from ur5_block_sorter.client.places import Obstacle, Place
 from ur5_block_sorter.design import RELEASE_ABOVE_BLOCKS_M, Design, PlacedBlock, build_order, site_rectangle_m
 
@@ -152,7 +152,10 @@ class Builder:
         for k, block in enumerate(order):
             step = BuildStep(block.id, block.class_name, block.level, tuple(block.centre_m), block.yaw_rad)
             result.steps.append(step)
-            self._build_one(block, step, result)
+            try:
+                self._build_one(block, step, result)
+            except RobotStopped as err:     # not a failed path: nothing more can be done
+                step.message = f"the robot stopped: {err}"
             if not step.placed:
                 left = ", ".join(b.id for b in order[k + 1:]) or "none"
                 result.reason = f"{block.id} ({block.class_name}) not placed: {step.message}; not built after it: {left}"
