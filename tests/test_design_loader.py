@@ -129,8 +129,8 @@ def test_text_that_is_not_yaml_and_a_missing_file_are_refused():
 
 
 def test_at_m_says_the_same_as_at():
-    by_cells = placed([block("b1", "X1-Y2-Z2", 0, 0, 0), block("b2", "X1-Y2-Z2", 1, 0, 2)])
-    in_metres = placed([block("b1", "X1-Y2-Z2", 0, 0, 0),
+    by_cells = placed([block("b1", "X1-Y4-Z2", 0, 0, 0), block("b2", "X1-Y2-Z2", 1, 0, 2)])
+    in_metres = placed([block("b1", "X1-Y4-Z2", 0, 0, 0),
                         {"id": "b2", "class": "X1-Y2-Z2", "at_m": {"x": 2 * UNIT_XY_M, "y": 0.5 * UNIT_XY_M,
                                                                    "z": 2 * UNIT_Z_M - HEIGHT_GAP_M}, "yaw": 0}])
     assert by_cells["b2"] == in_metres["b2"]
@@ -183,6 +183,21 @@ def test_a_bridge_resting_on_two_blocks_is_accepted():
     got = placed([block("left", "X1-Y2-Z2", 0, 0, 0, yaw=1), block("right", "X1-Y2-Z2", 3, 0, 0, yaw=1),
                   block("bridge", "X1-Y4-Z2", 0, 0, 2)])
     assert set(got["bridge"].supports) == {"left", "right"}
+
+
+def test_a_block_whose_centre_is_not_over_what_carries_it_is_refused():
+    # an X1-Y2 on one X1-Y1: its centre over the pillar's edge (it stood 7-9 deg tilted)
+    msg = refusal([block("pillar", "X1-Y1-Z2", 0, 0, 0), block("arm", "X1-Y2-Z1", 0, 0, 2)])
+    assert "block 'arm', field 'at'" in msg and "would tip over" in msg and "(x 0 .. 1, y 0 .. 1)" in msg
+    # the same, half on a two-cell block
+    msg = refusal([block("base", "X1-Y2-Z2", 0, 0, 0), block("over", "X1-Y2-Z2", 1, 0, 2)])
+    assert "block 'over'" in msg and "would tip over" in msg
+
+
+def test_a_block_over_its_supports_or_bridging_two_stands():
+    placed([block("base", "X1-Y4-Z2", 0, 0, 0), block("on", "X1-Y2-Z2", 1, 0, 2)])         # over two of four cells
+    placed([block("a", "X1-Y2-Z2", 0, 0, 0), block("b", "X1-Y2-Z2", 2, 0, 0),
+            block("joint", "X1-Y2-Z2", 1, 0, 2)])                                           # across a joint
 
 
 # --- the nesting height and the world pose ---------------------------------------------------

@@ -53,7 +53,8 @@ def test_the_order_keeps_the_world_poses_of_the_design():
 
 def _random_stacks(rng: np.random.Generator, n_blocks: int) -> list[dict]:
     """Blocks dropped on two rows three cells apart (so no finger reaches the other row), each
-    block plain-topped, its long side along the row, resting on the highest cells under it."""
+    block plain-topped, its long side along the row, resting on the highest cells under it; one
+    whose centre would not lie over them (loader.BALANCE_MARGIN_PITCHES) is left out."""
     plain = [c for c in ("X1-Y1-Z2", "X1-Y2-Z1", "X1-Y2-Z2", "X1-Y3-Z2", "X1-Y4-Z1", "X1-Y4-Z2")]
     heights = {0: np.zeros(8, int), 3: np.zeros(8, int)}
     out = []
@@ -62,6 +63,10 @@ def _random_stacks(rng: np.random.Generator, n_blocks: int) -> list[dict]:
         row = int(rng.choice([0, 3]))
         x = int(rng.integers(0, 8 - cls.ny + 1))
         level = int(heights[row][x:x + cls.ny].max())
+        carried = [x + i for i in range(cls.ny) if level and heights[row][x + i] == level]
+        centre = x + cls.ny / 2
+        if carried and not min(carried) + 0.25 <= centre <= max(carried) + 1 - 0.25:
+            continue            # it would tip over: the loader refuses it
         heights[row][x:x + cls.ny] = level + cls.nz
         out.append(block(f"b{k}", cls.name, x, row, level, yaw=int(rng.choice([0, 2]))))
     return out
@@ -145,10 +150,10 @@ def test_blocks_side_by_side_along_their_long_faces_are_refused_naming_the_block
 
 
 def test_a_block_walled_in_by_a_higher_neighbour_needs_it_after():
-    # 'low' on the table beside a pillar; 'ledge' rests on the pillar and hangs over 'low''s
-    # long face: placed before 'low', it stands where low's fingers come down; after, its own
+    # 'low' on the table beside a pillar; 'ledge' rests on the pillar (its centre over it) and
+    # hangs over 'low''s long face: placed before 'low', it stands where low's fingers come down; after, its own
     # fingers stop above low's studs
     blocks = [block("pillar-1", "X1-Y2-Z2", 0, 0, 0), block("pillar-2", "X1-Y2-Z2", 0, 0, 2),
-              block("ledge", "X1-Y2-Z2", 1, 0, 4), block("low", "X1-Y2-Z2", 2, 1, 0)]
+              block("ledge", "X1-Y3-Z2", 0, 0, 4), block("low", "X1-Y2-Z2", 2, 1, 0)]
     ids = [b.id for b in build_order(design_of(blocks))]
     assert ids.index("low") < ids.index("ledge")

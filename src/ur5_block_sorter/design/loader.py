@@ -204,6 +204,36 @@ def _check_support(design: Design) -> None:
             "at.level", b.level, "0 (the table) or a level where a block below carries one of its cells" + why)
 
 
+#: How far inside the cells that carry it a block's footprint centre must lie (cell pitches): on
+#: their edge it tips over (an X1-Y2 block on one X1-Y1 stood 7-9 deg tilted), and a quarter
+#: pitch keeps the placement's millimetre off that edge.
+BALANCE_MARGIN_PITCHES = 0.25
+
+
+def _check_balance(design: Design) -> None:
+    """Every block above the table has its footprint centre over the cells that carry it (the
+    bounding box of its cells over a support's studs, BALANCE_MARGIN_PITCHES inside), so that
+    it stands on its own: the check is per block, not for what it carries or what carries it."""
+    for b in design.blocks:
+        if b.level == 0:
+            continue
+        cells = structure.footprint_cells(b)
+        carried = set()
+        for s in structure.supports_of(b, design.blocks):
+            carried |= structure.carrying_cells(s) & cells
+        if not carried:
+            continue            # _check_support says why
+        i_lo, i_hi = min(i for i, _ in carried), max(i for i, _ in carried) + 1
+        j_lo, j_hi = min(j for _, j in carried), max(j for _, j in carried) + 1
+        cx, cy = (v / UNIT_XY_M for v in structure.centre_in_structure_m(b))
+        m = BALANCE_MARGIN_PITCHES
+        if not (i_lo + m <= cx <= i_hi - m and j_lo + m <= cy <= j_hi - m):
+            raise _Where(design.name, b.id).fail(
+                "at", f"{b.cell_x}, {b.cell_y}, level {b.level}",
+                f"a place whose footprint centre (cell {cx:g}, {cy:g}) lies at least {m:g} cell inside the cells "
+                f"that carry it (x {i_lo} .. {i_hi}, y {j_lo} .. {j_hi}): there it would tip over")
+
+
 def _check_reach(design: Design) -> None:
     """Every footprint lies on the free table, every centre (where the tool grasps) off the
     disc under the base axis that the arm cannot reach pointing down."""
@@ -260,10 +290,12 @@ def _check_planned(design: Design) -> None:
 
 
 def check_structure(design: Design) -> None:
-    """DesignError unless the blocks stand apart, each rests on the table or on blocks, and the
-    arm reaches every one (its footprint on the free table, and a path the planner makes)."""
+    """DesignError unless the blocks stand apart, each rests on the table or on blocks with its
+    centre over them, and the arm reaches every one (its footprint on the free table, and a
+    path the planner makes)."""
     _check_overlaps(design)
     _check_support(design)
+    _check_balance(design)
     _check_reach(design)
     _check_planned(design)
 
