@@ -250,9 +250,11 @@ def render(rows: list[dict], template: str) -> str:
 
 
 def newest_build(rows: list[dict]) -> dict | None:
-    """The newest e2e_bench row that built a structure (--design), if any."""
+    """The newest e2e_bench row that built the castle (the assignment's example), else the newest
+    that built any structure (--design); None if there is none."""
     builds = [r for r in rows if r["benchmark"] == "e2e_bench" and "design" in r["figures"]]
-    return builds[-1] if builds else None
+    castles = [r for r in builds if r["figures"]["design"] == "castle"]
+    return (castles or builds or [None])[-1]
 
 
 def main(argv: list[str] | None = None) -> int:
