@@ -190,6 +190,8 @@ def main() -> None:
     recording = record.begin(__file__, args.record, sys.argv[1:])
     if not 0 <= args.load <= 64:
         sys.exit(f"e2e_bench: --load {args.load} is out of range: allowed 0 .. 64")
+    if not 0 <= args.distractors <= 10:
+        sys.exit(f"e2e_bench: --distractors {args.distractors} is out of range: allowed 0 .. 10")
     args.out.mkdir(parents=True, exist_ok=True)
     if args.block_meshes:      # checked once, before any episode (each start_system checks again, cached)
         from ur5_block_sorter.sim.block_meshes import MeshError, prepare_model_set

@@ -29,7 +29,7 @@ import numpy as np
 from ur5_block_sorter import frames, world
 from ur5_block_sorter.client import places
 from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, PlanFailed, Robot, RobotStopped,
-                                             VisionAnswer, VisionFailed, grasped_as)
+                                             VisionAnswer, ask_vision, grasped_as)
 from ur5_block_sorter.client.places import Obstacle, Place
 from ur5_block_sorter.design import RELEASE_ABOVE_BLOCKS_M, Design, PlacedBlock, build_order, site_rectangle_m
 
@@ -265,18 +265,23 @@ class Builder:
             self._robot.clear_view()
         except ExecutionFailed as err:
             self._log(f"[build {self._design.name}] could not clear the camera's view: {err}")
-        for attempt in range(1, self._config.vision_attempts + 1):
-            try:
-                answer = self._vision()
-                result.vision_rounds += 1
-                seen = ", ".join(f"{b.class_name}{'' if b.sure else ' (not sure: ' + ' | '.join(b.possible_classes) + ')'}"
-                                 f"{' in the site' if in_site(b.position_m, self._site) else ''}"
-                                 f" at ({b.position_m[0]:.3f}, {b.position_m[1]:.3f})" for b in answer.blocks)
-                self._log(f"[build {self._design.name}] vision: {len(answer.blocks)} block(s): {seen or 'none'}")
-                return answer
-            except VisionFailed as err:
-                self._log(f"[build {self._design.name}] vision failed (attempt {attempt}/"
-                          f"{self._config.vision_attempts}): {err}")
-                if attempt < self._config.vision_attempts:
-                    self._sleep(self._config.vision_retry_wait_s)
-        return None
+        prefix = f"[build {self._design.name}]"
+        answer = ask_vision(self._vision, self._config.vision_attempts, self._config.vision_retry_wait_s,
+                            self._sleep, lambda line: self._log(f"{prefix} {line}"))
+        if answer is None:
+            return None
+        result.vision_rounds += 1
+        seen = ", ".join(f"{b.class_name}{'' if b.sure else ' (not sure: ' + ' | '.join(b.possible_classes) + ')'}"
+                         f"{' in the site' if in_site(b.position_m, self._site) else ''}"
+                         f" at ({b.position_m[0]:.3f}, {b.position_m[1]:.3f})" for b in answer.blocks)
+        self._log(f"{prefix} vision: {len(answer.blocks)} block(s): {seen or 'none'}")
+        return answer
+
+
+def summary_lines(result: BuildResult) -> list[str]:
+    """The build's summary for the terminal: one line overall, one per design block tried."""
+    lines = [f"design {result.design}: {len(result.placed)} of {len(result.steps)} blocks tried set, "
+             f"{result.vision_rounds} vision round(s); {result.reason}"]
+    lines += [f"  {s.block_id:16s} {s.class_name:20s} level {s.level}: "
+              f"{'set' if s.placed else 'NOT SET (' + s.message + ')'}" for s in result.steps]
+    return lines

@@ -574,15 +574,8 @@ class Cascade:
             self._next_answer = self._looker.submit(self._vision)
 
     def _ask_vision(self, round_index: int) -> VisionAnswer | None:
-        for attempt in range(1, self._config.vision_attempts + 1):
-            try:
-                return self._vision()
-            except VisionFailed as err:
-                self._log(f"[round {round_index}] vision failed (attempt {attempt}/"
-                          f"{self._config.vision_attempts}): {err}")
-                if attempt < self._config.vision_attempts:
-                    self._sleep(self._config.vision_retry_wait_s)
-        return None
+        return ask_vision(self._vision, self._config.vision_attempts, self._config.vision_retry_wait_s,
+                          self._sleep, lambda line: self._log(f"[round {round_index}] {line}"))
 
     def _obstacles(self, answer: VisionAnswer) -> list[Obstacle]:
         """What a look-again spot keeps clear of: everything vision saw (or, where it does not
@@ -701,6 +694,20 @@ class Cascade:
         fell = "  (nothing held at the release: it fell on the way)" if done.held_at_release is False else ""
         self._log(f"[round {round_index}] {line}  {record.motion_s:5.2f} s{extra}{fell}")
         return record, next_plan
+
+
+def ask_vision(vision: Callable[[], VisionAnswer], attempts: int, retry_wait_s: float,
+               sleep: Callable[[float], None], log: Callable[[str], None]) -> VisionAnswer | None:
+    """vision()'s answer, calling it up to `attempts` times `retry_wait_s` apart (wall s) while it
+    raises VisionFailed, each failure logged; None when every attempt failed."""
+    for attempt in range(1, attempts + 1):
+        try:
+            return vision()
+        except VisionFailed as err:
+            log(f"vision failed (attempt {attempt}/{attempts}): {err}")
+            if attempt < attempts:
+                sleep(retry_wait_s)
+    return None
 
 
 def _parameters(fn: Callable) -> set[str]:
