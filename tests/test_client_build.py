@@ -11,7 +11,8 @@ from ur5_block_sorter import block_classes
 from ur5_block_sorter.client.build import Builder, BuildConfig, in_site, materials_for, place_of
 from ur5_block_sorter.client.cascade import (DetectedBlock, Execution, ExecutionFailed, PlanFailed, VisionAnswer,
                                              VisionFailed)
-from ur5_block_sorter.design import RELEASE_ABOVE_BLOCKS_M, bill_of_materials, build_order, design_path, load_design
+from ur5_block_sorter.design import (MAX_PAD_TILT_ON_BLOCKS_RAD, RELEASE_ABOVE_BLOCKS_M, bill_of_materials, build_order,
+                                     design_path, load_design)
 from ur5_block_sorter.design import site_rectangle_m
 
 CASTLE = load_design(design_path("castle"))
@@ -85,6 +86,7 @@ def test_the_castle_is_built_in_build_order_from_one_look():
         assert place.tool_yaw_rad == planned.grasp_yaw_rad
         assert place.on_blocks == (planned.level > 0)
         assert place.release_above_m == RELEASE_ABOVE_BLOCKS_M
+        assert place.max_pad_tilt_rad == MAX_PAD_TILT_ON_BLOCKS_RAD
 
 
 def test_blocks_standing_in_the_site_are_the_structure_not_materials():

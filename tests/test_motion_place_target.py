@@ -238,3 +238,41 @@ def test_a_release_height_out_of_range_is_refused_naming_it(above_m):
     place = (0.2, 0.6, rest_z("X1-Y2-Z2"), 0.0)
     with pytest.raises(ValueError, match="release_above_m"):
         planning.plan_for_world_pose(HOME, [0, 0], *pick, place_world=place, release_above_m=above_m)
+
+
+def _pad_tilt_at_grasp_rad(path) -> float:
+    """How far the fingers' closing line (tool y) leans from level at the close (rad)."""
+    close = list(m.SEGMENT_NAMES).index("close")
+    i = next(k for k, s in enumerate(path.segment) if s == close)
+    closing = m.direct_kinematics(np.asarray(path.positions)[i, :6])[:3, 1]
+    return math.asin(abs(closing[2]))
+
+
+def _to_a_structure(block_xy_yaw, max_pad_tilt_rad=None):
+    name = "X1-Y2-Z2"
+    x, y, yaw = block_xy_yaw
+    return planning.plan_for_world_pose(HOME, [0, 0], [x, y, rest_z(name)], frames.yaw_to_quaternion(yaw), name,
+                                        place_world=(0.216, 0.532, rest_z(name) + 0.0375, math.pi / 2),
+                                        release_above_m=0.0015, max_pad_tilt_rad=max_pad_tilt_rad)
+
+
+def test_the_pad_limit_a_request_asks_holds_at_the_grasp():
+    # 0.15 m from the base axis the tool leans; by default the pads may lean 2 deg, and the
+    # block squeezed between them arrives so tilted; a structure's block asks 0.005 rad
+    near_axis = (0.65, 0.35, 0.8)
+    assert _pad_tilt_at_grasp_rad(_to_a_structure(near_axis)) > 0.02
+    assert _pad_tilt_at_grasp_rad(_to_a_structure(near_axis, 0.005)) <= 0.005 + 1e-6
+
+
+def test_a_pad_limit_no_grasp_keeps_to_is_refused_not_given_up():
+    # by default the planner falls back to leaning pads where no grasp keeps them upright
+    under_the_base = (0.38, 0.35, 1.6)
+    assert _pad_tilt_at_grasp_rad(_to_a_structure(under_the_base)) > 0.1
+    with pytest.raises(m.PlanningError, match="unreachable"):
+        _to_a_structure(under_the_base, 0.005)
+
+
+@pytest.mark.parametrize("limit", [-0.001, m.MAX_PAD_TILT_LIMIT_RAD + 0.001, float("nan")])
+def test_a_pad_limit_out_of_range_is_refused_naming_it(limit):
+    with pytest.raises(ValueError, match="max_pad_tilt_rad"):
+        _to_a_structure((0.7, 0.5, 0.3), limit)

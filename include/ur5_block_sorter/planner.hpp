@@ -175,7 +175,17 @@ struct PickPlaceRequest {
   // the lower block's 1.2 mm top plate in one physics step, and the contact pushes it sideways
   // (into its neighbours). NaN: params.release_above_slot_m.
   double release_above_m = std::numeric_limits<double>::quiet_NaN();
+  // Optional: the most the pads may lean off upright at the grasp (rad, 0 ..
+  // kMaxPadTiltLimitRad), with no fallback: a grasp that needs more is refused. A block squeezed
+  // between leaning pads turns to them in the grasp (up to about 2 deg at the default
+  // params.max_pad_tilt_rad) and is carried so tilted; a block to be set on the studs of other
+  // blocks, with 1 mm of clearance around them, then lands on their tops. NaN:
+  // params.max_pad_tilt_rad, and where no grasp keeps to it, one with leaning pads.
+  double max_pad_tilt_rad = std::numeric_limits<double>::quiet_NaN();
 };
+
+// The highest max_pad_tilt_rad a request may ask (rad).
+constexpr double kMaxPadTiltLimitRad = 0.1;
 
 // The highest release_above_m a request may ask (m): above this a block falls too far to land
 // where it was set.

@@ -580,6 +580,13 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
         << kMaxReleaseAboveM << " m (NaN: the planner's release_above_slot_m)";
     throw std::invalid_argument(msg.str());
   }
+  if (!std::isnan(request.max_pad_tilt_rad) &&
+      !(request.max_pad_tilt_rad >= 0.0 && request.max_pad_tilt_rad <= kMaxPadTiltLimitRad)) {
+    std::ostringstream msg;
+    msg << "max_pad_tilt_rad = " << request.max_pad_tilt_rad << " rad is out of range; allowed 0 .. "
+        << kMaxPadTiltLimitRad << " rad (NaN: the planner's max_pad_tilt_rad, or leaning pads where it must)";
+    throw std::invalid_argument(msg.str());
+  }
   Vector6d lo = model.q_min.array() - 1e-3, hi = model.q_max.array() + 1e-3;
   if ((request.q_start.array() < lo.array()).any() || (request.q_start.array() > hi.array()).any()) {
     std::ostringstream msg;
@@ -596,6 +603,12 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
   PickPlaceRequest clamped = request;
   clamped.q_start = request.q_start.cwiseMax(model.q_min).cwiseMin(model.q_max);
   clamped.fingers_start = request.fingers_start.cwiseMax(0.0).cwiseMin(kFingerMaxM);
+  // A request's own pad limit holds without exception: its block must arrive upright.
+  if (!std::isnan(request.max_pad_tilt_rad)) {
+    PlannerParams strict = params;
+    strict.max_pad_tilt_rad = request.max_pad_tilt_rad;
+    return Planner(model, clamped, strict, true).plan();
+  }
   // First with the pads kept upright at the grasp; where no such plan exists, as before that
   // rule: a block carried tilted is better than one left on the table.
   Planner level(model, clamped, params, true);

@@ -86,6 +86,24 @@ TEST(Planner, NearTheBaseAxisThePadsStayUprightAtTheGraspWhereTheyCan) {
   EXPECT_GT(padTiltAtGrasp(ur5::planPickAndPlace(model, req, params)), 0.2);
 }
 
+TEST(Planner, ARequestsPadLimitHoldsWithoutFallback) {
+  // A structure's block asks for pads within 0.005 rad of upright: kept even where the
+  // planner's own limit is lifted, and out of its range refused naming it.
+  const ur5::Ur5Model model = ur5::Ur5Model::course();
+  ur5::PickPlaceRequest req = requestFor({0.4045, 0.4846, 0.8887}, -2.222, "X1-Y3-Z2");
+  ur5::PlannerParams params;
+  params.max_pad_tilt_rad = M_PI / 2;
+  req.max_pad_tilt_rad = 0.005;
+  EXPECT_LE(padTiltAtGrasp(ur5::planPickAndPlace(model, req, params)), 0.005 + 1e-6);
+  req.max_pad_tilt_rad = ur5::kMaxPadTiltLimitRad + 0.01;
+  try {
+    ur5::planPickAndPlace(model, req, params);
+    ADD_FAILURE() << "an out-of-range max_pad_tilt_rad was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_pad_tilt_rad"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Planner, BadInputIsRefused) {
   const ur5::Ur5Model model = ur5::Ur5Model::course();
   ur5::PickPlaceRequest req = requestFor({0.3, 0.55, 0.889}, 0.0, "NO-SUCH-CLASS");

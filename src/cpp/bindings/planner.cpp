@@ -60,6 +60,7 @@ void bindPlanner(py::module_& m) {
       .def_readwrite("home_q", &ur5::PlannerParams::home_q)
       .def_readwrite("clik", &ur5::PlannerParams::clik);
   m.attr("MAX_RELEASE_ABOVE_M") = ur5::kMaxReleaseAboveM;
+  m.attr("MAX_PAD_TILT_LIMIT_RAD") = ur5::kMaxPadTiltLimitRad;
   m.attr("SEGMENT_NAMES") = py::cast(std::vector<std::string>(
       ur5::kSegmentNames, ur5::kSegmentNames + static_cast<int>(ur5::Segment::kCount)));
   m.attr("SEGMENT_REPORT_STEPS") = py::cast(std::vector<int>(
@@ -112,7 +113,8 @@ void bindPlanner(py::module_& m) {
          const std::optional<Eigen::VectorXd>& place_position_base,
          const std::optional<double>& place_yaw_base,
          const std::optional<double>& place_tool_yaw_base,
-         const std::optional<double>& release_above_m) {
+         const std::optional<double>& release_above_m,
+         const std::optional<double>& max_pad_tilt_rad) {
         if (fingers_start.size() != 2) {
           throw std::invalid_argument("expected 2 finger positions (m)");
         }
@@ -147,6 +149,12 @@ void bindPlanner(py::module_& m) {
           }
           req.release_above_m = *release_above_m;   // its range is checked by the planner
         }
+        if (max_pad_tilt_rad) {
+          if (!std::isfinite(*max_pad_tilt_rad)) {
+            throw std::invalid_argument("max_pad_tilt_rad must be finite (or None)");
+          }
+          req.max_pad_tilt_rad = *max_pad_tilt_rad;   // its range is checked by the planner
+        }
         py::gil_scoped_release release;
         return ur5::planPickAndPlace(model, req, params);
       },
@@ -155,13 +163,16 @@ void bindPlanner(py::module_& m) {
       py::arg("model") = ur5::Ur5Model::course(), py::arg("params") = ur5::PlannerParams(),
       py::arg("place_position_base") = py::none(), py::arg("place_yaw_base") = py::none(),
       py::arg("place_tool_yaw_base") = py::none(), py::arg("release_above_m") = py::none(),
+      py::arg("max_pad_tilt_rad") = py::none(),
       "Plan the pick-and-place of one block (base frame). The block is released in its class's "
       "slot, or with place_position_base (block centre resting there, m) and place_yaw_base (its "
       "yaw about base z, rad, modulo the footprint's symmetry) at that place instead (both or "
       "neither). place_tool_yaw_base (with a place; rad about base z, modulo pi): the TCP's yaw "
       "at the release, the fingers closing across it, one the place's yaw allows. release_above_m "
       "(m, 0 .. MAX_RELEASE_ABOVE_M): how far above where it rests the block is let go, instead "
-      "of params.release_above_slot_m. Raises "
+      "of params.release_above_slot_m. max_pad_tilt_rad (rad, 0 .. MAX_PAD_TILT_LIMIT_RAD): the "
+      "most the pads may lean at the grasp, a grasp needing more refused, instead of "
+      "params.max_pad_tilt_rad with leaning pads where no grasp keeps to it. Raises "
       "ValueError for bad input and PlanningError when the block or where it goes is "
       "unreachable.");
 

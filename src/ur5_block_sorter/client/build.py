@@ -31,7 +31,8 @@ from ur5_block_sorter.client import places
 from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, PlanFailed, Robot, RobotStopped,
                                              VisionAnswer, ask_vision, grasped_as)
 from ur5_block_sorter.client.places import Obstacle, Place
-from ur5_block_sorter.design import RELEASE_ABOVE_BLOCKS_M, Design, PlacedBlock, build_order, site_rectangle_m
+from ur5_block_sorter.design import (MAX_PAD_TILT_ON_BLOCKS_RAD, RELEASE_ABOVE_BLOCKS_M, Design, PlacedBlock,
+                                     build_order, site_rectangle_m)
 
 
 #: Where a block vision is not sure of may be set down to be looked at again (world x, y, m),
@@ -120,9 +121,11 @@ def site_obstacle(site) -> Obstacle:
 
 def place_of(block: PlacedBlock) -> Place:
     """Where and how the block is set: its design pose, on blocks above level 0, with the build
-    order's tool yaw, let go just above its rest."""
+    order's tool yaw, let go just above its rest, grasped with upright pads (it must arrive
+    upright to take the studs below, or stand square beside its neighbours)."""
     return Place(position_m=tuple(block.centre_m), yaw_rad=block.yaw_rad, on_blocks=block.level > 0,
-                 tool_yaw_rad=block.grasp_yaw_rad, release_above_m=RELEASE_ABOVE_BLOCKS_M)
+                 tool_yaw_rad=block.grasp_yaw_rad, release_above_m=RELEASE_ABOVE_BLOCKS_M,
+                 max_pad_tilt_rad=MAX_PAD_TILT_ON_BLOCKS_RAD)
 
 
 class Builder:

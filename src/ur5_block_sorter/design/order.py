@@ -32,6 +32,14 @@ from ur5_block_sorter.design.format import Design, DesignError, PlacedBlock
 #: the blocks below.
 RELEASE_ABOVE_BLOCKS_M: float = 0.0015
 
+#: The most the pads may lean off upright at the grasp of a structure's block (rad; the
+#: planner's max_pad_tilt_rad, with no fallback), 0.3 deg. Picked near the base axis the tool
+#: leans; between pads that lean 2 deg (the planner's default) a block turns to them in the
+#: grasp and arrives 2 deg tilted. Its cells (28.6 mm) then meet the studs below (26.6 mm)
+#: with their rim, it slides up in the 10 N grasp and is let go up to 37 mm high. The planner
+#: leans about the fingers' closing line instead, where it can, which keeps the pads upright.
+MAX_PAD_TILT_ON_BLOCKS_RAD: float = 0.005
+
 #: Sets of placed blocks the search may visit before it gives up (a design of a few dozen blocks
 #: needs a few hundred at most; the limit only bounds an adversarial one).
 MAX_SEARCH_STATES = 20000

@@ -43,7 +43,7 @@ def place_target_from_world(place_world) -> PlaceTarget:
 
 def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_name: str,
                         model=None, params=None, place_world=None, place_tool_yaw_world=None,
-                        release_above_m=None):
+                        release_above_m=None, max_pad_tilt_rad=None):
     """Validate the world pose, convert it to the base frame and plan.
 
     place_world: None to release the block in its class's slot, or (x, y, z, yaw) in the world
@@ -61,6 +61,12 @@ def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_n
     hollow blocks is let go just above them (design.RELEASE_ABOVE_BLOCKS_M), since one dropped
     5 mm sinks into the lower top plate and is pushed sideways.
 
+    max_pad_tilt_rad: None (params.max_pad_tilt_rad, and leaning pads where no grasp keeps to
+    it), or the most the pads may lean off upright at the grasp (rad, 0 ..
+    ur5_motion.MAX_PAD_TILT_LIMIT_RAD), a grasp that needs more refused: a block squeezed between
+    leaning pads turns to them and is carried tilted, and one set on studs then lands on their
+    tops (design.MAX_PAD_TILT_ON_BLOCKS_RAD).
+
     Raises ValueError for a bad request, ur5_motion.PlanningError for an unreachable one."""
     target: BlockTarget = block_target_from_world(position_world, quaternion_xyzw, class_name)
     place = None if place_world is None else place_target_from_world(place_world)
@@ -70,13 +76,14 @@ def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_n
         if not np.isfinite(place_tool_yaw_world):
             raise ValueError(f"place_tool_yaw_world must be finite, got {place_tool_yaw_world!r}")
         place = replace(place, tool_yaw_base=-float(place_tool_yaw_world))
-    return plan_for_target(q_arm, fingers, target, model, params, place, release_above_m)
+    return plan_for_target(q_arm, fingers, target, model, params, place, release_above_m, max_pad_tilt_rad)
 
 
 def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None,
-                    place: PlaceTarget | None = None, release_above_m: float | None = None):
+                    place: PlaceTarget | None = None, release_above_m: float | None = None,
+                    max_pad_tilt_rad: float | None = None):
     """Plan for an already converted BlockTarget (base frame), released in its slot or, with
-    `place`, there (base frame); release_above_m as plan_for_world_pose's."""
+    `place`, there (base frame); release_above_m and max_pad_tilt_rad as plan_for_world_pose's."""
     model = model or ur5_motion.Ur5Model.course()
     params = params or ur5_motion.PlannerParams()
     place_position = None if place is None else np.asarray(place.position_base, dtype=float)
@@ -85,7 +92,8 @@ def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None
     return ur5_motion.plan_pick_and_place(
         np.asarray(q_arm, dtype=float), np.asarray(fingers, dtype=float), target.position_base,
         target.yaw_base, target.class_name, model, params, place_position, place_yaw, tool_yaw,
-        None if release_above_m is None else float(release_above_m))
+        None if release_above_m is None else float(release_above_m),
+        None if max_pad_tilt_rad is None else float(max_pad_tilt_rad))
 
 
 @dataclass(frozen=True)
