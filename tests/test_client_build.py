@@ -8,12 +8,13 @@ import math
 import pytest
 
 from ur5_block_sorter import block_classes
-from ur5_block_sorter.client.build import Builder, BuildConfig, in_site, materials_for, place_of
+from ur5_block_sorter.client.build import Builder, BuildConfig, hidden_by_structure, in_site, materials_for, place_of
 from ur5_block_sorter.client.cascade import (DetectedBlock, Execution, ExecutionFailed, PlanFailed, VisionAnswer,
                                              VisionFailed)
 from ur5_block_sorter.design import (MAX_PAD_TILT_ON_BLOCKS_RAD, RELEASE_ABOVE_BLOCKS_M, bill_of_materials, build_order,
                                      design_path, load_design)
 from ur5_block_sorter.design import site_rectangle_m
+from ur5_block_sorter.design.site import structure_top_z_m
 
 CASTLE = load_design(design_path("castle"))
 
@@ -191,3 +192,46 @@ def test_a_robot_that_stops_ends_the_build_saying_so():
     result, _ = build(table)
     assert not result.finished and len(result.steps) == 1
     assert "the robot stopped: no joint states for 10 s" in result.reason
+
+
+class HidingTable(Table):
+    """A table whose camera, from its second look on, does not see the blocks at `hidden_xy`
+    (a structure in the way) and whose blocks at `taken_xy` are gone after the first look
+    (taken away by hand)."""
+
+    def __init__(self, materials, hidden_xy=(), taken_xy=(), **kw):
+        super().__init__(materials, **kw)
+        self.hidden_xy, self.taken_xy = set(hidden_xy), set(taken_xy)
+
+    def vision(self):
+        answer = super().vision()
+        if self.looks == 1:
+            self.blocks = [b for b in self.blocks if tuple(b.position_m[:2]) not in self.taken_xy]
+            return answer
+        return VisionAnswer(tuple(b for b in answer.blocks if tuple(b.position_m[:2]) not in self.hidden_xy),
+                            answer.finished)
+
+
+def test_the_structure_hides_blocks_behind_it_from_the_camera():
+    site = site_rectangle_m(CASTLE, 0.03)
+    top = structure_top_z_m(CASTLE)
+    assert hidden_by_structure((0.403, 0.491), site, top)       # just past it, seen from the camera
+    assert not hidden_by_structure((0.65, 0.30), site, top)
+    assert not hidden_by_structure((0.10, 0.55), site, top)     # between the camera and the site
+
+
+def test_a_material_the_structure_hides_is_still_used_where_it_was_seen():
+    shadow = (0.403, 0.491)
+    table = HidingTable(castle_materials() + [("X1-Y1-Z2", *shadow)], hidden_xy=[shadow], failing_paths=1)
+    result, lines = build(table)
+    assert result.finished and result.vision_rounds >= 2
+    assert any(block.position_m[:2] == shadow for block, _ in table.executed)
+    assert any("hidden by the structure, as seen before" in line for line in lines)
+
+
+def test_a_block_gone_from_where_the_camera_sees_is_not_remembered():
+    taken = (0.45, 0.30)          # the nearest X1-Y1 to wall-2-left, outside the structure's shadow
+    table = HidingTable(castle_materials() + [("X1-Y1-Z2", *taken)], taken_xy=[taken], failing_paths=1)
+    result, _ = build(table)
+    assert result.finished
+    assert not any(block.position_m[:2] == taken for block, _ in table.executed)

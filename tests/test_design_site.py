@@ -67,3 +67,23 @@ def test_a_turned_structures_long_block_lies_along_world_y():
 def test_a_bad_margin_is_refused(margin_m):
     with pytest.raises(ValueError, match=r"margin_m = .* is not allowed; allowed: a finite number >= 0"):
         site_rectangle_m(load_design(design_path("castle")), margin_m=margin_m)
+
+
+def test_the_castle_tops_out_at_its_third_course_s_studs():
+    from ur5_block_sorter import world
+    from ur5_block_sorter.design.site import structure_top_z_m
+    z2 = block_class("X1-Y1-Z2")
+    assert structure_top_z_m(load_design(design_path("castle"))) == pytest.approx(
+        world.TABLE_TOP_Z_M + 3 * z2.height_m + z2.top_of_studs_m - z2.height_m, abs=1e-9)
+
+
+@pytest.mark.parametrize("point, hidden", [
+    ((0.0, 0.0, -1.0), True),      # straight below the box
+    ((0.0, 0.0, 0.5), True),       # inside it
+    ((5.0, 0.0, 0.0), False),      # off to the side: the line of sight passes beside it
+    ((3.0, 0.0, -1.0), False),     # the line of sight passes over its edge at x = 1 (at z = 6.3)
+    ((0.0, 0.0, 5.0), False),      # between the eye and the box
+])
+def test_a_point_is_hidden_only_where_the_line_of_sight_crosses_the_box(point, hidden):
+    from ur5_block_sorter.design.site import hidden_behind
+    assert hidden_behind(point, (-1, -1, 0), (1, 1, 1), (0, 0, 10)) is hidden

@@ -12,7 +12,10 @@ needed one) is set down at a look-again spot clear of the site, as the sorting c
 looked at again there.
 
 One vision answer serves as long as it holds a material for the next block: the materials do
-not move while the arm works in the site. The builder asks again after a failed path (the block
+not move while the arm works in the site. A block seen once outside the site that a later look
+does not return, where the finished structure stands between it and the camera
+(design.site.hidden_behind), is still there: the builder keeps it as the earlier look saw it,
+until it is used, moved, or a path to it fails. The builder asks again after a failed path (the block
 may lie elsewhere now) and when the answer it has holds no material of the class left unused. A
 block of the design that cannot be placed stops the build: every block above it needs it. The
 result says which one, and why.
@@ -33,6 +36,7 @@ from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, Pla
 from ur5_block_sorter.client.places import Obstacle, Place
 from ur5_block_sorter.design import (MAX_PAD_TILT_ON_BLOCKS_RAD, RELEASE_ABOVE_BLOCKS_M, Design, PlacedBlock,
                                      build_order, site_rectangle_m)
+from ur5_block_sorter.design.site import hidden_behind, structure_top_z_m
 
 
 #: Where a block vision is not sure of may be set down to be looked at again (world x, y, m),
@@ -113,6 +117,42 @@ def unsure_materials_for(block: PlacedBlock, answer: VisionAnswer, site) -> list
                                                   b.position_m[1] - block.centre_m[1]))
 
 
+#: Height above the table (m) at which a block must be seen to be found: vision reads the slice
+#: 4 .. 14 mm above the table top.
+SEEN_AT_HEIGHT_M: float = 0.009
+
+
+def hidden_by_structure(xy, site, top_z_m: float, camera_m=frames.WORLD_P_CAMERA) -> bool:
+    """Whether the finished structure, taken as the box over the site rectangle (x_min, y_min,
+    x_max, y_max; m) up to top_z_m (world z, m), stands between the camera and a block at world
+    xy (m), at the height vision reads it."""
+    return hidden_behind((xy[0], xy[1], world.TABLE_TOP_Z_M + SEEN_AT_HEIGHT_M),
+                         (site[0], site[1], world.TABLE_TOP_Z_M), (site[2], site[3], top_z_m), camera_m)
+
+
+def _near(xy, others, within_m: float = 0.01) -> bool:
+    return any(math.hypot(xy[0] - o[0], xy[1] - o[1]) < within_m for o in others)
+
+
+def remembered(previous: VisionAnswer | None, fresh: VisionAnswer, site, top_z_m: float,
+               forget: list[tuple[float, float]]) -> VisionAnswer:
+    """The fresh answer plus the blocks of the previous one that it does not return, standing
+    outside the site where the structure hides them from the camera, and not within 1 cm of a
+    place in `forget` (materials used or moved, picks that failed)."""
+    if previous is None:
+        return fresh
+    seen = [b.position_m[:2] for b in fresh.blocks]
+    kept = tuple(b for b in previous.blocks
+                 if not in_site(b.position_m, site) and hidden_by_structure(b.position_m, site, top_z_m)
+                 and not _near(b.position_m, seen) and not _near(b.position_m, forget))
+    if not kept:
+        return fresh
+    objects = fresh.objects + tuple(Obstacle(b.position_m[:2], places.block_radius_m(
+        b.class_name, b.possible_classes or (b.class_name,)), "hidden by the structure") for b in kept) \
+        if fresh.objects else ()
+    return VisionAnswer(blocks=fresh.blocks + kept, finished=fresh.finished, objects=objects)
+
+
 def site_obstacle(site) -> Obstacle:
     """The site as a look-again spot keeps clear of it: the circle around the rectangle."""
     cx, cy = (site[0] + site[2]) / 2, (site[1] + site[3]) / 2
@@ -144,8 +184,11 @@ class Builder:
         self._log = log
         self._sleep = sleep
         self._site = site_rectangle_m(design, config.site_margin_m)
+        self._top_z_m = structure_top_z_m(design)
         self._answer: VisionAnswer | None = None
+        self._seen: VisionAnswer | None = None       # the latest look with what it could not see
         self._used: list[tuple[float, float]] = []   # where the materials set so far were picked
+        self._forget: list[tuple[float, float]] = []  # where no block stands now: used, moved, missed
 
     def run(self) -> BuildResult:
         result = BuildResult(design=self._design.name, finished=False)
@@ -205,13 +248,16 @@ class Builder:
                 step.message = f"execution failed: {err}"
                 self._log(f"{line}  FAILED ({err}); looking again")
                 self._answer = None          # where the material is now, only a new look says
+                self._forget.append(tuple(material.position_m[:2]))
                 continue
             if done.held_at_release is False:
                 step.message = "nothing held at the release: it fell on the way"
                 self._log(f"{line}  FAILED ({step.message}); looking again")
                 self._answer = None
+                self._forget.append(tuple(material.position_m[:2]))
                 continue
             self._used.append((material.position_m[0], material.position_m[1]))
+            self._forget.append((material.position_m[0], material.position_m[1]))
             step.placed, step.motion_s, step.message = True, done.motion_s, ""
             self._log(f"{line}  {done.motion_s:5.2f} s")
             return
@@ -240,6 +286,7 @@ class Builder:
                         f"{' | '.join(candidate.possible_classes)}) from ({candidate.position_m[0]:.3f}, "
                         f"{candidate.position_m[1]:.3f}) to look again at ({spot[0]:.3f}, {spot[1]:.3f})")
                 self._answer = None     # whatever happens, the next look says where it is
+                self._forget.append(tuple(candidate.position_m[:2]))
                 try:
                     done = self._robot.execute(path)
                 except ExecutionFailed as err:
@@ -274,10 +321,14 @@ class Builder:
         if answer is None:
             return None
         result.vision_rounds += 1
+        fresh = len(answer.blocks)
+        answer = self._seen = remembered(self._seen, answer, self._site, self._top_z_m, self._forget)
         seen = ", ".join(f"{b.class_name}{'' if b.sure else ' (not sure: ' + ' | '.join(b.possible_classes) + ')'}"
                          f"{' in the site' if in_site(b.position_m, self._site) else ''}"
                          f" at ({b.position_m[0]:.3f}, {b.position_m[1]:.3f})" for b in answer.blocks)
-        self._log(f"{prefix} vision: {len(answer.blocks)} block(s): {seen or 'none'}")
+        kept = len(answer.blocks) - fresh
+        hidden = f", and {kept} hidden by the structure, as seen before" if kept else ""
+        self._log(f"{prefix} vision: {fresh} block(s){hidden}: {seen or 'none'}")
         return answer
 
 

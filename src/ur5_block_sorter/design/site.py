@@ -34,3 +34,34 @@ def site_rectangle_m(design: Design, margin_m: float = DEFAULT_MARGIN_M) -> tupl
         raise ValueError(f"design {design.name!r} has no blocks: it covers no part of the table")
     xs, ys = [p[0] for p in corners], [p[1] for p in corners]
     return (min(xs) - margin_m, min(ys) - margin_m, max(xs) + margin_m, max(ys) + margin_m)
+
+
+def structure_top_z_m(design: Design) -> float:
+    """World z (m) of the finished structure's highest point: the highest stud top of its
+    blocks (structure.resolve: block centres at their levels)."""
+    tops = [block.centre_m[2] - block_class(block.class_name).height_m / 2
+            + block_class(block.class_name).top_of_studs_m for block in resolve(design)]
+    if not tops:
+        raise ValueError(f"design {design.name!r} has no blocks: it has no height")
+    return max(tops)
+
+
+def hidden_behind(point_m, box_min_m, box_max_m, eye_m) -> bool:
+    """Whether the straight line of sight from eye_m to point_m (world, m) passes through the
+    axis-aligned box [box_min_m, box_max_m] (world, m) before it reaches the point: a camera at
+    eye_m cannot see the point past a structure that fills the box. A point inside the box
+    counts as hidden."""
+    p0, p1 = [float(v) for v in eye_m], [float(v) for v in point_m]
+    t_in, t_out = 0.0, 1.0
+    for a in range(3):
+        d = p1[a] - p0[a]
+        lo, hi = float(box_min_m[a]), float(box_max_m[a])
+        if abs(d) < 1e-12:
+            if not lo <= p0[a] <= hi:
+                return False
+            continue
+        t0, t1 = (lo - p0[a]) / d, (hi - p0[a]) / d
+        t_in, t_out = max(t_in, min(t0, t1)), min(t_out, max(t0, t1))
+        if t_in > t_out:
+            return False
+    return True
