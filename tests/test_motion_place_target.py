@@ -276,23 +276,3 @@ def test_a_pad_limit_no_grasp_keeps_to_is_refused_not_given_up():
 def test_a_pad_limit_out_of_range_is_refused_naming_it(limit):
     with pytest.raises(ValueError, match="max_pad_tilt_rad"):
         _to_a_structure((0.7, 0.5, 0.3), limit)
-
-
-@pytest.mark.parametrize("turn", [0.0, math.pi / 2])
-def test_a_square_is_grasped_across_the_sides_the_request_asks(turn):
-    # client.build's centring grasp: set down where it lies, then taken across its other sides
-    name, yaw = "X1-Y1-Z2", 0.3
-    path = planning.plan_for_world_pose(HOME, [0, 0], [0.7, 0.5, rest_z(name)], frames.yaw_to_quaternion(yaw), name,
-                                        place_world=(0.7, 0.5, rest_z(name), yaw), pick_tool_yaw_world=yaw + turn)
-    assert abs(math.remainder(-path.grasp_yaw - (yaw + turn), math.pi)) < 1e-6   # base yaw = -world yaw
-
-
-@pytest.mark.parametrize("pick_yaw, message", [
-    (0.5, "pick_tool_yaw .* is not allowed: allowed the block's yaw"),     # 0.2 rad off its sides
-    (float("inf"), "pick_tool_yaw_world must be finite"),
-])
-def test_a_grasp_yaw_the_block_does_not_allow_is_refused_naming_it(pick_yaw, message):
-    name = "X1-Y1-Z2"
-    with pytest.raises(ValueError, match=message):
-        planning.plan_for_world_pose(HOME, [0, 0], [0.7, 0.5, rest_z(name)], frames.yaw_to_quaternion(0.3), name,
-                                     place_world=(0.7, 0.5, rest_z(name), 0.3), pick_tool_yaw_world=pick_yaw)

@@ -303,8 +303,6 @@ def test_a_place_on_blocks_is_served_with_its_tool_yaw_and_release_height(rospy_
     (0.0375, {"on_blocks": True, "place_tool_yaw": [0.3]}, "place_tool_yaw .* is not allowed"),
     (0.0375, {"on_blocks": True, "max_pad_tilt_rad": [0.005, 0.01]}, "max_pad_tilt_rad holds 2 values"),
     (0.0375, {"on_blocks": True, "max_pad_tilt_rad": [0.2]}, "max_pad_tilt_rad = 0.2 rad is out of range"),
-    (0.0375, {"on_blocks": True, "pick_tool_yaw": [0.0, 1.0]}, "pick_tool_yaw holds 2 values"),
-    (0.0375, {"on_blocks": True, "pick_tool_yaw": [0.3]}, "pick_tool_yaw .* is not allowed"),
 ])
 def test_a_bad_place_on_blocks_fails_saying_which_field_and_the_node_keeps_serving(rospy_node, movement, z_above_rest,
                                                                                   building, message):

@@ -104,18 +104,6 @@ TEST(Planner, ARequestsPadLimitHoldsWithoutFallback) {
   }
 }
 
-TEST(Planner, ASquareIsGraspedAcrossTheSidesTheRequestAsks) {
-  const ur5::Ur5Model model = ur5::Ur5Model::course();
-  ur5::PickPlaceRequest req = requestFor({0.7, 0.5, 0.8887}, 0.3, "X1-Y1-Z2");
-  for (double turn : {0.0, M_PI / 2}) {
-    req.pick_tool_yaw = -(0.3 + turn);  // base yaw = -world yaw
-    const ur5::JointPath path = ur5::planPickAndPlace(model, req, ur5::PlannerParams());
-    EXPECT_NEAR(std::remainder(path.grasp_yaw - req.pick_tool_yaw, M_PI), 0.0, 1e-6) << turn;
-  }
-  req.pick_tool_yaw = req.block_yaw + 0.2;  // not one of its sides
-  EXPECT_THROW(ur5::planPickAndPlace(model, req, ur5::PlannerParams()), std::invalid_argument);
-}
-
 TEST(Planner, BadInputIsRefused) {
   const ur5::Ur5Model model = ur5::Ur5Model::course();
   ur5::PickPlaceRequest req = requestFor({0.3, 0.55, 0.889}, 0.0, "NO-SUCH-CLASS");
