@@ -79,27 +79,15 @@ def test_the_castle_is_built_in_build_order_from_one_look():
     assert result.finished and result.reason == "all 12 blocks set"
     assert [s.block_id for s in result.steps] == [b.id for b in build_order(CASTLE)]
     assert table.looks == 1
-    # each material used once, each place the design's, with the order's tool yaw, let go low;
-    # a square (X1-Y1-Z2) first set down where it lies, then taken across its other sides
-    sets = [(b, p) for b, p in table.executed if p.position_m != b.position_m]
-    centrings = [(b, p) for b, p in table.executed if p.position_m == b.position_m]
-    assert len({(b.position_m[0], b.position_m[1]) for b, _ in sets}) == 12
-    assert len(centrings) == sum(1 for b in build_order(CASTLE) if b.class_name == "X1-Y1-Z2")
-    for (block, place), planned in zip(sets, build_order(CASTLE)):
+    # each material used once, each place the design's, with the order's tool yaw, let go low
+    assert len({(b.position_m[0], b.position_m[1]) for b, _ in table.executed}) == 12
+    for (block, place), planned in zip(table.executed, build_order(CASTLE)):
         assert block.class_name == planned.class_name
         assert place.position_m == pytest.approx(planned.centre_m)
         assert place.tool_yaw_rad == planned.grasp_yaw_rad
         assert place.on_blocks == (planned.level > 0)
         assert place.release_above_m == RELEASE_ABOVE_BLOCKS_M
         assert place.max_pad_tilt_rad == MAX_PAD_TILT_ON_BLOCKS_RAD
-        if block.class_name == "X1-Y1-Z2":
-            k = table.executed.index((block, place))
-            centred, centring = table.executed[k - 1]
-            assert centring.position_m == centred.position_m == block.position_m
-            assert centring.pick_tool_yaw_rad == centring.tool_yaw_rad == block.yaw_rad
-            assert place.pick_tool_yaw_rad == pytest.approx(block.yaw_rad + math.pi / 2)
-        else:
-            assert place.pick_tool_yaw_rad is None
 
 
 def test_blocks_standing_in_the_site_are_the_structure_not_materials():
@@ -188,8 +176,7 @@ def test_a_material_vision_is_not_sure_of_is_looked_at_again_clear_of_the_site()
                      log=lines.append).run()
     assert result.finished
     design_places = [tuple(b.centre_m) for b in build_order(CASTLE)]
-    looks = [place for block, place in table.executed
-             if place.position_m not in design_places and place.position_m != block.position_m]
+    looks = [place for _, place in table.executed if place.position_m not in design_places]
     assert len(looks) == 1 and not in_site(looks[0].position_m, site_rectangle_m(CASTLE, 0.03))
     assert any("(not sure: X1-Y1-Z2 | X1-Y2-Z2-CHAMFER)" in line and "to look again at" in line for line in lines)
 

@@ -182,12 +182,6 @@ struct PickPlaceRequest {
   // blocks, with 1 mm of clearance around them, then lands on their tops. NaN:
   // params.max_pad_tilt_rad, and where no grasp keeps to it, one with leaning pads.
   double max_pad_tilt_rad = std::numeric_limits<double>::quiet_NaN();
-  // Optional: the TCP's yaw at the grasp (flange x about base z, rad, modulo pi; the fingers
-  // close across it), one the block's grasp symmetry allows (block_yaw plus a multiple of
-  // graspSymmetryRad()): which pair of a square block's sides the fingers close on. The fingers
-  // centre the block between them, so a square set down and grasped again across its other
-  // pair of sides is held centred both ways. NaN: the planner's choice.
-  double pick_tool_yaw = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The highest max_pad_tilt_rad a request may ask (rad).

@@ -259,23 +259,21 @@ class Planner {
       return std::min(grasp.z(), graspZLimit(o, open, req_.block_position, params_)) >=
              top_base_z + params_.min_pad_overlap_m;
     };
-    // The grasp yaw: the block's modulo its grasp symmetry, or the request's modulo pi.
-    const bool pick_yaw_given = !std::isnan(req_.pick_tool_yaw);
-    const double pick_yaw = pick_yaw_given ? req_.pick_tool_yaw : req_.block_yaw;
-    const double pick_sym = pick_yaw_given ? M_PI : cls_.graspSymmetryRad();
     if (choice.less_lean_at_grasp) {
-      // Where the pads stay on the block at the lean above it, whichever grasp yaw the transfer
-      // chooses, leaning less would plan what the same choice without it did.
+      // Where the pads stay on the block at the lean above it, whichever grasp yaw (the block's
+      // modulo its grasp symmetry) the transfer chooses, leaning less would plan what the same
+      // choice without it did.
+      const double sym = cls_.graspSymmetryRad();
       bool all_fit = true;
-      for (int k = 0; k * pick_sym < 2.0 * M_PI - 1e-9 && all_fit; ++k) {
-        all_fit = pads_on_block(grasp_orient(pick_yaw + k * pick_sym));
+      for (int k = 0; k * sym < 2.0 * M_PI - 1e-9 && all_fit; ++k) {
+        all_fit = pads_on_block(grasp_orient(req_.block_yaw + k * sym));
       }
       if (all_fit) return false;
     }
     // 5-7: around the circle to above the block, turning to the grasp yaw.
-    const Orient above_o = transfer(w.start_std, w.start_o, brick_std, pick_yaw,
+    const Orient above_o = transfer(w.start_std, w.start_o, brick_std, req_.block_yaw,
                                     Segment::kToCircle, Segment::kCircle, Segment::kToBlock,
-                                    "the block", grasp_orient, pick_sym,
+                                    "the block", grasp_orient, cls_.graspSymmetryRad(),
                                     [&](double yaw) {
                                       return housingOverStrip(req_.block_position, yaw, params_);
                                     });
@@ -581,16 +579,6 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
     msg << "release_above_m = " << request.release_above_m << " m is out of range; allowed 0 .. "
         << kMaxReleaseAboveM << " m (NaN: the planner's release_above_slot_m)";
     throw std::invalid_argument(msg.str());
-  }
-  if (!std::isnan(request.pick_tool_yaw)) {
-    const double sym = blockClass(request.block_class).graspSymmetryRad();
-    if (!std::isfinite(request.pick_tool_yaw) ||
-        std::abs(std::remainder(request.pick_tool_yaw - request.block_yaw, sym)) > 1e-6) {
-      std::ostringstream msg;
-      msg << "pick_tool_yaw " << request.pick_tool_yaw << " rad is not allowed: allowed the block's yaw "
-          << request.block_yaw << " rad plus a multiple of " << sym << " rad (its grasp symmetry)";
-      throw std::invalid_argument(msg.str());
-    }
   }
   if (!std::isnan(request.max_pad_tilt_rad) &&
       !(request.max_pad_tilt_rad >= 0.0 && request.max_pad_tilt_rad <= kMaxPadTiltLimitRad)) {

@@ -114,8 +114,7 @@ void bindPlanner(py::module_& m) {
          const std::optional<double>& place_yaw_base,
          const std::optional<double>& place_tool_yaw_base,
          const std::optional<double>& release_above_m,
-         const std::optional<double>& max_pad_tilt_rad,
-         const std::optional<double>& pick_tool_yaw_base) {
+         const std::optional<double>& max_pad_tilt_rad) {
         if (fingers_start.size() != 2) {
           throw std::invalid_argument("expected 2 finger positions (m)");
         }
@@ -156,12 +155,6 @@ void bindPlanner(py::module_& m) {
           }
           req.max_pad_tilt_rad = *max_pad_tilt_rad;   // its range is checked by the planner
         }
-        if (pick_tool_yaw_base) {
-          if (!std::isfinite(*pick_tool_yaw_base)) {
-            throw std::invalid_argument("pick_tool_yaw_base must be finite (or None)");
-          }
-          req.pick_tool_yaw = *pick_tool_yaw_base;   // checked against the block's yaw by the planner
-        }
         py::gil_scoped_release release;
         return ur5::planPickAndPlace(model, req, params);
       },
@@ -170,7 +163,7 @@ void bindPlanner(py::module_& m) {
       py::arg("model") = ur5::Ur5Model::course(), py::arg("params") = ur5::PlannerParams(),
       py::arg("place_position_base") = py::none(), py::arg("place_yaw_base") = py::none(),
       py::arg("place_tool_yaw_base") = py::none(), py::arg("release_above_m") = py::none(),
-      py::arg("max_pad_tilt_rad") = py::none(), py::arg("pick_tool_yaw_base") = py::none(),
+      py::arg("max_pad_tilt_rad") = py::none(),
       "Plan the pick-and-place of one block (base frame). The block is released in its class's "
       "slot, or with place_position_base (block centre resting there, m) and place_yaw_base (its "
       "yaw about base z, rad, modulo the footprint's symmetry) at that place instead (both or "
@@ -179,9 +172,7 @@ void bindPlanner(py::module_& m) {
       "(m, 0 .. MAX_RELEASE_ABOVE_M): how far above where it rests the block is let go, instead "
       "of params.release_above_slot_m. max_pad_tilt_rad (rad, 0 .. MAX_PAD_TILT_LIMIT_RAD): the "
       "most the pads may lean at the grasp, a grasp needing more refused, instead of "
-      "params.max_pad_tilt_rad with leaning pads where no grasp keeps to it. pick_tool_yaw_base (rad "
-      "about base z, modulo pi): the TCP's yaw at the grasp, one the block's grasp symmetry "
-      "allows (which pair of a square's sides the fingers close on). Raises "
+      "params.max_pad_tilt_rad with leaning pads where no grasp keeps to it. Raises "
       "ValueError for bad input and PlanningError when the block or where it goes is "
       "unreachable.");
 

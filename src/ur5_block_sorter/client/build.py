@@ -7,13 +7,6 @@ structure's site (design.site_rectangle_m: what stands there is the structure), 
 where it goes first, and has it set at its design pose: on the table or on the blocks under it
 (Place.on_blocks), with the order's tool yaw, let go RELEASE_ABOVE_BLOCKS_M above its rest.
 
-A square block (its footprint as long as wide) is first grasped where it lies and set down again
-there, and then taken across its other pair of sides (centring_place, Place.pick_tool_yaw_rad):
-the fingers centre a block between them, so the first grasp sets it where vision saw it across
-them, and the second centres it the other way. Grasped once, a block is held off by vision's
-error along the pads (about 0.5 mm, sigma), and a millimetre there lands it on the studs' tops
-or on the neighbour beside its place (1 mm away).
-
 A block of the needed class that vision is not sure of (its possible classes include the
 needed one) is set down at a look-again spot clear of the site, as the sorting client does, and
 looked at again there.
@@ -29,7 +22,6 @@ result says which one, and why.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -37,7 +29,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ur5_block_sorter import block_classes, frames, world
+from ur5_block_sorter import frames, world
 from ur5_block_sorter.client import places
 from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, PlanFailed, Robot, RobotStopped,
                                              VisionAnswer, ask_vision, grasped_as)
@@ -167,25 +159,6 @@ def site_obstacle(site) -> Obstacle:
     return Obstacle((cx, cy), math.hypot(site[2] - site[0], site[3] - site[1]) / 2, "the structure's site")
 
 
-def is_square(class_name: str) -> bool:
-    """Whether the class's footprint is as long as it is wide: the fingers may take it across
-    either pair of its sides."""
-    cls = block_classes.block_class(class_name)
-    return abs(cls.length_m - cls.width_m) < 1e-9
-
-
-def centring_place(material: DetectedBlock) -> Place:
-    """Where a square material is set down to be centred: where it lies, as it lies, taken and
-    set with the tool's flange x along the block's x (the fingers closing across its y)."""
-    return Place(position_m=tuple(material.position_m), yaw_rad=material.yaw_rad,
-                 tool_yaw_rad=material.yaw_rad, pick_tool_yaw_rad=material.yaw_rad)
-
-
-def taken_centred(place: Place, material: DetectedBlock) -> Place:
-    """`place` with the grasp that takes the centred square across its other pair of sides."""
-    return dataclasses.replace(place, pick_tool_yaw_rad=material.yaw_rad + math.pi / 2)
-
-
 def place_of(block: PlacedBlock) -> Place:
     """Where and how the block is set: its design pose, on blocks above level 0, with the build
     order's tool yaw, let go just above its rest, grasped with upright pads (it must arrive
@@ -258,7 +231,7 @@ class Builder:
             path, material, refusals = None, None, []
             for candidate in candidates:
                 try:
-                    path, material = self._plan_material(candidate, place), candidate
+                    path, material = self._plan_place(candidate, place), candidate
                     break
                 except PlanFailed as err:
                     refusals.append(f"from ({candidate.position_m[0]:.3f}, {candidate.position_m[1]:.3f}): {err}")
@@ -270,16 +243,7 @@ class Builder:
                     f"({material.position_m[0]:.3f}, {material.position_m[1]:.3f}) to ({block.centre_m[0]:.3f}, "
                     f"{block.centre_m[1]:.3f}, {block.centre_m[2]:.4f})")
             try:
-                if is_square(material.class_name):
-                    done = self._robot.execute(path)             # the centring move, then the block's
-                    self._log(f"{line}: centred where it lies  {done.motion_s:5.2f} s")
-                    path = self._plan_place(material, taken_centred(place, material))
                 done = self._robot.execute(path)
-            except PlanFailed as err:            # the centred square, from where the arm now is
-                step.message = f"refused by the planner once centred: {err}"
-                self._log(f"{line}  FAILED ({step.message}); looking again")
-                self._answer = None
-                continue
             except ExecutionFailed as err:
                 step.message = f"execution failed: {err}"
                 self._log(f"{line}  FAILED ({err}); looking again")
@@ -297,14 +261,6 @@ class Builder:
             step.placed, step.motion_s, step.message = True, done.motion_s, ""
             self._log(f"{line}  {done.motion_s:5.2f} s")
             return
-
-    def _plan_material(self, material: DetectedBlock, place: Place):
-        """The first path for a material: the whole move, or for a square the centring move, once
-        the move from there is known to be planned (PlanFailed otherwise)."""
-        if not is_square(material.class_name):
-            return self._plan_place(material, place)
-        self._plan_place(material, taken_centred(place, material))      # only asked: it can be made
-        return self._plan_place(material, centring_place(material))
 
     def _look_again(self, block: PlacedBlock) -> bool:
         """Set a block that may be of the block's class, vision not sure, down at a look-again

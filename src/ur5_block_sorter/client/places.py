@@ -35,9 +35,8 @@ class Place:
     """Where a block is set down: its centre (world x, y, z; z its resting height) and yaw
     about world z (radians). For a structure's block: on_blocks (it rests on blocks, not on the
     table), the tool's yaw there (world z, radians, modulo pi; None: the planner's choice), how
-    far above its rest it is let go (metres; None: the planner's 5 mm), the most the pads may
-    lean at its grasp (radians; None: the planner's, with leaning pads where it must) and the
-    tool's yaw at that grasp (world z, radians, modulo pi; None: the planner's choice)."""
+    far above its rest it is let go (metres; None: the planner's 5 mm) and the most the pads may
+    lean at its grasp (radians; None: the planner's, with leaning pads where it must)."""
 
     position_m: tuple[float, float, float]
     yaw_rad: float
@@ -45,7 +44,6 @@ class Place:
     tool_yaw_rad: float | None = None
     release_above_m: float | None = None
     max_pad_tilt_rad: float | None = None
-    pick_tool_yaw_rad: float | None = None
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,7 @@ def place_target_from_world(place_world) -> PlaceTarget:
 
 def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_name: str,
                         model=None, params=None, place_world=None, place_tool_yaw_world=None,
-                        release_above_m=None, max_pad_tilt_rad=None, pick_tool_yaw_world=None):
+                        release_above_m=None, max_pad_tilt_rad=None):
     """Validate the world pose, convert it to the base frame and plan.
 
     place_world: None to release the block in its class's slot, or (x, y, z, yaw) in the world
@@ -67,17 +67,8 @@ def plan_for_world_pose(q_arm, fingers, position_world, quaternion_xyzw, class_n
     leaning pads turns to them and is carried tilted, and one set on studs then lands on their
     tops (design.MAX_PAD_TILT_ON_BLOCKS_RAD).
 
-    pick_tool_yaw_world: None (the planner chooses), or the yaw about world z (rad, modulo pi)
-    of the tool's flange x at the grasp, the fingers closing across it: one the block's yaw
-    allows (plus a multiple of its grasp symmetry), which picks the pair of a square's sides
-    the fingers close on (client.build's centring grasp).
-
     Raises ValueError for a bad request, ur5_motion.PlanningError for an unreachable one."""
     target: BlockTarget = block_target_from_world(position_world, quaternion_xyzw, class_name)
-    if pick_tool_yaw_world is not None:
-        if not np.isfinite(pick_tool_yaw_world):
-            raise ValueError(f"pick_tool_yaw_world must be finite, got {pick_tool_yaw_world!r}")
-        target = replace(target, tool_yaw_base=-float(pick_tool_yaw_world))
     place = None if place_world is None else place_target_from_world(place_world)
     if place_tool_yaw_world is not None:
         if place is None:
@@ -102,7 +93,7 @@ def plan_for_target(q_arm, fingers, target: BlockTarget, model=None, params=None
         np.asarray(q_arm, dtype=float), np.asarray(fingers, dtype=float), target.position_base,
         target.yaw_base, target.class_name, model, params, place_position, place_yaw, tool_yaw,
         None if release_above_m is None else float(release_above_m),
-        None if max_pad_tilt_rad is None else float(max_pad_tilt_rad), target.tool_yaw_base)
+        None if max_pad_tilt_rad is None else float(max_pad_tilt_rad))
 
 
 @dataclass(frozen=True)

@@ -31,12 +31,11 @@ MAX_ON_BLOCKS_RISE_M: float = 0.25
 @dataclass(frozen=True)
 class BlockTarget:
     """What the planner needs of one block: base-frame centre (m), yaw about base z (rad),
-    its class, and optionally the tool's yaw at its grasp (base z, rad; None: the planner's)."""
+    and its class."""
 
     position_base: np.ndarray
     yaw_base: float
     class_name: str
-    tool_yaw_base: float | None = None
 
 
 def _pose_arrays(position_world, quaternion_xyzw, what: str) -> tuple[np.ndarray, np.ndarray]:

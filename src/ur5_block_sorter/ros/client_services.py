@@ -115,8 +115,7 @@ def call_movement_to(proxy, block: DetectedBlock, place: Place):
         return proxy(pose=pose, block_id=block.class_name, place=target, start_positions=[],
                      on_blocks=place.on_blocks, place_tool_yaw=_optional(place.tool_yaw_rad),
                      release_above_m=_optional(place.release_above_m),
-                     max_pad_tilt_rad=_optional(place.max_pad_tilt_rad),
-                     pick_tool_yaw=_optional(place.pick_tool_yaw_rad)).path
+                     max_pad_tilt_rad=_optional(place.max_pad_tilt_rad)).path
     except (rospy.ServiceException, rospy.ROSException) as err:
         raise PlanFailed(str(err)) from err
 

@@ -128,19 +128,18 @@ class MovementServer:
             tool_yaw = _optional_one(req.place_tool_yaw, "place_tool_yaw")
             release_above = _optional_one(req.release_above_m, "release_above_m")
             pad_tilt = _optional_one(req.max_pad_tilt_rad, "max_pad_tilt_rad")
-            pick_yaw = _optional_one(req.pick_tool_yaw, "pick_tool_yaw")
         except ValueError as exc:
             rospy.logwarn("movement_handler_to: bad request: %s", exc)
             raise rospy.ServiceException(f"bad request: {exc}") from None
         q_arm, fingers = self._start(req.start_positions) if len(req.start_positions) else self._current()
         return MovementHandlerToResponse(path=self._plan(req, q_arm, fingers, place, tool_yaw, release_above,
-                                                         pad_tilt, pick_yaw))
+                                                         pad_tilt))
 
     def _plan(self, req, q_arm, fingers, place_world=None, place_tool_yaw_world=None,
-              release_above_m=None, max_pad_tilt_rad=None, pick_tool_yaw_world=None) -> Path:
+              release_above_m=None, max_pad_tilt_rad=None) -> Path:
         """The Path for req (pose, block_id) from q_arm / fingers, to its slot or to place_world
-        (x, y, z, yaw; world), with the optional tool yaws at the grasp and there, release height
-        and pad limit (planning.plan_for_world_pose); ServiceException saying why not."""
+        (x, y, z, yaw; world), with the optional tool yaw there, release height and pad limit
+        (planning.plan_for_world_pose); ServiceException saying why not."""
         p, o = req.pose.position, req.pose.orientation
         try:
             t0 = time.perf_counter()
@@ -149,8 +148,7 @@ class MovementServer:
                                                 self.model, self.params, place_world=place_world,
                                                 place_tool_yaw_world=place_tool_yaw_world,
                                                 release_above_m=release_above_m,
-                                                max_pad_tilt_rad=max_pad_tilt_rad,
-                                                pick_tool_yaw_world=pick_tool_yaw_world)
+                                                max_pad_tilt_rad=max_pad_tilt_rad)
         except ValueError as exc:
             rospy.logwarn("movement_handler: bad request: %s", exc)
             raise rospy.ServiceException(f"bad request: {exc}") from None
