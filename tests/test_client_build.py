@@ -11,6 +11,7 @@ from ur5_block_sorter import block_classes
 from ur5_block_sorter.client.build import Builder, BuildConfig, hidden_by_structure, in_site, materials_for, place_of
 from ur5_block_sorter.client.cascade import (DetectedBlock, Execution, ExecutionFailed, PlanFailed, VisionAnswer,
                                              VisionFailed)
+from ur5_block_sorter.client.places import Obstacle
 from ur5_block_sorter.design import (MAX_PAD_TILT_ON_BLOCKS_RAD, RELEASE_ABOVE_BLOCKS_M, bill_of_materials, build_order,
                                      design_path, load_design)
 from ur5_block_sorter.design import site_rectangle_m
@@ -235,3 +236,31 @@ def test_a_block_gone_from_where_the_camera_sees_is_not_remembered():
     result, _ = build(table)
     assert result.finished
     assert not any(block.position_m[:2] == taken for block, _ in table.executed)
+
+
+class HoldingBackTable(Table):
+    """A table whose vision holds a far block back (it says so in its objects), as it held the
+    castle's one TWINFILLET, read at confidence 0.36; and an object in the site, the structure."""
+
+    def __init__(self, materials, held_xy, note):
+        super().__init__(materials)
+        self.held_xy, self.note = held_xy, note
+
+    def vision(self):
+        answer = super().vision()
+        site = site_rectangle_m(CASTLE, 0.03)
+        inside = ((site[0] + site[2]) / 2, (site[1] + site[3]) / 2)
+        seen = tuple(Obstacle(b.position_m[:2], 0.03) for b in answer.blocks)
+        return VisionAnswer(answer.blocks, answer.finished,
+                            seen + (Obstacle(self.held_xy, 0.04, self.note), Obstacle(inside, 0.05, "in the site")))
+
+
+def test_a_missing_material_stop_says_what_vision_saw_and_did_not_return():
+    materials = [m for m in castle_materials() if m[0] != "X1-Y2-Z2-TWINFILLET"]
+    note = "the detector reads X1-Y2-Z2-TWINFILLET at confidence 0.36 (returned above 0.65)"
+    result, _ = build(HoldingBackTable(materials, (0.685, 0.748), note))
+    gate = next(s for s in result.steps if s.class_name == "X1-Y2-Z2-TWINFILLET")
+    assert not gate.placed
+    assert "vision did not return 1 object(s) there: an object at (0.685, 0.748) vision did not return: " + note \
+        in gate.message
+    assert "in the site" not in gate.message

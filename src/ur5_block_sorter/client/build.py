@@ -32,7 +32,7 @@ import numpy as np
 from ur5_block_sorter import frames, world
 from ur5_block_sorter.client import places
 from ur5_block_sorter.client.cascade import (DetectedBlock, ExecutionFailed, PlanFailed, Robot, RobotStopped,
-                                             VisionAnswer, ask_vision, grasped_as)
+                                             VisionAnswer, ask_vision, grasped_as, held_back)
 from ur5_block_sorter.client.places import Obstacle, Place
 from ur5_block_sorter.design import (MAX_PAD_TILT_ON_BLOCKS_RAD, RELEASE_ABOVE_BLOCKS_M, Design, PlacedBlock,
                                      build_order, site_rectangle_m)
@@ -222,7 +222,7 @@ class Builder:
                 return
             if not candidates:
                 step.message = (f"no {block.class_name} that vision is sure of on the table outside the site "
-                                "(not counting the materials used)")
+                                "(not counting the materials used)") + self._held_back_outside()
                 if looks < self._config.max_looks and self._look_again(block):
                     looks += 1
                     continue
@@ -261,6 +261,16 @@ class Builder:
             step.placed, step.motion_s, step.message = True, done.motion_s, ""
             self._log(f"{line}  {done.motion_s:5.2f} s")
             return
+
+    def _held_back_outside(self) -> str:
+        """What vision saw outside the site and did not return, as '; vision did not return: ...'
+        ('' when nothing): a material may be there, one vision could not name."""
+        if self._answer is None:
+            return ""
+        outside = VisionAnswer(self._answer.blocks, self._answer.finished,
+                               tuple(o for o in self._answer.objects if not in_site(o.centre_xy_m, self._site)))
+        lines = held_back(outside)
+        return f"; vision did not return {len(lines)} object(s) there: " + "; ".join(lines) if lines else ""
 
     def _look_again(self, block: PlacedBlock) -> bool:
         """Set a block that may be of the block's class, vision not sure, down at a look-again

@@ -309,9 +309,9 @@ class Cascade:
                         ahead = None
             idle_rounds = 0 if placed_now else idle_rounds + 1
             if idle_rounds >= self._config.max_rounds_without_progress:
-                held_back = _held_back(answer) if answer is not None else []
-                result.blocks_left = (last_seen + held_back) or ["blocks on the table that vision did not return"]
-                if answer is not None and not answer.blocks and held_back:
+                unreturned = held_back(answer) if answer is not None else []
+                result.blocks_left = (last_seen + unreturned) or ["blocks on the table that vision did not return"]
+                if answer is not None and not answer.blocks and unreturned:
                     # Nothing vision returns is left: what stays is said with vision's reasons.
                     result.reason = (f"left on the table, {idle_rounds} rounds in a row, what vision does not "
                                      f"return: {'; '.join(result.blocks_left)}")
@@ -717,7 +717,7 @@ def _parameters(fn: Callable) -> set[str]:
         return set()
 
 
-def _held_back(answer: VisionAnswer) -> list[str]:
+def held_back(answer: VisionAnswer) -> list[str]:
     """What vision saw on the table and did not return (its objects holding no returned block),
     each as 'an object at (x, y) vision did not return: why' (world, m; why as vision says)."""
     return [f"an object at ({o.centre_xy_m[0]:.3f}, {o.centre_xy_m[1]:.3f}) vision did not return"
