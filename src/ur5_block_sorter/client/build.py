@@ -263,8 +263,9 @@ class Builder:
             return
 
     def _held_back_outside(self) -> str:
-        """What vision saw outside the site and did not return, as '; vision did not return: ...'
-        ('' when nothing): a material may be there, one vision could not name."""
+        """What vision saw outside the site and did not return, as '; vision did not return N
+        object(s) there: ...' with vision's reasons ('' when nothing): a material may be there,
+        one vision could not name."""
         if self._answer is None:
             return ""
         outside = VisionAnswer(self._answer.blocks, self._answer.finished,
