@@ -46,6 +46,15 @@ void checkFinite(const Eigen::MatrixXd& m, const char* what) {
   if (!m.allFinite()) throw std::invalid_argument(std::string(what) + " must be finite (no NaN or inf)");
 }
 
+// An optional request value (NaN: not given, `if_nan` says what then) within [0, hi] (`unit`).
+void checkOptionalRange(double value, double hi, const char* field, const char* unit, const char* if_nan) {
+  if (std::isnan(value) || (value >= 0.0 && value <= hi)) return;
+  std::ostringstream msg;
+  msg << field << " = " << value << " " << unit << " is out of range; allowed 0 .. " << hi << " " << unit
+      << " (NaN: " << if_nan << ")";
+  throw std::invalid_argument(msg.str());
+}
+
 class Planner {
  public:
   // level_pads: refuse every grasp whose pads lean more than max_pad_tilt_rad (the first pass).
@@ -573,20 +582,10 @@ JointPath planPickAndPlace(const Ur5Model& model, const PickPlaceRequest& reques
   } else if (!std::isnan(request.place_tool_yaw)) {
     throw std::invalid_argument("place_tool_yaw goes with a place: the slot's release yaw is the planner's");
   }
-  if (!std::isnan(request.release_above_m) &&
-      !(request.release_above_m >= 0.0 && request.release_above_m <= kMaxReleaseAboveM)) {
-    std::ostringstream msg;
-    msg << "release_above_m = " << request.release_above_m << " m is out of range; allowed 0 .. "
-        << kMaxReleaseAboveM << " m (NaN: the planner's release_above_slot_m)";
-    throw std::invalid_argument(msg.str());
-  }
-  if (!std::isnan(request.max_pad_tilt_rad) &&
-      !(request.max_pad_tilt_rad >= 0.0 && request.max_pad_tilt_rad <= kMaxPadTiltLimitRad)) {
-    std::ostringstream msg;
-    msg << "max_pad_tilt_rad = " << request.max_pad_tilt_rad << " rad is out of range; allowed 0 .. "
-        << kMaxPadTiltLimitRad << " rad (NaN: the planner's max_pad_tilt_rad, or leaning pads where it must)";
-    throw std::invalid_argument(msg.str());
-  }
+  checkOptionalRange(request.release_above_m, kMaxReleaseAboveM, "release_above_m", "m",
+                     "the planner's release_above_slot_m");
+  checkOptionalRange(request.max_pad_tilt_rad, kMaxPadTiltLimitRad, "max_pad_tilt_rad", "rad",
+                     "the planner's max_pad_tilt_rad, or leaning pads where it must");
   Vector6d lo = model.q_min.array() - 1e-3, hi = model.q_max.array() + 1e-3;
   if ((request.q_start.array() < lo.array()).any() || (request.q_start.array() > hi.array()).any()) {
     std::ostringstream msg;

@@ -94,16 +94,18 @@ def in_site(xy, site: tuple[float, float, float, float]) -> bool:
     return site[0] <= xy[0] <= site[2] and site[1] <= xy[1] <= site[3]
 
 
+def _near(xy, others, within_m: float = 0.01) -> bool:
+    """Whether world xy (m) lies within within_m of any of `others` (world x, y)."""
+    return any(math.hypot(xy[0] - o[0], xy[1] - o[1]) < within_m for o in others)
+
+
 def materials_for(block: PlacedBlock, answer: VisionAnswer, site, used: list[tuple[float, float]]
                   ) -> list[DetectedBlock]:
     """The blocks of `answer` that may serve as `block`: its class, vision sure of it, outside the
     site, not one already used (within 1 cm of a used material's position), nearest to the
     block's design place first."""
-    def near_used(b: DetectedBlock) -> bool:
-        return any(math.hypot(b.position_m[0] - u[0], b.position_m[1] - u[1]) < 0.01 for u in used)
-
-    found = [b for b in answer.blocks
-             if b.class_name == block.class_name and b.sure and not in_site(b.position_m, site) and not near_used(b)]
+    found = [b for b in answer.blocks if b.class_name == block.class_name and b.sure
+             and not in_site(b.position_m, site) and not _near(b.position_m, used)]
     return sorted(found, key=lambda b: math.hypot(b.position_m[0] - block.centre_m[0],
                                                   b.position_m[1] - block.centre_m[1]))
 
@@ -128,10 +130,6 @@ def hidden_by_structure(xy, site, top_z_m: float, camera_m=frames.WORLD_P_CAMERA
     xy (m), at the height vision reads it."""
     return hidden_behind((xy[0], xy[1], world.TABLE_TOP_Z_M + SEEN_AT_HEIGHT_M),
                          (site[0], site[1], world.TABLE_TOP_Z_M), (site[2], site[3], top_z_m), camera_m)
-
-
-def _near(xy, others, within_m: float = 0.01) -> bool:
-    return any(math.hypot(xy[0] - o[0], xy[1] - o[1]) < within_m for o in others)
 
 
 def remembered(previous: VisionAnswer | None, fresh: VisionAnswer, site, top_z_m: float,
